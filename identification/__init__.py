@@ -1,0 +1,1 @@
+"""Dynamic parameter identification of the T3KR."""

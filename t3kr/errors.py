@@ -1,0 +1,31 @@
+"""One error tree for the whole toolkit: every error names the offending value."""
+
+from __future__ import annotations
+
+
+class T3KRError(Exception):
+    """Base class of every error raised by this toolkit."""
+
+
+class ParameterError(T3KRError, ValueError):
+    """A parameter or gain is outside its valid range (names the field and the value)."""
+
+
+class WorkspaceError(T3KRError, ValueError):
+    """A pose is outside the workspace of one kinematic chain."""
+
+
+class SingularityError(T3KRError, ValueError):
+    """A configuration is at or too close to a kinematic singularity."""
+
+
+class ModelFileError(T3KRError, OSError):
+    """A URDF or loop-closure file is missing or malformed."""
+
+
+class DivergenceError(T3KRError, RuntimeError):
+    """A simulation left the valid state space (non-finite or out of the workspace)."""
+
+
+class RunFileError(T3KRError, OSError):
+    """A saved run file is missing, unreadable, or lacks required keys."""

@@ -1,0 +1,241 @@
+"""Physical parameters of the T3KR: Table 1 of the paper and the geometry we adopt.
+
+Every length is in m, mass in kg, inertia in kg·m², angle in rad, torque in N·m.
+Perturbed copies (inertia uncertainty, payload) are made with `dataclasses.replace`
+through the helpers at the bottom of this file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from t3kr.errors import ParameterError
+
+GRAVITY = 9.81
+"""Standard gravity used everywhere in the toolkit [m/s²], pointing along −z."""
+
+STANDARD_GRAVITY_G = 9.81
+"""One G for motion limits [m/s²]."""
+
+
+def _require_positive(owner: object, name: str, strictly: bool = True) -> None:
+    value = getattr(owner, name)
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(f"{type(owner).__name__}.{name} must be a finite number, got {value!r}")
+    if (value <= 0.0) if strictly else (value < 0.0):
+        bound = "> 0" if strictly else ">= 0"
+        raise ParameterError(f"{type(owner).__name__}.{name} must be {bound}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Kinematic geometry of the Quattro-type layout (DESIGN §1.2) [ours, lengths from Table 1].
+
+    Attributes:
+        base_radius: radius of the circle of actuator axes in the base plane z = 0 [m].
+        arm_length: rear arm length L_a, actuator axis to elbow [m] (Table 1).
+        forearm_length: forearm length L_f, elbow to plate [m] (Table 1).
+        plate_offset: distance from the TCP to each forearm's lower end at ψ = 0 [m].
+        subplate_distance: distance d between the two sub-plate centres [m].
+        forearm_width: spacing of the two parallel bars of a forearm [m] (inertia and drawing).
+        first_actuator_angle: angle α_1 of actuator 1 about z [rad]; the others follow by 90°.
+    """
+
+    base_radius: float = 0.275
+    arm_length: float = 0.400
+    forearm_length: float = 0.900
+    plate_offset: float = 0.100
+    subplate_distance: float = 0.100
+    forearm_width: float = 0.100
+    first_actuator_angle: float = math.pi / 4
+
+    def __post_init__(self) -> None:
+        for name in (
+            "base_radius",
+            "arm_length",
+            "forearm_length",
+            "plate_offset",
+            "subplate_distance",
+            "forearm_width",
+        ):
+            _require_positive(self, name)
+        if not math.isfinite(self.first_actuator_angle):
+            raise ParameterError(
+                f"Geometry.first_actuator_angle must be finite, got {self.first_actuator_angle!r}"
+            )
+        if self.plate_offset >= self.base_radius:
+            raise ParameterError(
+                f"Geometry.plate_offset ({self.plate_offset} m) must be smaller than "
+                f"base_radius ({self.base_radius} m) for a Delta-like layout"
+            )
+
+    @property
+    def actuator_angles(self) -> tuple[float, float, float, float]:
+        """Angles α_i of the four actuators about z [rad]."""
+        return tuple(self.first_actuator_angle + 0.5 * math.pi * i for i in range(4))  # type: ignore[return-value]
+
+    @property
+    def subplate_signs(self) -> tuple[int, int, int, int]:
+        """s_i: +1 for chains on the + sub-plate (1 and 4), −1 for chains 2 and 3."""
+        return (1, -1, -1, 1)
+
+
+@dataclass(frozen=True)
+class Inertias:
+    """Masses and inertias of the moving bodies (Table 1, plus our split of the plate).
+
+    Attributes:
+        arm_mass: rear arm mass [kg] (Table 1).
+        arm_inertia: rear arm inertia about the actuator axis [kg·m²] (Table 1).
+        forearm_mass: forearm mass of one chain, both bars [kg] (Table 1).
+        plate_mass: traveling plate mass, sub-plates and TCP body together [kg] (Table 1).
+        actuator_inertia: rotor inertia on the motor side [kg·m²] (Table 1).
+        subplate_mass: mass of each of the two translating sub-plates [kg] [ours];
+            the TCP body carries the rest of `plate_mass`.
+        tcp_inertia_z: inertia of the TCP body about the z axis through the TCP [kg·m²] [ours].
+        forearm_inertia_share: r, the share of the forearm mass lumped at the elbow in the
+            Codourey inertia terms (2/3 in Codourey 1998).
+        forearm_gravity_share: share of the forearm weight taken at the elbow in the
+            Codourey gravity term; exactly 1/2 for a uniform bar.
+        lumped_forearms: if True, the Pinocchio forearm is two point masses at its ends
+            (`forearm_inertia_share` at the elbow), which the Codourey model matches exactly;
+            if False, it is a uniform bar pair (the ground truth).
+        payload_mass: mass carried at the TCP [kg].
+        inertia_scale: factor on the inertial (not gravitational) contribution of the
+            actuators, rear arms and forearms; 1 for the robot itself, 1.25 for a model
+            with the paper's 25% inertia error. Weight terms always use the true masses.
+    """
+
+    arm_mass: float = 3.28
+    arm_inertia: float = 0.173723
+    forearm_mass: float = 0.8
+    plate_mass: float = 5.68
+    actuator_inertia: float = 0.000969
+    subplate_mass: float = 1.5
+    tcp_inertia_z: float = 0.01
+    forearm_inertia_share: float = 2.0 / 3.0
+    forearm_gravity_share: float = 0.5
+    lumped_forearms: bool = False
+    payload_mass: float = 0.0
+    inertia_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "inertia_scale",
+            "arm_mass",
+            "arm_inertia",
+            "forearm_mass",
+            "plate_mass",
+            "subplate_mass",
+            "tcp_inertia_z",
+        ):
+            _require_positive(self, name)
+        for name in ("actuator_inertia", "payload_mass"):
+            _require_positive(self, name, strictly=False)
+        for name in ("forearm_inertia_share", "forearm_gravity_share"):
+            _require_positive(self, name, strictly=False)
+            if getattr(self, name) > 1.0:
+                raise ParameterError(f"Inertias.{name} must be in [0, 1], got {getattr(self, name)!r}")
+        if 2.0 * self.subplate_mass >= self.plate_mass:
+            raise ParameterError(
+                f"Inertias.subplate_mass ({self.subplate_mass} kg) leaves no mass for the TCP "
+                f"body: two sub-plates must weigh less than plate_mass ({self.plate_mass} kg)"
+            )
+
+    @property
+    def tcp_mass(self) -> float:
+        """Mass of the TCP body, without payload [kg]."""
+        return self.plate_mass - 2.0 * self.subplate_mass
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Actuator drive train.
+
+    Attributes:
+        gear_ratio: N, joint angle = motor angle / N; the joint sees N·τ_motor and the
+            rotor inertia reflected as N²·I_act. 1 reads Table 1 literally (DESIGN §2).
+        motor_torque_limit: peak motor torque [N·m] (Table 1: 28.9).
+    """
+
+    gear_ratio: float = 1.0
+    motor_torque_limit: float = 28.9
+
+    def __post_init__(self) -> None:
+        _require_positive(self, "gear_ratio")
+        _require_positive(self, "motor_torque_limit")
+
+    @property
+    def joint_torque_limit(self) -> float:
+        """Peak torque at the joint [N·m]: N times the motor limit."""
+        return self.gear_ratio * self.motor_torque_limit
+
+
+@dataclass(frozen=True)
+class RobotParameters:
+    """Everything that defines one T3KR: geometry, inertias, drive and gravity.
+
+    Attributes:
+        geometry: kinematic dimensions.
+        inertias: masses and inertias.
+        drive: gear ratio and torque limit.
+        gravity: magnitude of gravity along −z [m/s²]; 0 switches it off.
+    """
+
+    geometry: Geometry = dataclasses.field(default_factory=Geometry)
+    inertias: Inertias = dataclasses.field(default_factory=Inertias)
+    drive: Drive = dataclasses.field(default_factory=Drive)
+    gravity: float = GRAVITY
+
+    def __post_init__(self) -> None:
+        _require_positive(self, "gravity", strictly=False)
+
+    @property
+    def reflected_actuator_inertia(self) -> float:
+        """Rotor inertia seen at the joint, N²·I_act [kg·m²]."""
+        return self.drive.gear_ratio**2 * self.inertias.actuator_inertia
+
+    def with_payload(self, mass: float) -> RobotParameters:
+        """A copy carrying `mass` [kg] at the TCP (replacing any previous payload)."""
+        return dataclasses.replace(
+            self, inertias=dataclasses.replace(self.inertias, payload_mass=float(mass))
+        )
+
+    def with_inertia_error(self, scale: float) -> RobotParameters:
+        """A copy whose inertias (actuators, rear arms, forearms' inertial part) are scaled.
+
+        This is the paper's uncertainty (§5.5): `scale = 1.25` is a 25% error on the
+        inertia of the actuators, of the rear arms and on the inertial contribution of
+        the forearms. Masses that act through gravity are kept, so the model's weight
+        terms stay those of the robot, as in the paper.
+
+        Args:
+            scale: factor on the inertias, > 0.
+        """
+        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+            raise ParameterError(f"inertia scale must be a finite number > 0, got {scale!r}")
+        return dataclasses.replace(
+            self, inertias=dataclasses.replace(self.inertias, inertia_scale=float(scale))
+        )
+
+    def without_gravity(self) -> RobotParameters:
+        """A copy with gravity switched off."""
+        return dataclasses.replace(self, gravity=0.0)
+
+    def with_lumped_forearms(self) -> RobotParameters:
+        """A copy whose forearms are point masses at their ends (the Codourey assumption).
+
+        The gravity share is set equal to the inertia share, which is what two point
+        masses give.
+        """
+        inertias = self.inertias
+        return dataclasses.replace(
+            self,
+            inertias=dataclasses.replace(
+                inertias,
+                lumped_forearms=True,
+                forearm_gravity_share=inertias.forearm_inertia_share,
+            ),
+        )
