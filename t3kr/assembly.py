@@ -17,8 +17,11 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.errors import DivergenceError, SingularityError
-from t3kr.kinematics import SINGULAR_CONDITION, Kinematics
+from t3kr.kinematics import Kinematics
 from t3kr.urdf import POSE_JOINTS, SUBPLATE_NAMES
+
+MIN_REGULARITY = 0.02
+"""Hadamard ratio of A below which the plant stops: cond(A) is then ~10³ (ψ ≈ ±88°)."""
 
 
 @dataclass(frozen=True)
@@ -33,6 +36,8 @@ class AssembledState:
     """X = [x, y, z, ψ] [m, rad]."""
     pose_rate: np.ndarray
     """Ẋ [m/s, rad/s]."""
+    regularity: float
+    """|det A| / Π‖A columns‖ in [0, 1]: 1 far from, 0 at a parallel singularity."""
 
 
 class Assembly:
@@ -112,10 +117,13 @@ class Assembly:
                 f"(no assembly near X = {np.array2string(pose_guess, precision=6)})"
             )
         b_diagonal = -self.la * (sq * fr + cq * fz)
-        try:
-            pose_rate = np.linalg.solve(a_matrix, b_diagonal * qd)
-        except np.linalg.LinAlgError:
-            raise SingularityError(f"parallel singularity at X = {np.array2string(pose, precision=6)}") from None
+        regularity = abs(np.linalg.det(a_matrix)) / np.sqrt(np.prod((a_matrix * a_matrix).sum(axis=0)))
+        if not regularity > MIN_REGULARITY:
+            raise SingularityError(
+                f"parallel singularity at X = {np.array2string(pose, precision=6)}: "
+                f"Hadamard ratio of A = {regularity:.2e} <= {MIN_REGULARITY:g}"
+            )
+        pose_rate = np.linalg.solve(a_matrix, b_diagonal * qd)
 
         # Forearm in each arm frame (undo R_z(α) then R_y(q)), and its rate relative to it.
         lx, ly, lz = cq * fr - sq * fz, ft, sq * fr + cq * fz
@@ -144,18 +152,4 @@ class Assembly:
             velocity[columns[0]] = pose_rate[0] + sign * v0x * pose_rate[3]
             velocity[columns[1]] = pose_rate[1] + sign * v0y * pose_rate[3]
             velocity[columns[2]] = pose_rate[2]
-        return AssembledState(configuration, velocity, pose, pose_rate)
-
-    def condition(self, state: AssembledState) -> float:
-        """cond(A) at an assembled state; above `SINGULAR_CONDITION` means singular."""
-        a_matrix, _ = self.kinematics.velocity_matrices(state.pose, state.configuration[self.actuated])
-        return float(np.linalg.cond(a_matrix))
-
-    def check_regular(self, state: AssembledState) -> None:
-        """Raise SingularityError if the assembled state is near a parallel singularity."""
-        condition = self.condition(state)
-        if not condition < SINGULAR_CONDITION:
-            raise SingularityError(
-                f"parallel singularity at X = {np.array2string(state.pose, precision=6)}: "
-                f"cond(A) = {condition:.3e}"
-            )
+        return AssembledState(configuration, velocity, pose, pose_rate, float(regularity))

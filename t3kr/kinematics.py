@@ -23,8 +23,9 @@ from t3kr.parameters import Geometry
 
 N_CHAINS = 4
 
-SINGULAR_CONDITION = 1e6
-"""cond(A) above which a pose counts as a parallel (Type II) singularity."""
+SINGULAR_CONDITION = 1e3
+"""cond(A) above which a pose counts as near a parallel (Type II) singularity: regular poses
+of the useful workspace have cond(A) between 35 and 100; 1e3 is reached at ψ ≈ ±88°."""
 
 SERIAL_MARGIN = 1e-3
 """|(u_i × a_i)·f_i| / (L_a L_f) below which a chain counts as at a serial singularity."""

@@ -12,7 +12,8 @@ is recomputed in closed form (`Assembly.assemble`). Why this scheme:
   `constraintDynamics` calls per step;
 - the projection removes the drift that any integrator of the index-1 (acceleration
   level) constrained dynamics accumulates: the closure residual stays at round-off
-  (~1e-15 m) for any run length, with no Baumgarte gains to tune;
+  (~1e-14 m) for any run length, with no Baumgarte gains to tune; it runs every few
+  steps (`projection_interval`), since the drift over a few steps is itself round-off;
 - the actuated coordinates are the minimal coordinates of the mechanism, so keeping
   them in the projection is exactly integrating the reduced dynamics M_a q̈ = τ − C_a q̇ − G_a.
 """
@@ -22,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from t3kr.assembly import AssembledState, Assembly
+from t3kr.assembly import Assembly
 from t3kr.errors import DivergenceError, ParameterError, T3KRError
 from t3kr.kinematics import Kinematics
 from t3kr.model import PAYLOAD_JOINT, build_closed_loop_model, set_payload
@@ -37,14 +38,22 @@ class T3KRPlant:
             at reset; `set_payload` changes it during a run.
         step: integration step [s]; `advance(tau, duration)` takes
             ceil(duration / step) RK4 steps.
+        projection_interval: RK4 steps between two projections onto the closed
+            mechanism (1 projects after every step). Between projections the closure
+            residual grows by round-off only (the acceleration-level constraint holds
+            at every stage), so the default of 4 keeps it far below 1e-10 m.
     """
 
     n_actuators = 4
 
-    def __init__(self, params: RobotParameters | None = None, step: float = 1e-3) -> None:
+    def __init__(
+        self, params: RobotParameters | None = None, step: float = 1e-3, projection_interval: int = 4
+    ) -> None:
         params = params or RobotParameters()
         if not (np.isfinite(step) and step > 0):
             raise ParameterError(f"integration step must be > 0 s, got {step!r}")
+        if not (isinstance(projection_interval, int) and projection_interval >= 1):
+            raise ParameterError(f"projection_interval must be an integer >= 1, got {projection_interval!r}")
         if params.inertias.inertia_scale != 1.0:
             raise ParameterError(
                 "the plant is the robot itself: its inertia_scale must be 1, got "
@@ -52,18 +61,20 @@ class T3KRPlant:
             )
         self.params = params
         self.step_size = float(step)
-        bare = params.with_payload(0.0)
-        self.closed_loop = build_closed_loop_model(bare)
+        self.projection_interval = projection_interval
+        self.closed_loop = build_closed_loop_model(params.with_payload(0.0))
         self.kinematics = Kinematics(params.geometry)
         self.assembly = Assembly(self.closed_loop.model, self.kinematics)
         model = self.closed_loop.model
-        self._payload_joint = model.getJointId(PAYLOAD_JOINT)
-        self._bare_tcp_inertia = model.inertias[self._payload_joint].copy()
+        self._bare_tcp_inertia = model.inertias[model.getJointId(PAYLOAD_JOINT)].copy()
         self._initial_payload = params.inertias.payload_mass
         self._payload = 0.0
         self._tau_full = np.zeros(model.nv)
         self._actuated = self.closed_loop.actuated
-        self._state: AssembledState | None = None
+        self._pose_index = self.assembly.pose_index
+        self._configuration: np.ndarray | None = None
+        self._velocity = np.zeros(model.nv)
+        self._steps_since_projection = 0
 
     # --- state ---------------------------------------------------------------------
 
@@ -76,35 +87,51 @@ class T3KRPlant:
                 raise ParameterError(f"plant reset: {name} must be 4 finite values, got {value!r}")
         pose = self.kinematics.forward(q)
         self.kinematics.check_regular(pose, q)
-        self._state = self.assembly.assemble(q, qd, pose)
+        self._project(q, qd, pose)
         self.set_payload(self._initial_payload)
 
-    @property
-    def state(self) -> AssembledState:
-        """The current full state of the tree."""
-        if self._state is None:
+    def _project(self, q: np.ndarray, qd: np.ndarray, pose_guess: np.ndarray) -> None:
+        state = self.assembly.assemble(q, qd, pose_guess)
+        self._configuration, self._velocity = state.configuration, state.velocity
+        self._steps_since_projection = 0
+
+    def _require_state(self) -> np.ndarray:
+        if self._configuration is None:
             raise T3KRError("the plant has no state yet: call reset(q) first")
-        return self._state
+        return self._configuration
+
+    @property
+    def configuration(self) -> np.ndarray:
+        """Joint positions of the whole Pinocchio tree, shape (nq,) (a copy)."""
+        return self._require_state().copy()
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Joint velocities of the whole Pinocchio tree, shape (nv,) (a copy)."""
+        self._require_state()
+        return self._velocity.copy()
 
     @property
     def q(self) -> np.ndarray:
         """Actuated joint angles [rad], shape (4,)."""
-        return self.state.configuration[self._actuated]
+        return self._require_state()[self._actuated]
 
     @property
     def qd(self) -> np.ndarray:
         """Actuated joint rates [rad/s], shape (4,)."""
-        return self.state.velocity[self._actuated]
+        self._require_state()
+        return self._velocity[self._actuated]
 
     @property
     def pose(self) -> np.ndarray:
         """X = [x, y, z, ψ] [m, rad]."""
-        return self.state.pose.copy()
+        return self._require_state()[self._pose_index]
 
     @property
     def pose_rate(self) -> np.ndarray:
         """Ẋ [m/s, rad/s]."""
-        return self.state.pose_rate.copy()
+        self._require_state()
+        return self._velocity[self._pose_index]
 
     @property
     def payload_mass(self) -> float:
@@ -125,64 +152,66 @@ class T3KRPlant:
 
     def acceleration(self, tau: np.ndarray) -> np.ndarray:
         """Actuated joint accelerations q̈ [rad/s²] at the current state under torques τ."""
-        state = self.state
+        configuration = self._require_state()
         self._tau_full[self._actuated] = tau
-        return self.closed_loop.constrained_acceleration(state.configuration, state.velocity, self._tau_full)[
-            self._actuated
-        ]
+        full = self.closed_loop.constrained_acceleration(configuration, self._velocity, self._tau_full)
+        return full[self._actuated]
 
     def advance(self, tau: np.ndarray, duration: float) -> None:
         """Integrate for `duration` [s] with joint torques τ [N·m], shape (4,), held.
 
         Raises:
-            DivergenceError: the state became non-finite or left the assembly; the message
-                gives the state before the failing step.
+            DivergenceError: the state became non-finite, left the assembly or reached a
+                parallel singularity; the message gives the state before the failing step.
         """
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (4,) or not np.all(np.isfinite(tau)):
             raise DivergenceError(f"torque command must be 4 finite values [N·m], got {tau!r}")
+        self._require_state()
         steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         h = duration / steps
+        half, sixth = 0.5 * h, h / 6.0
         self._tau_full[self._actuated] = tau
         model, data = self.closed_loop.model, self.closed_loop.data
         constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
-        prox, tau_full = self.closed_loop.proximal, self._tau_full
+        prox, tau_full, actuated = self.closed_loop.proximal, self._tau_full, self._actuated
         dynamics = pin.constraintDynamics
         for _ in range(steps):
-            state = self.state
-            q, v = state.configuration, state.velocity
+            q, v = self._configuration, self._velocity
             a1 = dynamics(model, data, q, v, tau_full, constraints, datas, prox)
-            v2 = v + (0.5 * h) * a1
-            a2 = dynamics(model, data, q + (0.5 * h) * v, v2, tau_full, constraints, datas, prox)
-            v3 = v + (0.5 * h) * a2
-            a3 = dynamics(model, data, q + (0.5 * h) * v2, v3, tau_full, constraints, datas, prox)
+            v2 = v + half * a1
+            a2 = dynamics(model, data, q + half * v, v2, tau_full, constraints, datas, prox)
+            v3 = v + half * a2
+            a3 = dynamics(model, data, q + half * v2, v3, tau_full, constraints, datas, prox)
             v4 = v + h * a3
             a4 = dynamics(model, data, q + h * v3, v4, tau_full, constraints, datas, prox)
-            q_next = q + (h / 6.0) * (v + 2.0 * (v2 + v3) + v4)
-            v_next = v + (h / 6.0) * (a1 + 2.0 * (a2 + a3) + a4)
-            actuated = self._actuated
-            if not (np.all(np.isfinite(q_next[actuated])) and np.all(np.isfinite(v_next[actuated]))):
+            q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
+            v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+            if not (np.isfinite(q_next).all() and np.isfinite(v_next).all()):
                 self._diverged("non-finite state")
-            try:
-                self._state = self.assembly.assemble(q_next[actuated], v_next[actuated], state.pose)
-            except T3KRError as error:
-                self._diverged(str(error))
+            self._steps_since_projection += 1
+            if self._steps_since_projection >= self.projection_interval:
+                try:
+                    self._project(q_next[actuated], v_next[actuated], q_next[self._pose_index])
+                except T3KRError as error:
+                    self._diverged(str(error))
+            else:
+                self._configuration, self._velocity = q_next, v_next
 
     def _diverged(self, reason: str) -> None:
-        state = self.state
         raise DivergenceError(
             f"the plant diverged ({reason}) from q = {np.array2string(self.q, precision=6)} rad, "
-            f"q̇ = {np.array2string(self.qd, precision=4)} rad/s, X = {np.array2string(state.pose, precision=6)}"
+            f"q̇ = {np.array2string(self.qd, precision=4)} rad/s, X = {np.array2string(self.pose, precision=6)}"
         )
 
     # --- diagnostics ---------------------------------------------------------------
 
     def closure_residual(self) -> float:
         """Largest closure gap of the current state [m] (from Pinocchio's frames)."""
-        return float(np.max(np.abs(self.closed_loop.closure_residual(self.state.configuration))))
+        return float(np.max(np.abs(self.closed_loop.closure_residual(self._require_state()))))
 
     def energy(self) -> tuple[float, float]:
         """Kinetic and potential energy (T, V) of the current state [J], rotors included."""
-        state = self.state
-        kinetic = self.closed_loop.kinetic_energy(state.configuration, state.velocity)
-        return kinetic, self.closed_loop.potential_energy(state.configuration)
+        configuration = self._require_state()
+        kinetic = self.closed_loop.kinetic_energy(configuration, self._velocity)
+        return kinetic, self.closed_loop.potential_energy(configuration)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import yaml
@@ -29,7 +30,8 @@ from t3kr.errors import ModelFileError
 from t3kr.kinematics import Kinematics
 from t3kr.parameters import RobotParameters
 
-URDF_DIRECTORY = Path(__file__).resolve().parent.parent / "urdf"
+URDF_DIRECTORY = Path(str(resources.files("t3kr.description")))
+"""Folder of the committed description files (`urdf/` in the repository)."""
 DEFAULT_URDF = URDF_DIRECTORY / "t3kr.urdf"
 DEFAULT_CLOSURES = URDF_DIRECTORY / "t3kr_closures.yaml"
 
