@@ -1,11 +1,15 @@
-"""The `t3kr` command line."""
+"""The `t3kr` command line: `info`, `run`, `reproduce` (and more as the toolkit grows)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from pathlib import Path
 
 import numpy as np
+
+from t3kr.errors import T3KRError
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -23,7 +27,72 @@ def _info(args: argparse.Namespace) -> int:
     mass, _, gravity = robot.dynamics(q, np.zeros(4))
     print(f"  M eigenvalues: {np.round(np.linalg.eigvalsh(mass), 4)} kg·m²; G = {np.round(gravity, 3)} N·m")
     codourey = CodoureyModel()
-    print(f"  Codourey vs Pinocchio at X: max |ΔM|/max|M| = {np.abs(codourey.M(q) - mass).max() / np.abs(mass).max():.2e}")
+    error = np.abs(codourey.M(q) - mass).max() / np.abs(mass).max()
+    print(f"  Codourey vs Pinocchio at X: max |ΔM|/max|M| = {error:.2e}")
+    return 0
+
+
+def _add_conditions(parser: argparse.ArgumentParser) -> None:
+    from t3kr.simulation import DEFAULT_NOISE_STD
+
+    parser.add_argument("--control-rate", type=float, default=1000.0, help="controller rate [Hz] (default 1000)")
+    parser.add_argument("--noise", type=float, default=DEFAULT_NOISE_STD,
+                        help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})")
+    parser.add_argument("--inertia-error", type=float, default=1.25,
+                        help="factor on the controllers' model inertias (default 1.25, the paper's 25%%)")
+    parser.add_argument("--saturation", action="store_true",
+                        help="clip torques at 28.9 N·m × gear ratio (default: off, reported in every table)")
+    parser.add_argument("--gear-ratio", type=float, default=1.0, help="reducer ratio N (default 1: Table 1 as written)")
+    parser.add_argument("--ff-model", choices=("pinocchio", "codourey"), default="pinocchio",
+                        help="feedforward model of FF-RISE and FF-ST-SMC (default pinocchio)")
+    parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
+
+
+def _conditions(args: argparse.Namespace):
+    from t3kr.scenarios import Conditions
+
+    return Conditions(
+        control_rate=args.control_rate,
+        noise_std=args.noise,
+        inertia_error=args.inertia_error,
+        saturation=args.saturation,
+        gear_ratio=args.gear_ratio,
+        ff_model=args.ff_model,
+    )
+
+
+def _run(args: argparse.Namespace) -> int:
+    from t3kr.scenarios import Scenario
+
+    scenario = Scenario(args.scenario, _conditions(args))
+    run = scenario.run(args.controller, seed=args.seed)
+    out = Path(args.out)
+    path = run.save(out / f"s{args.scenario}_{run.metadata['controller'].lower()}_seed{args.seed}.npz",
+                    overwrite=args.overwrite)
+    indices = run.indices()
+    print(f"wrote {path}")
+    print(f"  RMSE_x = {indices.rmse_x_mm:.4f} mm, RMSE_J = {indices.rmse_j_deg:.5f} deg")
+    print(f"  peak |τ| = {np.round(indices.peak_torque_nm, 1)} N·m (limit {scenario.torque_limit:g} N·m, "
+          f"saturation {'on' if args.saturation else 'off'})")
+    print(f"  landing errors = {np.round(indices.landing_error_mm, 2)} mm")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from t3kr.reproduce import reproduce
+
+    def progress(**kwargs):
+        return tqdm(file=sys.stderr, disable=None, **kwargs)
+
+    results = reproduce(Path(args.out), seeds=args.seeds, conditions=_conditions(args), overwrite=args.overwrite,
+                        progress=progress)
+    if args.json:
+        print(json.dumps(results))
+    else:
+        print((Path(args.out) / "table.md").read_text())
+        print(f"results in {args.out} ({results['timing_s']:.1f} s)")
     return 0
 
 
@@ -31,8 +100,25 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the `t3kr` command."""
     parser = argparse.ArgumentParser(prog="t3kr", description="T3KR control research toolkit")
     commands = parser.add_subparsers(dest="command", required=True)
+
     info = commands.add_parser("info", help="print the model summary and a kinematics/dynamics check")
     info.set_defaults(handler=_info)
+
+    run = commands.add_parser("run", help="simulate one controller on one scenario and save the run")
+    run.add_argument("--scenario", type=int, choices=(1, 2), required=True, help="1: 4.2 G, 2: 9 G")
+    run.add_argument("--controller", default="irc",
+                     help="irc, ff-rise, ff-st-smc, ipid, computed-torque or pd (default irc)")
+    run.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    run.add_argument("--out", default="results", help="output folder (default results)")
+    _add_conditions(run)
+    run.set_defaults(handler=_run)
+
+    reproduce = commands.add_parser("reproduce", help="both scenarios, the paper's three controllers, several seeds")
+    reproduce.add_argument("--out", default="results", help="output folder (default results)")
+    reproduce.add_argument("--seeds", type=int, default=3, help="noise seeds per scenario and controller (default 3)")
+    reproduce.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
+    _add_conditions(reproduce)
+    reproduce.set_defaults(handler=_reproduce)
     return parser
 
 
@@ -42,13 +128,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.handler(args)
-    except Exception as error:  # noqa: BLE001  (our errors become one clear line)
-        from t3kr.errors import T3KRError
-
-        if isinstance(error, T3KRError | FileExistsError | FileNotFoundError):
-            print(f"t3kr {args.command}: error: {error}", file=sys.stderr)
-            return 2
-        raise
+    except (T3KRError, FileExistsError) as error:
+        print(f"t3kr {args.command}: error: {error}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -14,6 +14,10 @@ from t3kr.model import build_closed_loop_model
 from t3kr.parameters import RobotParameters
 
 
+DYNAMICS_CACHE_SIZE = 50_000
+"""Configurations whose M, C, G a `T3KR` keeps (about 10 MB); cleared when full."""
+
+
 class T3KR:
     """The T3KR robot: closed-form IK, Newton FK, J and J̇, and the closed-loop dynamics.
 
@@ -44,6 +48,9 @@ class T3KR:
         else:
             self._gravity_model = self.closed_loop
         self._last_pose = np.array([0.0, 0.0, -0.85, 0.0])
+        # (q bytes) -> (M, G, {qd bytes: C}): feedforward tables ask M, C, G at the same
+        # reference samples run after run.
+        self._cache: dict[bytes, tuple[np.ndarray, np.ndarray, dict[bytes, np.ndarray]]] = {}
 
     def __repr__(self) -> str:
         inertias = self.params.inertias
@@ -109,20 +116,34 @@ class T3KR:
 
     def dynamics(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, G) at (q, q̇): M @ q̈ + C @ q̇ + G = τ [N·m at the joints]."""
-        terms = self.reduced_dynamics(q, qd)
-        return terms.M, terms.C, terms.G
+        q = _as_vector(q, "joint angles q")
+        qd = _as_vector(qd, "joint rates qd")
+        key, rate_key = q.tobytes(), qd.tobytes()
+        entry = self._cache.get(key)
+        if entry is None or rate_key not in entry[2]:
+            terms = self.reduced_dynamics(q, qd)
+            if entry is None:
+                if len(self._cache) >= DYNAMICS_CACHE_SIZE:
+                    self._cache.clear()
+                entry = (terms.M, terms.G, {})
+                self._cache[key] = entry
+            entry[2][rate_key] = terms.C
+        mass, gravity, coriolis = entry[0], entry[1], entry[2][rate_key]
+        return mass.copy(), coriolis.copy(), gravity.copy()
 
     def M(self, q) -> np.ndarray:
         """Joint-space inertia M(q) [kg·m²], shape (4, 4)."""
-        return self.reduced_dynamics(q, np.zeros(4)).M
+        entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
+        return entry[0].copy() if entry is not None else self.dynamics(q, np.zeros(4))[0]
 
     def C(self, q, qd) -> np.ndarray:
         """Coriolis and centrifugal matrix C(q, q̇) [kg·m²/s], shape (4, 4)."""
-        return self.reduced_dynamics(q, qd).C
+        return self.dynamics(q, qd)[1]
 
     def G(self, q) -> np.ndarray:
         """Gravity torque G(q) [N·m], shape (4,)."""
-        return self.reduced_dynamics(q, np.zeros(4)).G
+        entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
+        return entry[1].copy() if entry is not None else self.dynamics(q, np.zeros(4))[2]
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """Joint accelerations q̈ [rad/s²] under joint torques τ [N·m] (`constraintDynamics`).

@@ -1,0 +1,79 @@
+"""Computed torque (inverse dynamics at the measured state), a model-based reference."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ._validation import Gains, GainValue
+from .base import _TrackingBase
+from .model import DynamicsModel, check_model
+from .reference import JointReference
+
+
+@dataclass(frozen=True, eq=False)
+class ComputedTorqueGains(Gains):
+    """Gains of the computed-torque outer loop, in acceleration units.
+
+    Each field is a float or a per-joint vector of shape (n,). With an exact
+    model the error obeys ë1 + Kd ė1 + Kp e1 = 0; the defaults make it
+    critically damped at 50 rad/s (Kp = 50², Kd = 2·50).
+
+    Attributes:
+        Kp: proportional gain [1/s²], > 0.
+        Kd: derivative gain [1/s], > 0.
+    """
+
+    Kp: GainValue = 2500.0
+    Kd: GainValue = 100.0
+
+    _positive: ClassVar[tuple[str, ...]] = ("Kp", "Kd")
+
+
+def computed_torque(model: DynamicsModel, gains: ComputedTorqueGains, q: np.ndarray,
+                    qd: np.ndarray, qdd_d: np.ndarray, e1: np.ndarray,
+                    e1_dot: np.ndarray) -> np.ndarray:
+    """τ = M(q)(q̈_d + Kd ė1 + Kp e1) + C(q, q̇)q̇ + G(q).
+
+    Args:
+        model: dynamics model, evaluated at the measured state.
+        gains: outer-loop gains.
+        q: measured positions [rad], shape (n,).
+        qd: measured velocities [rad/s], shape (n,).
+        qdd_d: desired acceleration [rad/s²], shape (n,).
+        e1: position error [rad], shape (n,).
+        e1_dot: velocity error [rad/s], shape (n,).
+
+    Returns:
+        Torque [N·m], shape (n,).
+    """
+    v = qdd_d + gains.Kd * e1_dot + gains.Kp * e1
+    return model.M(q) @ v + model.C(q, qd) @ qd + model.G(q)
+
+
+class ComputedTorqueController(_TrackingBase):
+    """τ = M(q)(q̈_d + Kd ė1 + Kp e1) + C(q, q̇)q̇ + G(q), the model evaluated every step.
+
+    Its cost per step is dominated by the three model evaluations.
+
+    Args:
+        model: dynamics model.
+        gains: outer-loop gains.
+    """
+
+    name = "computed-torque"
+
+    def __init__(self, model: DynamicsModel, gains: ComputedTorqueGains | None = None) -> None:
+        super().__init__()
+        self.model = model
+        self.gains = ComputedTorqueGains() if gains is None else gains
+
+    def _on_reset(self, reference: JointReference) -> None:
+        check_model(self.model, reference.q[0], reference.qd[0])
+
+    def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
+        e1, e1_dot = self._errors(k, q, qd)
+        return computed_torque(self.model, self.gains, q, qd, self._qdd_d[k], e1, e1_dot)

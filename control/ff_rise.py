@@ -1,0 +1,41 @@
+"""FF-RISE: model-based feedforward plus RISE feedback (paper eq. 12)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import _FeedforwardTracking, filtered_error
+from .model import DynamicsModel
+from .reference import JointReference
+from .rise import RiseGains, RiseState, rise_initial_state, rise_step
+
+
+class FfRiseController(_FeedforwardTracking):
+    """Γ = M(q_d)q̈_d + C(q_d, q̇_d)q̇_d + G(q_d) + RISE(e2), RISE in N·m.
+
+    The feedforward is computed once per trajectory in ``reset``; ``step`` adds
+    one RISE sample to the stored row. Γ(t0) is exactly the feedforward.
+
+    Args:
+        model: dynamics model for the feedforward (the controller's, possibly wrong, copy).
+        gains: RISE gains, torque units ((Ks + 1) in N·m·s/rad); default Table 2.
+    """
+
+    name = "ff-rise"
+
+    def __init__(self, model: DynamicsModel, gains: RiseGains | None = None) -> None:
+        super().__init__(model)
+        self.gains = RiseGains() if gains is None else gains
+        self._state: RiseState | None = None
+
+    def _reset_feedback(self, reference: JointReference) -> None:
+        self._state = None
+
+    def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
+        e1, e1_dot = self._errors(k, q, qd)
+        e2 = filtered_error(self.gains.lam, e1, e1_dot)
+        if self._state is None:
+            self._state = rise_initial_state(e2)
+        u, self._state = rise_step(self.gains, self._state, e2, self._dt)
+        return self._feedforward[k] + u

@@ -1,0 +1,65 @@
+"""Intelligent Robust Control: model-free control with RISE as feedback (paper eq. 8)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ._validation import GainValue
+from .base import filtered_error
+from .estimators import EstimatorSpec
+from .mfc import ModelFreeController
+from .reference import JointReference
+from .rise import RiseGains, RiseState, rise_initial_state, rise_step
+
+
+@dataclass(frozen=True, eq=False)
+class IrcGains(RiseGains):
+    """Gains of IRC: the RISE gains (here in acceleration units) plus α; defaults Table 2.
+
+    Each field is a float or a per-joint vector of shape (n,). RISE outputs U_c in
+    rad/s², so (Ks + 1) is in 1/s and β in rad/s³.
+
+    Attributes:
+        lam: λ in e2 = ė1 + λ e1 [1/s], > 0.
+        Lambda: Λ, integral gain on e2 [1/s], >= 0.
+        Ks: K_s, gain on e2, (Ks + 1) in [1/s], > 0.
+        beta: β, gain of the integral of sgn(e2) [rad/s³], >= 0.
+        alpha: α of the ultra-local model q̈ = F + αU [rad/s² per N·m], > 0;
+            1/α plays the part of an inertia (kg·m²).
+    """
+
+    alpha: GainValue = 1.6
+
+    _positive: ClassVar[tuple[str, ...]] = (*RiseGains._positive, "alpha")
+
+
+class IrcController(ModelFreeController):
+    """Γ = −F̂/α + (q̈_d + Γ_RISE)/α (paper eq. 8), Γ_RISE from :func:`rise_step`.
+
+    Args:
+        gains: IRC gains; default Table 2 (λ=150, Λ=0.3, Ks=22, β=2.5, α=1.6).
+        estimator: F estimator: :class:`FiniteDifference` (default), :class:`Algebraic`,
+            or one of their names. DESIGN §3: α = 1.6 is expected to diverge with
+            an algebraic window of more than a few samples; retune α for it.
+    """
+
+    name = "irc"
+
+    def __init__(self, gains: IrcGains | None = None,
+                 estimator: EstimatorSpec | str = "finite-difference") -> None:
+        super().__init__(estimator)
+        self.gains = IrcGains() if gains is None else gains
+        self._rise: RiseState | None = None
+
+    def _reset_feedback(self, reference: JointReference) -> None:
+        self._rise = None
+
+    def _feedback(self, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:
+        e2 = filtered_error(self.gains.lam, e1, e1_dot)
+        if self._rise is None:
+            self._rise = rise_initial_state(e2)
+        u_c, self._rise = rise_step(self.gains, self._rise, e2, self._dt)
+        return u_c

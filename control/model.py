@@ -1,0 +1,112 @@
+"""Joint-space dynamics model protocol and the feedforward torque it gives."""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from t3kr.errors import ParameterError
+
+from .reference import JointReference
+
+
+@runtime_checkable
+class DynamicsModel(Protocol):
+    """Joint-space model M(q)q̈ + C(q, q̇)q̇ + G(q) = τ used by the model-based controllers.
+
+    The controllers only call these three methods; any object that has them fits
+    (a Codourey model, a reduced Pinocchio model, a toy model in a test).
+    """
+
+    def M(self, q: np.ndarray) -> np.ndarray:
+        """Inertia matrix [kg·m²], shape (n, n), at joint positions q [rad], shape (n,)."""
+        ...
+
+    def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Coriolis/centrifugal matrix [kg·m²/s], shape (n, n), at q [rad] and q̇ [rad/s]."""
+        ...
+
+    def G(self, q: np.ndarray) -> np.ndarray:
+        """Gravity torque [N·m], shape (n,), at joint positions q [rad], shape (n,)."""
+        ...
+
+
+def check_model(model: object, q: np.ndarray, qd: np.ndarray) -> None:
+    """Evaluate the model once and check the shapes of M, C and G.
+
+    Args:
+        model: the object to check against :class:`DynamicsModel`.
+        q: joint positions [rad], shape (n,).
+        qd: joint velocities [rad/s], shape (n,).
+
+    Raises:
+        ParameterError: the object lacks M, C or G, or one of them returns an
+            array of the wrong shape (expected and actual shapes in the message).
+    """
+    if not isinstance(model, DynamicsModel):
+        raise ParameterError(f"the model must have methods M(q), C(q, qd) and G(q), "
+                             f"got {type(model).__name__}")
+    n = q.shape[0]
+    for label, value, shape in (
+        ("M(q)", model.M(q), (n, n)),
+        ("C(q, qd)", model.C(q, qd), (n, n)),
+        ("G(q)", model.G(q), (n,)),
+    ):
+        actual = np.shape(value)
+        if actual != shape:
+            raise ParameterError(f"model.{label} must have shape {shape}, got {actual}")
+
+
+def _checked(table: np.ndarray, what: str) -> np.ndarray:
+    if not np.all(np.isfinite(table)):
+        k = int(np.argwhere(~np.isfinite(table))[0, 0])
+        raise ParameterError(f"{what} is not finite at sample k = {k}")
+    table.setflags(write=False)
+    return table
+
+
+def feedforward_torque(model: DynamicsModel, reference: JointReference) -> np.ndarray:
+    """Inverse-dynamics feedforward along the reference, computed once per trajectory.
+
+    τ_ff[k] = M(q_d[k]) q̈_d[k] + C(q_d[k], q̇_d[k]) q̇_d[k] + G(q_d[k]).
+
+    Args:
+        model: joint-space dynamics model.
+        reference: desired motion, N samples of n joints.
+
+    Returns:
+        Feedforward torque [N·m], shape (N, n), read-only.
+
+    Raises:
+        ParameterError: the model returns wrong shapes or a non-finite torque.
+    """
+    q, qd, qdd = reference.q, reference.qd, reference.qdd
+    check_model(model, q[0], qd[0])
+    tau = np.empty_like(q)
+    with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
+        for k in range(q.shape[0]):
+            tau[k] = model.M(q[k]) @ qdd[k] + model.C(q[k], qd[k]) @ qd[k] + model.G(q[k])
+    return _checked(tau, "feedforward torque")
+
+
+def gravity_torque(model: DynamicsModel, reference: JointReference) -> np.ndarray:
+    """Gravity torque along the reference, G(q_d[k]), computed once per trajectory.
+
+    Args:
+        model: joint-space dynamics model.
+        reference: desired motion, N samples of n joints.
+
+    Returns:
+        Gravity torque [N·m], shape (N, n), read-only.
+
+    Raises:
+        ParameterError: the model returns wrong shapes or a non-finite torque.
+    """
+    q = reference.q
+    check_model(model, q[0], reference.qd[0])
+    tau = np.empty_like(q)
+    with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
+        for k in range(q.shape[0]):
+            tau[k] = model.G(q[k])
+    return _checked(tau, "gravity torque")

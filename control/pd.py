@@ -1,0 +1,66 @@
+"""PD joint control, optionally with gravity compensation along the reference (a baseline)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ._validation import Gains, GainValue
+from .base import _TrackingBase
+from .model import DynamicsModel, gravity_torque
+from .reference import JointReference
+
+
+@dataclass(frozen=True, eq=False)
+class PdGains(Gains):
+    """Gains of the joint PD, in torque units.
+
+    Each field is a float or a per-joint vector of shape (n,). The defaults are
+    critically damped at 50 rad/s for a joint inertia of 1 kg·m² (the T3KR's
+    joint-space inertia is roughly 0.6–2.7 kg·m²): Kp = 50², Kd = 2·50.
+
+    Attributes:
+        Kp: proportional gain [N·m/rad], > 0.
+        Kd: derivative gain [N·m·s/rad], > 0.
+    """
+
+    Kp: GainValue = 2500.0
+    Kd: GainValue = 100.0
+
+    _positive: ClassVar[tuple[str, ...]] = ("Kp", "Kd")
+
+
+def pd_torque(gains: PdGains, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:
+    """τ = Kp e1 + Kd ė1 [N·m], shape (n,), for errors e1 [rad] and ė1 [rad/s] of shape (n,)."""
+    return gains.Kp * e1 + gains.Kd * e1_dot
+
+
+class PdController(_TrackingBase):
+    """τ = Kp e1 + Kd ė1 (+ G(q_d) if a model is given).
+
+    Args:
+        gains: PD gains.
+        model: if given, the gravity torque G(q_d[k]) along the reference is
+            precomputed at reset and added (PD with gravity compensation);
+            if None, a plain PD.
+    """
+
+    name = "pd"
+
+    def __init__(self, gains: PdGains | None = None, model: DynamicsModel | None = None) -> None:
+        super().__init__()
+        self.gains = PdGains() if gains is None else gains
+        self.model = model
+
+    def _on_reset(self, reference: JointReference) -> None:
+        self._gravity = None if self.model is None else gravity_torque(self.model, reference)
+
+    def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
+        e1, e1_dot = self._errors(k, q, qd)
+        tau = pd_torque(self.gains, e1, e1_dot)
+        if self._gravity is not None:
+            tau += self._gravity[k]
+        return tau

@@ -1,0 +1,98 @@
+"""FF-ST-SMC: model-based feedforward plus super-twisting sliding mode (paper eq. 13)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, NamedTuple
+
+import numpy as np
+
+from ._validation import Gains, GainValue
+from .base import _FeedforwardTracking, filtered_error
+from .model import DynamicsModel
+from .reference import JointReference
+
+
+@dataclass(frozen=True, eq=False)
+class StSmcGains(Gains):
+    """Gains of the super-twisting sliding mode feedback; defaults are Table 2.
+
+    Each field is a float or a per-joint vector of shape (n,).
+
+    Attributes:
+        K1: linear gain on s [N·m·s/rad], > 0.
+        K2: super-twisting gain on |s|^½ sgn(s) [N·m·(s/rad)^½], >= 0.
+        K3: gain of the integral of sgn(s) [N·m/s], >= 0.
+        lam: λ in the sliding surface s = ė1 + λ e1 [1/s], > 0.
+    """
+
+    K1: GainValue = 18.2
+    K2: GainValue = 0.23
+    K3: GainValue = 2.5
+    lam: GainValue = 200.0
+
+    _positive: ClassVar[tuple[str, ...]] = ("K1", "lam")
+    _nonnegative: ClassVar[tuple[str, ...]] = ("K2", "K3")
+
+
+class StSmcState(NamedTuple):
+    """State of the super-twisting law.
+
+    Attributes:
+        integral: ∫K3 sgn(s)dσ from the first sample to the current one [N·m], shape (n,).
+    """
+
+    integral: np.ndarray
+
+
+def st_smc_initial_state(n: int) -> StSmcState:
+    """State at the first sample: zero integral, shape (n,)."""
+    return StSmcState(np.zeros(n))
+
+
+def st_smc_step(gains: StSmcGains, state: StSmcState, s: np.ndarray,
+                dt: float) -> tuple[np.ndarray, StSmcState]:
+    """One sample of the super-twisting feedback.
+
+    u(k) = K1 s + K2 |s|^½ sgn(s) + I(k),  I(k+1) = I(k) + dt K3 sgn(s(k)),  I(t0) = 0
+    (left rectangle rule, as for RISE).
+
+    Args:
+        gains: super-twisting gains.
+        state: state at sample k.
+        s: sliding variable s = ė1 + λ e1 [rad/s], shape (n,).
+        dt: control period [s].
+
+    Returns:
+        (feedback torque u(k) [N·m], shape (n,), state at k + 1).
+    """
+    sgn = np.sign(s)
+    u = gains.K1 * s + gains.K2 * np.sqrt(np.abs(s)) * sgn + state.integral
+    return u, StSmcState(state.integral + (dt * gains.K3) * sgn)
+
+
+class FfStSmcController(_FeedforwardTracking):
+    """Γ = M(q_d)q̈_d + C(q_d, q̇_d)q̇_d + G(q_d) + K1 s + K2|s|^½ sgn(s) + ∫K3 sgn(s).
+
+    The feedforward is computed once per trajectory in ``reset``.
+
+    Args:
+        model: dynamics model for the feedforward.
+        gains: super-twisting gains; default Table 2.
+    """
+
+    name = "ff-st-smc"
+
+    def __init__(self, model: DynamicsModel, gains: StSmcGains | None = None) -> None:
+        super().__init__(model)
+        self.gains = StSmcGains() if gains is None else gains
+
+    def _reset_feedback(self, reference: JointReference) -> None:
+        self._state = st_smc_initial_state(reference.n)
+
+    def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
+        e1, e1_dot = self._errors(k, q, qd)
+        s = filtered_error(self.gains.lam, e1, e1_dot)
+        u, self._state = st_smc_step(self.gains, self._state, s, self._dt)
+        return self._feedforward[k] + u

@@ -1,0 +1,172 @@
+"""`t3kr reproduce`: both scenarios, the paper's controllers, several noise seeds.
+
+Writes into the output folder: `runs/s{scenario}_{controller}_seed{seed}.npz`,
+`table.md`, `table.csv`, `results.json` and the figures `fig2_path_s*.png`,
+`fig_errors_s*.png`, `fig_torques_s*.png`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from t3kr import plots
+from t3kr.run import Run, improvement
+from t3kr.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
+
+SUMMARY_KEYS = ("rmse_x_mm", "rmse_j_deg", "peak_torque_nm", "landing_error_mm", "rms_torque_nm", "torque_noise_nm",
+                "energy_tau2", "energy_work")
+
+
+def prepare_output(out: Path, overwrite: bool) -> Path:
+    """Create `out`, refusing to write into a non-empty folder unless `overwrite`."""
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not overwrite:
+        raise FileExistsError(f"output folder {out} is not empty; pass --overwrite to replace its results")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def summarize(indices: list[dict]) -> dict:
+    """Mean (and `<key>_std` over seeds) of each index; lists are averaged per element."""
+    summary = {}
+    for key in SUMMARY_KEYS:
+        values = np.array([entry[key] for entry in indices], dtype=float)
+        summary[key] = values.mean(axis=0).tolist()
+        summary[f"{key}_std"] = values.std(axis=0).tolist()
+    return summary
+
+
+def reproduce(
+    out: Path,
+    seeds: int = 3,
+    conditions: Conditions | None = None,
+    scenarios: Sequence[int] = (1, 2),
+    controllers: Sequence[str] = PAPER_CONTROLLERS,
+    overwrite: bool = False,
+    progress: Callable | None = None,
+    figures: bool = True,
+    after_run: Callable[[Run, Path], None] | None = None,
+) -> dict:
+    """Run every scenario × controller × seed, write the results, return them.
+
+    Args:
+        out: output folder (created; must be empty unless `overwrite`).
+        seeds: number of noise seeds (0 … seeds − 1) per scenario and controller.
+        conditions: run conditions (defaults if None).
+        scenarios: scenario numbers.
+        controllers: display names (see `CONTROLLER_KEYS`).
+        overwrite: allow replacing the results of an earlier call in `out`.
+        progress: a tqdm-like factory `progress(total=..., desc=...)`, or None.
+        figures: write the figures.
+        after_run: called with each run and its saved path (e.g. to write a replay).
+
+    Returns:
+        {"scenarios": {"1": {"IRC": {...means and stds...}, ...}, ...},
+         "conditions": {...}, "improvements": {...}, "timing_s": float}
+    """
+    conditions = conditions or Conditions()
+    out = prepare_output(out, overwrite)
+    runs_dir = out / "runs"
+    started = time.perf_counter()
+    results: dict = {"scenarios": {}, "conditions": conditions.as_dict()}
+    bar = progress(total=len(scenarios) * len(controllers) * seeds, desc="runs") if progress else None
+    for number in scenarios:
+        scenario = Scenario(number, conditions)
+        per_controller: dict[str, dict] = {}
+        shown: dict[str, Run] = {}
+        gains: dict[str, dict] = {}
+        for name in controllers:
+            indices = []
+            for seed in range(seeds):
+                run = scenario.run(name, seed=seed)
+                path = run.save(runs_dir / f"s{number}_{name.lower()}_seed{seed}.npz", overwrite=overwrite)
+                if after_run is not None:
+                    after_run(run, path)
+                indices.append(run.indices().as_dict())
+                if seed == 0:
+                    shown[name] = run
+                    gains[name] = run.metadata["gains"]
+                if bar is not None:
+                    bar.update(1)
+            per_controller[name] = summarize(indices)
+        results["scenarios"][str(number)] = per_controller
+        results.setdefault("gains", {}).update(gains)
+        results.setdefault("tasks", {})[str(number)] = {
+            "acceleration_g": scenario.plan.task.acceleration_g,
+            "duration_s": scenario.plan.path.duration,
+            "target_m": list(scenario.plan.task.target),
+            "release_speeds_m_s": [throw.speed for throw in scenario.plan.throws],
+            "masses_kg": list(scenario.plan.task.masses),
+        }
+        if figures:
+            plots.plot_reference_path(scenario.reference, out / f"fig2_path_s{number}.png")
+            title = f"Scenario {number} ({scenario.plan.task.acceleration_g:g} G)"
+            plots.plot_cartesian_errors(shown, out / f"fig_errors_s{number}.png", f"{title}: Cartesian errors, seed 0")
+            plots.plot_torques(shown, out / f"fig_torques_s{number}.png", f"{title}: torques", scenario.torque_limit)
+    if bar is not None:
+        bar.close()
+    results["improvements"] = _improvements(results["scenarios"])
+    results["timing_s"] = time.perf_counter() - started
+    (out / "results.json").write_text(json.dumps(results, indent=2))
+    _write_tables(results, out)
+    return results
+
+
+def _improvements(scenarios: dict) -> dict:
+    """IRC's improvement [%] over each other controller, Cartesian and joint RMSE."""
+    table: dict = {}
+    for number, rows in scenarios.items():
+        if "IRC" not in rows:
+            continue
+        table[number] = {
+            name: {
+                "rmse_x_pct": improvement(row["rmse_x_mm"], rows["IRC"]["rmse_x_mm"]),
+                "rmse_j_pct": improvement(row["rmse_j_deg"], rows["IRC"]["rmse_j_deg"]),
+            }
+            for name, row in rows.items()
+            if name != "IRC"
+        }
+    return table
+
+
+def _write_tables(results: dict, out: Path) -> None:
+    conditions = results["conditions"]
+    lines = [
+        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | peak |τ| [N·m] (joints 1–4) | landing error [mm] (objects 1–3) |",
+        "|---|---|---|---|---|---|",
+    ]
+    rows = []
+    for number, controllers in results["scenarios"].items():
+        acceleration = results["tasks"][number]["acceleration_g"]
+        for name, row in controllers.items():
+            peak = ", ".join(f"{v:.1f}" for v in row["peak_torque_nm"])
+            landing = ", ".join(f"{v:.1f}" for v in row["landing_error_mm"])
+            lines.append(
+                f"| {number} ({acceleration:g} G) | {name} | {row['rmse_x_mm']:.4f} ± {row['rmse_x_mm_std']:.4f} "
+                f"| {row['rmse_j_deg']:.5f} ± {row['rmse_j_deg_std']:.5f} | {peak} | {landing} |"
+            )
+            rows.append([number, acceleration, name, row["rmse_x_mm"], row["rmse_x_mm_std"], row["rmse_j_deg"],
+                         row["rmse_j_deg_std"], *row["peak_torque_nm"], *row["landing_error_mm"]])
+        for name, gain in results["improvements"].get(number, {}).items():
+            lines.append(f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % | | |")
+    lines += [
+        "",
+        f"Conditions: control rate {conditions['control_rate']:g} Hz, joint noise σ = {conditions['noise_std']:g} rad, "
+        f"controllers' inertia error ×{conditions['inertia_error']:g}, payload unknown to the models, "
+        f"feedforward model: {conditions['ff_model']}, gear ratio {conditions['gear_ratio']:g}, "
+        f"torque saturation {'ON at ' + format(conditions['torque_limit_nm'], 'g') + ' N·m' if conditions['saturation'] else 'OFF'} "
+        f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Mean ± std over the noise seeds.",
+    ]
+    (out / "table.md").write_text("\n".join(lines) + "\n")
+    with (out / "table.csv").open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["scenario", "acceleration_g", "controller", "rmse_x_mm", "rmse_x_mm_std", "rmse_j_deg",
+                         "rmse_j_deg_std", "peak_tau1_nm", "peak_tau2_nm", "peak_tau3_nm", "peak_tau4_nm",
+                         *[f"landing{k}_mm" for k in range(1, 4)]])
+        writer.writerows(rows)

@@ -1,0 +1,173 @@
+"""A recorded closed-loop run: time-major arrays, the paper's indices, `.npz` save/load.
+
+Keys of a saved run (all SI, time-major, N samples, n joints, K throws):
+
+| key | shape | meaning |
+|---|---|---|
+| t | (N,) | sample times [s] |
+| q_d, qd_d, qdd_d | (N, n) | joint reference [rad, rad/s, rad/s²] |
+| q, qd | (N, n) | true joint angles and rates of the plant |
+| q_meas | (N, n) | measured (noisy) joint angles given to the controller |
+| tau | (N, n) | joint torque applied over [t_k, t_k+1) [N·m] |
+| X_d | (N, 4) | Cartesian reference [x, y, z, ψ] [m, rad] |
+| X, Xd | (N, 4) | true pose and pose rate of the plant |
+| payload | (N,) | mass carried at the TCP [kg] |
+| release_times | (K,) | release instants [s] |
+| release_states | (K, 8) | true pose and pose rate at each release |
+| metadata | JSON text | scenario, controller, seed, conditions (noise, period, gains, …) |
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from t3kr.errors import RunFileError
+from t3kr.trajectory.ballistics import landing_error
+
+ARRAY_KEYS = (
+    "t", "q_d", "qd_d", "qdd_d", "q", "qd", "q_meas", "tau", "X_d", "X", "Xd", "payload",
+    "release_times", "release_states",
+)
+
+HIGH_FREQUENCY_CUTOFF = 50.0
+"""Frequency above which torque content counts as noise in `torque_noise` [Hz]."""
+
+
+@dataclass(frozen=True, eq=False)
+class Indices:
+    """Performance indices of one run (DESIGN §4).
+
+    Attributes:
+        rmse_x_mm: Cartesian RMSE of the TCP position (eq. 14) [mm].
+        rmse_j_deg: joint RMSE (eq. 15) [deg].
+        peak_torque_nm: max |τ_i| per joint [N·m].
+        rms_torque_nm: RMS of τ_i per joint [N·m].
+        torque_noise_nm: RMS of the part of τ_i above `HIGH_FREQUENCY_CUTOFF` per joint [N·m].
+        energy_tau2: ∫ Σ τ_i² dt [N²·m²·s].
+        energy_work: ∫ Σ |τ_i q̇_i| dt [J].
+        landing_error_mm: miss distance of each object at the target height, from the
+            plant's true TCP state at release [mm].
+    """
+
+    rmse_x_mm: float
+    rmse_j_deg: float
+    peak_torque_nm: list[float]
+    rms_torque_nm: list[float]
+    torque_noise_nm: list[float]
+    energy_tau2: float
+    energy_work: float
+    landing_error_mm: list[float]
+
+    def as_dict(self) -> dict:
+        """The indices as a JSON-ready dict."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def improvement(baseline: float, candidate: float) -> float:
+    """Improvement of `candidate` over `baseline`: (baseline − candidate) / baseline [%]."""
+    return 100.0 * (baseline - candidate) / baseline
+
+
+def high_frequency_rms(signal: np.ndarray, dt: float, cutoff: float = HIGH_FREQUENCY_CUTOFF) -> np.ndarray:
+    """RMS of the content of each column above `cutoff` [Hz] (FFT high-pass), shape (n,)."""
+    spectrum = np.fft.rfft(signal - signal.mean(axis=0), axis=0)
+    frequencies = np.fft.rfftfreq(signal.shape[0], dt)
+    spectrum[frequencies < cutoff] = 0.0
+    high = np.fft.irfft(spectrum, n=signal.shape[0], axis=0)
+    return np.sqrt(np.mean(high**2, axis=0))
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """One closed-loop run (see the module docstring for the arrays and their units)."""
+
+    t: np.ndarray
+    q_d: np.ndarray
+    qd_d: np.ndarray
+    qdd_d: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_meas: np.ndarray
+    tau: np.ndarray
+    X_d: np.ndarray
+    X: np.ndarray
+    Xd: np.ndarray
+    payload: np.ndarray
+    release_times: np.ndarray
+    release_states: np.ndarray
+    metadata: dict
+
+    def __post_init__(self) -> None:
+        for key in ARRAY_KEYS:
+            getattr(self, key).setflags(write=False)
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return float(self.t[1] - self.t[0])
+
+    def indices(self, target: np.ndarray | None = None) -> Indices:
+        """The run's indices; landing errors need the throw `target` (or metadata's)."""
+        joint_error = self.q_d - self.q
+        cartesian_error = self.X_d[:, :3] - self.X[:, :3]
+        target = np.asarray(self.metadata.get("target") if target is None else target, dtype=float)
+        landing = []
+        if target.shape == (3,):
+            for state in self.release_states:
+                landing.append(1e3 * landing_error(state[:3], state[4:7], target))
+        return Indices(
+            rmse_x_mm=1e3 * math.sqrt(np.mean(np.sum(cartesian_error**2, axis=1))),
+            rmse_j_deg=math.degrees(math.sqrt(np.mean(np.sum(joint_error**2, axis=1)))),
+            peak_torque_nm=np.abs(self.tau).max(axis=0).tolist(),
+            rms_torque_nm=np.sqrt(np.mean(self.tau**2, axis=0)).tolist(),
+            torque_noise_nm=high_frequency_rms(self.tau, self.dt).tolist(),
+            energy_tau2=float(np.sum(self.tau**2) * self.dt),
+            energy_work=float(np.sum(np.abs(self.tau * self.qd)) * self.dt),
+            landing_error_mm=landing,
+        )
+
+    def save(self, path: Path, overwrite: bool = False) -> Path:
+        """Write the run to `path` (.npz); refuse to replace a file unless `overwrite`."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"{path} exists; pass overwrite=True (or --overwrite) to replace it")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {key: getattr(self, key) for key in ARRAY_KEYS}
+        np.savez_compressed(path, metadata=json.dumps(self.metadata), **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: Path, required: tuple[str, ...] = ARRAY_KEYS) -> Run:
+        """Read a run written by `save`.
+
+        Raises:
+            RunFileError: the file is missing, not a readable .npz, or lacks a key in
+                `required` (the message lists what is missing).
+        """
+        path = Path(path)
+        try:
+            archive = np.load(path, allow_pickle=False)
+        except FileNotFoundError:
+            raise RunFileError(f"run file {path} does not exist") from None
+        except (OSError, ValueError) as error:
+            raise RunFileError(f"run file {path} is not a readable .npz archive: {error}") from error
+        with archive:
+            missing = [key for key in (*required, "metadata") if key not in archive.files]
+            if missing:
+                raise RunFileError(f"run file {path} lacks the key(s) {', '.join(missing)}")
+            try:
+                metadata = json.loads(str(archive["metadata"]))
+            except json.JSONDecodeError as error:
+                raise RunFileError(f"run file {path}: metadata is not valid JSON ({error})") from error
+            values = {key: np.array(archive[key]) if key in archive.files else None for key in ARRAY_KEYS}
+        for key, value in values.items():
+            if value is None:
+                values[key] = np.zeros((0,))
+        return cls(metadata=metadata, **values)

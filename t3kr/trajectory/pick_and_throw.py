@@ -1,0 +1,224 @@
+"""The pick-and-throw task of the paper (§5.2) and its joint-space reference.
+
+From home, pick object 1, accelerate in a straight line to its release point and throw
+it into the target P_f outside the workspace, brake straight ahead, pick object 2, …,
+and return home. Each throw's release point and velocity make the drag-free flight land
+on P_f (`release_for_target`). Scenario 1 limits the Cartesian acceleration to 4.2 G,
+Scenario 2 to 9 G, on the same task.
+
+The task geometry is [ours] (the paper's is not public): picks on a row at z = −1.0 m,
+home at z = −0.85 m, and the target 1.1 m away in −y, 0.15 m below the picks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from t3kr.control import JointReference
+from t3kr.errors import ParameterError, T3KRError
+from t3kr.parameters import STANDARD_GRAVITY_G
+from t3kr.robot import T3KR
+from t3kr.trajectory.ballistics import Throw, release_for_target
+from t3kr.trajectory.path import CartesianPath, Dwell, LinearSegment, PathEvent
+from t3kr.trajectory.scurve import MotionLimits
+
+
+@dataclass(frozen=True)
+class PickAndThrowTask:
+    """Geometry and limits of a pick-and-throw task (positions in m, in the base frame).
+
+    Attributes:
+        home: start and end point of the TCP, shape (3,).
+        picks: pick point of each object, shape (K, 3).
+        masses: mass of each object [kg], shape (K,).
+        target: P_f, where every object must land, shape (3,) (outside the workspace).
+        acceleration_g: Cartesian acceleration limit [G] (4.2 in Scenario 1, 9 in 2).
+        jerk_time: time to ramp the acceleration from 0 to its limit [s]: jerk limit =
+            acceleration / jerk_time.
+        velocity: Cartesian velocity limit of the transfer motions [m/s].
+        release_distance: length of each throw's straight run from pick to release [m].
+        release_elevation: elevation of that run above the horizontal [rad].
+        grasp_time: dwell at each pick, during which the object is grasped [s].
+        settle_time: dwell at home at the start and at the end [s].
+    """
+
+    home: tuple[float, float, float] = (0.0, 0.0, -0.85)
+    picks: tuple[tuple[float, float, float], ...] = ((-0.15, 0.15, -1.0), (0.0, 0.18, -1.0), (0.15, 0.15, -1.0))
+    masses: tuple[float, ...] = (0.05, 0.10, 0.15)
+    target: tuple[float, float, float] = (0.0, -1.1, -1.15)
+    acceleration_g: float = 4.2
+    jerk_time: float = 0.02
+    velocity: float = 3.0
+    release_distance: float = 0.22
+    release_elevation: float = math.radians(35.0)
+    grasp_time: float = 0.1
+    settle_time: float = 0.05
+
+    def __post_init__(self) -> None:
+        picks = np.asarray(self.picks, dtype=float)
+        if picks.ndim != 2 or picks.shape[1] != 3 or picks.shape[0] < 1:
+            raise ParameterError(f"picks must have shape (K, 3), K >= 1, got {picks.shape}")
+        if len(self.masses) != picks.shape[0]:
+            raise ParameterError(f"masses must give one mass per pick ({picks.shape[0]}), got {self.masses!r}")
+        if any(not (math.isfinite(m) and m >= 0) for m in self.masses):
+            raise ParameterError(f"masses must be >= 0 kg, got {self.masses!r}")
+        for name in ("acceleration_g", "jerk_time", "velocity", "release_distance", "grasp_time"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ParameterError(f"PickAndThrowTask.{name} must be > 0, got {value!r}")
+        if not (math.isfinite(self.settle_time) and self.settle_time >= 0):
+            raise ParameterError(f"PickAndThrowTask.settle_time must be >= 0 s, got {self.settle_time!r}")
+
+    @property
+    def limits(self) -> MotionLimits:
+        """Jerk, acceleration and velocity limits of the Cartesian motion."""
+        acceleration = self.acceleration_g * STANDARD_GRAVITY_G
+        return MotionLimits(jerk=acceleration / self.jerk_time, acceleration=acceleration, velocity=self.velocity)
+
+
+def scenario_task(scenario: int) -> PickAndThrowTask:
+    """The task of Scenario 1 (4.2 G) or Scenario 2 (9 G)."""
+    accelerations = {1: 4.2, 2: 9.0}
+    if scenario not in accelerations:
+        raise ParameterError(f"scenario must be 1 or 2, got {scenario!r}")
+    return PickAndThrowTask(acceleration_g=accelerations[scenario])
+
+
+@dataclass(frozen=True, eq=False)
+class PickAndThrowPlan:
+    """A task turned into a Cartesian path with its throws and payload events.
+
+    Attributes:
+        task: the task.
+        path: the TCP path, with events "pick k" and "release k" (k = 1..K).
+        throws: the designed throw of each object.
+    """
+
+    task: PickAndThrowTask
+    path: CartesianPath
+    throws: tuple[Throw, ...]
+
+    def payload_schedule(self) -> list[tuple[float, float]]:
+        """(time [s], payload mass [kg]) changes: each object from its pick to its release."""
+        times = self.path.event_times
+        schedule = []
+        for k, mass in enumerate(self.task.masses, start=1):
+            schedule.append((times[f"pick {k}"], float(mass)))
+            schedule.append((times[f"release {k}"], 0.0))
+        return schedule
+
+    @property
+    def release_times(self) -> np.ndarray:
+        """Release time of each object [s], shape (K,)."""
+        times = self.path.event_times
+        return np.array([times[f"release {k}"] for k in range(1, len(self.throws) + 1)])
+
+
+def plan_pick_and_throw(task: PickAndThrowTask) -> PickAndThrowPlan:
+    """Design every throw and chain the motion: home → (pick, throw, brake) × K → home.
+
+    Raises:
+        ParameterError: a throw is impossible under the limits (the message says why).
+    """
+    limits = task.limits
+    home = np.asarray(task.home, dtype=float)
+    segments: list[LinearSegment | Dwell] = []
+    events: list[PathEvent] = []
+    throws = []
+    position = home
+    if task.settle_time > 0:
+        segments.append(Dwell(home, task.settle_time))
+    for k, pick in enumerate(np.asarray(task.picks, dtype=float), start=1):
+        throw = release_for_target(
+            pick, task.target, distance=task.release_distance, elevation=task.release_elevation, limits=limits
+        )
+        throws.append(throw)
+        segments.append(LinearSegment(position, pick, limits))
+        events.append(PathEvent(f"pick {k}", len(segments)))
+        segments.append(Dwell(pick, task.grasp_time))
+        # The run to the release cruises at the release speed: the object leaves at peak speed.
+        run_limits = dataclasses.replace(limits, velocity=min(limits.velocity, throw.speed))
+        segments.append(throw.segment(run_limits))
+        events.append(PathEvent(f"release {k}", len(segments) - 1, at="end"))
+        brake = LinearSegment.stopping(throw.release_point, throw.release_velocity, limits)
+        segments.append(brake)
+        position = brake.end
+    segments.append(LinearSegment(position, home, limits))
+    if task.settle_time > 0:
+        segments.append(Dwell(home, task.settle_time))
+    return PickAndThrowPlan(task=task, path=CartesianPath(segments, events), throws=tuple(throws))
+
+
+@dataclass(frozen=True, eq=False)
+class SampledReference:
+    """A plan sampled at the control period, in Cartesian and joint space.
+
+    Attributes:
+        plan: the plan it samples.
+        joints: q_d, q̇_d, q̈_d [rad, rad/s, rad/s²], shape (N, 4) each.
+        pose: X_d = [x, y, z, ψ], shape (N, 4).
+        pose_rate: Ẋ_d, shape (N, 4).
+        pose_acceleration: Ẍ_d, shape (N, 4).
+    """
+
+    plan: PickAndThrowPlan
+    joints: JointReference
+    pose: np.ndarray
+    pose_rate: np.ndarray
+    pose_acceleration: np.ndarray
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times [s], shape (N,)."""
+        return self.joints.t
+
+
+def sample_reference(robot: T3KR, plan: PickAndThrowPlan, dt: float) -> SampledReference:
+    """Sample a plan every `dt` [s] and map it to joint space (IK, J, J̇), with ψ = 0.
+
+    q_d = IK(X_d), q̇_d = J⁻¹ Ẋ_d, q̈_d = J⁻¹ (Ẍ_d − J̇ q̇_d).
+
+    Raises:
+        WorkspaceError: a point of the path is unreachable (names the time and the point).
+        SingularityError: a point is near a singularity.
+    """
+    t, p, v, a, _ = plan.path.sample(dt)
+    n = t.shape[0]
+    pose = np.zeros((n, 4))
+    pose_rate = np.zeros((n, 4))
+    pose_acceleration = np.zeros((n, 4))
+    pose[:, :3], pose_rate[:, :3], pose_acceleration[:, :3] = p, v, a
+    kin = robot.kinematics
+    q = np.empty((n, 4))
+    qd = np.empty((n, 4))
+    qdd = np.empty((n, 4))
+    for i in range(n):
+        try:
+            q[i] = kin.inverse(pose[i])
+            a_matrix, b_diagonal = kin.velocity_matrices(pose[i], q[i])
+            qd[i] = (a_matrix @ pose_rate[i]) / b_diagonal  # J⁻¹ = B⁻¹ A
+            _, jac_rate = kin.jacobian_derivative(pose[i], q[i], qd[i])  # checks regularity
+        except T3KRError as error:
+            raise type(error)(f"the path at t = {t[i]:.4f} s: {error}") from error
+        qdd[i] = (a_matrix @ (pose_acceleration[i] - jac_rate @ qd[i])) / b_diagonal
+    return SampledReference(
+        plan=plan,
+        joints=JointReference(t=t, q=q, qd=qd, qdd=qdd),
+        pose=pose,
+        pose_rate=pose_rate,
+        pose_acceleration=pose_acceleration,
+    )
+
+
+__all__ = [
+    "PickAndThrowPlan",
+    "PickAndThrowTask",
+    "SampledReference",
+    "plan_pick_and_throw",
+    "sample_reference",
+    "scenario_task",
+]
