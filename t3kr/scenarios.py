@@ -71,7 +71,8 @@ class Conditions:
         ff_model: the feedforward model: "pinocchio" (the closed-loop model with the
             inertia error), "codourey" (the CasADi model with the same error) or
             "identified" (parameters from `t3kr.identification`, given as `identified_theta`).
-        plant_steps_per_period: RK4 steps of the plant per control period.
+        plant_step: largest RK4 step of the plant [s]; a control period is split into
+            as many equal steps as this needs.
         identified_theta: Codourey θ for ff_model = "identified".
     """
 
@@ -81,7 +82,7 @@ class Conditions:
     saturation: bool = False
     gear_ratio: float = 1.0
     ff_model: str = "pinocchio"
-    plant_steps_per_period: int = 2
+    plant_step: float = 5e-4
     identified_theta: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
@@ -91,8 +92,8 @@ class Conditions:
             raise ParameterError(f"ff_model must be one of {', '.join(FF_MODELS)}, got {self.ff_model!r}")
         if self.ff_model == "identified" and self.identified_theta is None:
             raise ParameterError("ff_model 'identified' needs identified_theta (run `t3kr identify`)")
-        if not (isinstance(self.plant_steps_per_period, int) and self.plant_steps_per_period >= 1):
-            raise ParameterError(f"plant_steps_per_period must be an integer >= 1, got {self.plant_steps_per_period!r}")
+        if not (math.isfinite(self.plant_step) and self.plant_step > 0):
+            raise ParameterError(f"plant_step must be > 0 s, got {self.plant_step!r}")
         Sensor(self.noise_std)
         Drive(gear_ratio=self.gear_ratio)
 
@@ -153,7 +154,7 @@ class Scenario:
         """Simulate one controller on this scenario with noise seed `seed`."""
         controller = controller or self.controller(name, **options)
         conditions = self.conditions
-        plant = T3KRPlant(self.params, step=conditions.control_period / conditions.plant_steps_per_period)
+        plant = T3KRPlant(self.params, step=conditions.plant_step)
         metadata = {
             "scenario": self.number,
             "controller": display_name(name),
