@@ -20,13 +20,13 @@ Two designs are offered:
 
 Discretisation (algebraic, and finite differences with input_term="held"): the
 output weights are exact on quadratics (Σw_y = 0, Σw_y σ = 0, Σw_y σ² = 2); the
-input weights are derived from them so that the
-estimate is exact, to round-off, on the sampled ultra-local model q̈ = F + αU
-with F constant and U held over each period (zero-order hold), for any input
-sequence. For the algebraic kernel this "matched" input weighting differs from
-integrating the (T−σ)²σ² kernel over each hold interval by at most 9 % of the
-largest weight at m = 5, 2.5 % at m = 11 and 0.7 % at m = 21; at m = 3 the two
-coincide, and the algebraic estimator with m = 3 is exactly the second difference.
+input weights are derived from them so that the estimate is exact, to round-off,
+on the sampled ultra-local model q̈ = F + αU with F constant and U held over each
+period (zero-order hold), for any input sequence. For the algebraic kernel this
+"matched" input weighting differs from integrating the (T−σ)²σ² kernel over each
+hold interval by at most 9 % of the largest weight at m = 5, 2.5 % at m = 11 and
+0.7 % at m = 21; at m = 3 the two coincide, and the algebraic estimator with
+m = 3 is exactly the second difference.
 """
 
 from __future__ import annotations
@@ -73,6 +73,13 @@ class FirWeights:
     def window(self) -> int:
         """Number of output samples m."""
         return int(self.y.shape[0])
+
+
+def _check_window(window: int) -> int:
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < MIN_WINDOW:
+        raise ParameterError(f"Algebraic.window must be an integer >= {MIN_WINDOW} samples, "
+                             f"got {window!r}")
+    return int(window)
 
 
 def _check_dt(dt: float) -> float:
@@ -154,10 +161,7 @@ def algebraic_weights(window: int, dt: float) -> FirWeights:
         ParameterError: window < 3 or dt <= 0.
     """
     dt = _check_dt(dt)
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < MIN_WINDOW:
-        raise ParameterError(f"Algebraic.window must be an integer >= {MIN_WINDOW} samples, "
-                             f"got {window!r}")
-    m = int(window)
+    m = _check_window(window)
     s = np.linspace(0.0, 1.0, m)  # σ/T
     h = np.full(m, 1.0 / (m - 1))
     h[0] = h[-1] = 0.5 / (m - 1)
@@ -259,10 +263,7 @@ class Algebraic:
     window: int = 11
 
     def __post_init__(self) -> None:
-        if (isinstance(self.window, bool) or not isinstance(self.window, (int, np.integer))
-                or self.window < MIN_WINDOW):
-            raise ParameterError(f"Algebraic.window must be an integer >= {MIN_WINDOW} samples, "
-                                 f"got {self.window!r}")
+        _check_window(self.window)
 
     def weight_bank(self, dt: float) -> tuple[FirWeights, ...]:
         """Weights for windows of 3, 4, ..., window samples (start-up, then steady)."""
