@@ -47,8 +47,7 @@ def sine_reference(steps: int, n: int, dt: float) -> JointReference:
     return JointReference(t, q, qd, qdd)
 
 
-def time_controller(name: str, reference: JointReference, repeats: int, **options: object
-                    ) -> float:
+def time_controller(name: str, reference: JointReference, repeats: int, **options: object) -> float:
     """Best over repeats of the mean µs per step over the whole reference."""
     controller = make_controller(name, model=ToyModel(reference.n), **options)
     rng = np.random.default_rng(0)
@@ -76,9 +75,11 @@ def main(argv: list[str] | None = None) -> int:
         ("irc", "irc (finite differences)", {}),
         ("irc", "irc (algebraic, window 11)", {"estimator": Algebraic(window=11)}),
         ("irc", "irc (algebraic, window 41)", {"estimator": Algebraic(window=41)}),
-        ("irc", "irc (per-joint gains)",
-         {"gains": IrcGains(lam=[150.0] * 4, Lambda=[0.3] * 4, Ks=[22.0] * 4, beta=[2.5] * 4,
-                            alpha=[1.6] * 4)}),
+        (
+            "irc",
+            "irc (per-joint gains)",
+            {"gains": IrcGains(lam=[150.0] * 4, Lambda=[0.3] * 4, Ks=[22.0] * 4, beta=[2.5] * 4, alpha=[1.6] * 4)},
+        ),
         ("ipid", "ipid (finite differences)", {}),
         ("ff-rise", "ff-rise", {}),
         ("ff-st-smc", "ff-st-smc", {}),

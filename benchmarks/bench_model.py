@@ -45,8 +45,14 @@ def main() -> int:
             "pin.constraintDynamics (floor)",
             per_call_us(
                 lambda: pin.constraintDynamics(
-                    closed.model, closed.data, state.configuration, state.velocity, tau_full,
-                    closed.constraint_models, closed.constraint_datas, closed.proximal,
+                    closed.model,
+                    closed.data,
+                    state.configuration,
+                    state.velocity,
+                    tau_full,
+                    closed.constraint_models,
+                    closed.constraint_datas,
+                    closed.proximal,
                 ),
                 5000,
             ),
@@ -67,8 +73,10 @@ def main() -> int:
     print("|---|---|")
     for name, value in rows:
         print(f"| {name} | {value:.1f} |")
-    print(f"\nplant real-time factor at 1 ms steps: {steps * 1e-3 / wall:.1f}x "
-          f"(closure residual after {steps} steps: {plant.closure_residual():.1e} m)")
+    print(
+        f"\nplant real-time factor at 1 ms steps: {steps * 1e-3 / wall:.1f}x "
+        f"(closure residual after {steps} steps: {plant.closure_residual():.1e} m)"
+    )
     return 0
 
 

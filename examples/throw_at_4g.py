@@ -22,9 +22,15 @@ def main(argv: list[str] | None = None) -> int:
 
     scenario = Scenario(1)
     masses = scenario.plan.task.masses
-    print(f"Scenario 1: {scenario.plan.task.acceleration_g:g} G, {scenario.plan.path.duration:.2f} s, "
-          f"objects {', '.join(f'{1000 * m:g} g' for m in masses)}, target P_f = {scenario.plan.task.target} m\n")
-    print("| controller | RMSE_x [mm] | RMSE_J [deg] | " + " | ".join(f"landing {1000 * m:g} g [mm]" for m in masses) + " |")
+    print(
+        f"Scenario 1: {scenario.plan.task.acceleration_g:g} G, {scenario.plan.path.duration:.2f} s, "
+        f"objects {', '.join(f'{1000 * m:g} g' for m in masses)}, target P_f = {scenario.plan.task.target} m\n"
+    )
+    print(
+        "| controller | RMSE_x [mm] | RMSE_J [deg] | "
+        + " | ".join(f"landing {1000 * m:g} g [mm]" for m in masses)
+        + " |"
+    )
     print("|---|---|---|" + "---|" * len(masses))
     for name in args.controllers:
         indices = scenario.run(name, seed=args.seed).indices()

@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from t3kr.control import make_controller
 
 import t3kr
-from t3kr.control import make_controller
 from t3kr.simulation import Sensor, simulate
 from t3kr.trajectory.pick_and_throw import plan_pick_and_throw, sample_reference, scenario_task
 
@@ -30,9 +30,11 @@ def main(argv: list[str] | None = None) -> int:
     reference = sample_reference(robot, plan, dt=1e-3)
     model = robot.with_inertia_error(1.25)  # the controllers' model: 25% inertia error, no payload
     limit = robot.params.drive.motor_torque_limit
-    print(f"Scenario 2: {plan.task.acceleration_g:g} G, {plan.path.duration:.2f} s, 1 kHz control, "
-          f"saturation off, actuator limit {limit:g} N·m\n")
-    print("| controller | RMSE_x [mm] | peak |τ| per joint [N·m] | gear ratio for the limit* |")
+    print(
+        f"Scenario 2: {plan.task.acceleration_g:g} G, {plan.path.duration:.2f} s, 1 kHz control, "
+        f"saturation off, actuator limit {limit:g} N·m\n"
+    )
+    print("| controller | RMSE_x [mm] | peak torque per joint [N·m] | gear ratio for the limit* |")
     print("|---|---|---|---|")
     for name in args.controllers:
         run = simulate(
@@ -48,10 +50,14 @@ def main(argv: list[str] | None = None) -> int:
         )
         indices = run.indices()
         peak = max(indices.peak_torque_nm)
-        print(f"| {name} | {indices.rmse_x_mm:.4f} | {', '.join(f'{v:.0f}' for v in indices.peak_torque_nm)} "
-              f"| {peak / limit:.1f} |")
-    print("\n* peak joint torque / motor limit, ignoring the reflected rotor inertia N²·I_act, which adds "
-          "to the torque: see studies/gear_ratio.py for the exact figure.")
+        print(
+            f"| {name} | {indices.rmse_x_mm:.4f} | {', '.join(f'{v:.0f}' for v in indices.peak_torque_nm)} "
+            f"| {peak / limit:.1f} |"
+        )
+    print(
+        "\n* peak joint torque / motor limit, ignoring the reflected rotor inertia N²·I_act, which adds "
+        "to the torque: see studies/gear_ratio.py for the exact figure."
+    )
     return 0
 
 

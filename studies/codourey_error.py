@@ -50,9 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         for q, mass, gravity in truth:
             mass_errors.append(np.abs(model.M(q) - mass).max() / np.abs(mass).max())
             gravity_errors.append(np.abs(model.G(q) - gravity).max() / np.abs(gravity).max())
-        print(
-            f"| {share:.3f} | {max(mass_errors):.2e} | {np.mean(mass_errors):.2e} | {max(gravity_errors):.2e} |"
-        )
+        print(f"| {share:.3f} | {max(mass_errors):.2e} | {np.mean(mass_errors):.2e} | {max(gravity_errors):.2e} |")
     return 0
 
 

@@ -31,8 +31,10 @@ def main(argv: list[str] | None = None) -> int:
                 for name in PAPER_CONTROLLERS:
                     indices = scenario.run(name, seed=0).indices()
                     peak = max(indices.peak_torque_nm) / ratio
-                    print(f"| {ratio:g} | {number} | {name} | {peak:.1f} | {'yes' if peak <= limit else 'no'} "
-                          f"| {indices.rmse_x_mm:.4f} |")
+                    print(
+                        f"| {ratio:g} | {number} | {name} | {peak:.1f} | {'yes' if peak <= limit else 'no'} "
+                        f"| {indices.rmse_x_mm:.4f} |"
+                    )
                     bar.update(1)
     return 0
 

@@ -36,7 +36,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", type=int, nargs="+", default=[1, 2])
     args = parser.parse_args(argv)
-    header = "| scenario | {} | controller | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] |\n|---|---|---|---|---|---|"
+    header = (
+        "| scenario | {} | controller | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] |\n|---|---|---|---|---|---|"
+    )
     sweeps = [("control rate [Hz]", "control_rate", RATES), ("noise σ [rad]", "noise_std", NOISES)]
     total = len(args.scenarios) * len(CONTROLLERS) * (len(RATES) + len(NOISES))
     lines = []
@@ -51,8 +53,10 @@ def main(argv: list[str] | None = None) -> int:
                         lines.append(f"| {number} | {value:g} | {name} | {cell(scenario, name)} |")
                         bar.update(1)
     print("\n".join(lines))
-    print("\nOther conditions: the defaults of t3kr.scenarios.Conditions (inertia error ×1.25, "
-          "saturation off, gear ratio 1, Pinocchio feedforward model).")
+    print(
+        "\nOther conditions: the defaults of t3kr.scenarios.Conditions (inertia error ×1.25, "
+        "saturation off, gear ratio 1, Pinocchio feedforward model)."
+    )
     return 0
 
 

@@ -36,15 +36,30 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
     from t3kr.simulation import DEFAULT_NOISE_STD
 
     parser.add_argument("--control-rate", type=float, default=1000.0, help="controller rate [Hz] (default 1000)")
-    parser.add_argument("--noise", type=float, default=DEFAULT_NOISE_STD,
-                        help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})")
-    parser.add_argument("--inertia-error", type=float, default=1.25,
-                        help="factor on the controllers' model inertias (default 1.25, the paper's 25%%)")
-    parser.add_argument("--saturation", action="store_true",
-                        help="clip torques at 28.9 N·m × gear ratio (default: off, reported in every table)")
+    parser.add_argument(
+        "--noise",
+        type=float,
+        default=DEFAULT_NOISE_STD,
+        help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})",
+    )
+    parser.add_argument(
+        "--inertia-error",
+        type=float,
+        default=1.25,
+        help="factor on the controllers' model inertias (default 1.25, the paper's 25%%)",
+    )
+    parser.add_argument(
+        "--saturation",
+        action="store_true",
+        help="clip torques at 28.9 N·m × gear ratio (default: off, reported in every table)",
+    )
     parser.add_argument("--gear-ratio", type=float, default=1.0, help="reducer ratio N (default 1: Table 1 as written)")
-    parser.add_argument("--ff-model", choices=("pinocchio", "codourey"), default="pinocchio",
-                        help="feedforward model of FF-RISE and FF-ST-SMC (default pinocchio)")
+    parser.add_argument(
+        "--ff-model",
+        choices=("pinocchio", "codourey"),
+        default="pinocchio",
+        help="feedforward model of FF-RISE and FF-ST-SMC (default pinocchio)",
+    )
     parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
 
 
@@ -67,13 +82,16 @@ def _run(args: argparse.Namespace) -> int:
     scenario = Scenario(args.scenario, _conditions(args))
     run = scenario.run(args.controller, seed=args.seed)
     out = Path(args.out)
-    path = run.save(out / f"s{args.scenario}_{run.metadata['controller'].lower()}_seed{args.seed}.npz",
-                    overwrite=args.overwrite)
+    path = run.save(
+        out / f"s{args.scenario}_{run.metadata['controller'].lower()}_seed{args.seed}.npz", overwrite=args.overwrite
+    )
     indices = run.indices()
     print(f"wrote {path}")
     print(f"  RMSE_x = {indices.rmse_x_mm:.4f} mm, RMSE_J = {indices.rmse_j_deg:.5f} deg")
-    print(f"  peak |τ| = {np.round(indices.peak_torque_nm, 1)} N·m (limit {scenario.torque_limit:g} N·m, "
-          f"saturation {'on' if args.saturation else 'off'})")
+    print(
+        f"  peak |τ| = {np.round(indices.peak_torque_nm, 1)} N·m (limit {scenario.torque_limit:g} N·m, "
+        f"saturation {'on' if args.saturation else 'off'})"
+    )
     print(f"  landing errors = {np.round(indices.landing_error_mm, 2)} mm")
     return 0
 
@@ -86,8 +104,9 @@ def _reproduce(args: argparse.Namespace) -> int:
     def progress(**kwargs):
         return tqdm(file=sys.stderr, disable=None, **kwargs)
 
-    results = reproduce(Path(args.out), seeds=args.seeds, conditions=_conditions(args), overwrite=args.overwrite,
-                        progress=progress)
+    results = reproduce(
+        Path(args.out), seeds=args.seeds, conditions=_conditions(args), overwrite=args.overwrite, progress=progress
+    )
     if args.json:
         print(json.dumps(results))
     else:
@@ -106,8 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", help="simulate one controller on one scenario and save the run")
     run.add_argument("--scenario", type=int, choices=(1, 2), required=True, help="1: 4.2 G, 2: 9 G")
-    run.add_argument("--controller", default="irc",
-                     help="irc, ff-rise, ff-st-smc, ipid, computed-torque or pd (default irc)")
+    run.add_argument(
+        "--controller", default="irc", help="irc, ff-rise, ff-st-smc, ipid, computed-torque or pd (default irc)"
+    )
     run.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
     _add_conditions(run)

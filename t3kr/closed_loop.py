@@ -29,9 +29,7 @@ SUPPORTED_PINOCCHIO = (Version("4.1"), Version("4.2"))
 def _check_pinocchio_version() -> None:
     version = Version(pin.__version__)
     if not SUPPORTED_PINOCCHIO[0] <= version < SUPPORTED_PINOCCHIO[1]:
-        raise ImportError(
-            f"t3kr needs pin 4.1.x (the constraint API changed across versions), found {version}"
-        )
+        raise ImportError(f"t3kr needs pin 4.1.x (the constraint API changed across versions), found {version}")
 
 
 _check_pinocchio_version()
@@ -62,8 +60,7 @@ class ClosedLoopModel:
     def __init__(self, model: pin.Model, closures: ClosureSpec, source: str = "model") -> None:
         if model.nq != model.nv:
             raise ModelFileError(
-                f"{source}: every joint must be one-dimensional (nq = nv), got nq={model.nq}, "
-                f"nv={model.nv}"
+                f"{source}: every joint must be one-dimensional (nq = nv), got nq={model.nq}, nv={model.nv}"
             )
         self.model = model
         self.data = model.createData()

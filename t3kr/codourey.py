@@ -44,9 +44,7 @@ def codourey_theta(params: RobotParameters) -> np.ndarray:
     actuator_side = scale * (params.reflected_actuator_inertia + inertias.arm_inertia + share * mf * la**2)
     translating = plate + 4.0 * scale * (1.0 - share) * mf
     rotating = (
-        inertias.tcp_inertia_z
-        + 2.0 * inertias.subplate_mass * half**2
-        + 4.0 * scale * (1.0 - share) * mf * half**2
+        inertias.tcp_inertia_z + 2.0 * inertias.subplate_mass * half**2 + 4.0 * scale * (1.0 - share) * mf * half**2
     )
     arm_weight = params.gravity * (0.5 * inertias.arm_mass * la + gravity_share * mf * la)
     weight_mass = plate + 4.0 * (1.0 - gravity_share) * mf

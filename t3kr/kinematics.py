@@ -72,9 +72,7 @@ class Kinematics:
         self.actuator_positions = geometry.base_radius * self.radial
         half = 0.5 * geometry.subplate_distance
         # Constant offset of each forearm end from its sub-plate centre (ψ-independent).
-        self.end_offsets = geometry.plate_offset * self.radial - np.outer(
-            self.signs, [half, 0.0, 0.0]
-        )
+        self.end_offsets = geometry.plate_offset * self.radial - np.outer(self.signs, [half, 0.0, 0.0])
         for array in (self.radial, self.axes, self.actuator_positions, self.end_offsets):
             array.setflags(write=False)
         self._z = np.array([0.0, 0.0, 1.0])
@@ -195,9 +193,7 @@ class Kinematics:
             SingularityError: the iterate reached a singular A.
         """
         q = _as_vector(q, "joint angles q")
-        pose = (
-            np.array([0.0, 0.0, -0.85, 0.0]) if guess is None else _as_vector(guess, "guess").copy()
-        )
+        pose = np.array([0.0, 0.0, -0.85, 0.0]) if guess is None else _as_vector(guess, "guess").copy()
         length = self.geometry.forearm_length
         for _ in range(max_iterations):
             residual = self.closure_residual(pose, q)
@@ -208,8 +204,7 @@ class Kinematics:
                 step = np.linalg.solve(a_matrix, residual)
             except np.linalg.LinAlgError:
                 raise SingularityError(
-                    f"forward kinematics of q = {_format_pose(q)} met a singular A at "
-                    f"X = {_format_pose(pose)}"
+                    f"forward kinematics of q = {_format_pose(q)} met a singular A at X = {_format_pose(pose)}"
                 ) from None
             pose = pose - step
             if not np.all(np.isfinite(pose)):
@@ -226,9 +221,7 @@ class Kinematics:
         a_matrix, b_diagonal = self.check_regular(pose, q)
         return np.linalg.solve(a_matrix, np.diag(b_diagonal))
 
-    def jacobian_derivative(
-        self, pose: np.ndarray, q: np.ndarray, qd: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def jacobian_derivative(self, pose: np.ndarray, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J and J̇ (4×4 each) at (X, q) moving with joint velocities q̇ [rad/s]."""
         point = self.chain_point(pose, q)
         a_matrix, b_diagonal = self.check_regular(pose, q)
@@ -239,9 +232,7 @@ class Kinematics:
         v0 = np.array([-half * np.sin(psi), half * np.cos(psi), 0.0])
         v0_rate = np.array([-half * np.cos(psi), -half * np.sin(psi), 0.0]) * psi_rate
         arm_rate = point.arm_tangent * qd[:, None]
-        forearm_rate = (
-            pose_rate[:3] + np.outer(self.signs, v0) * psi_rate - arm_rate
-        )
+        forearm_rate = pose_rate[:3] + np.outer(self.signs, v0) * psi_rate - arm_rate
         a_rate = np.empty((4, 4))
         a_rate[:, :3] = forearm_rate
         a_rate[:, 3] = self.signs * (forearm_rate @ v0 + point.forearm @ v0_rate)

@@ -62,9 +62,7 @@ class Geometry:
         ):
             _require_positive(self, name)
         if not math.isfinite(self.first_actuator_angle):
-            raise ParameterError(
-                f"Geometry.first_actuator_angle must be finite, got {self.first_actuator_angle!r}"
-            )
+            raise ParameterError(f"Geometry.first_actuator_angle must be finite, got {self.first_actuator_angle!r}")
         if self.plate_offset >= self.base_radius:
             raise ParameterError(
                 f"Geometry.plate_offset ({self.plate_offset} m) must be smaller than "
@@ -199,9 +197,7 @@ class RobotParameters:
 
     def with_payload(self, mass: float) -> RobotParameters:
         """A copy carrying `mass` [kg] at the TCP (replacing any previous payload)."""
-        return dataclasses.replace(
-            self, inertias=dataclasses.replace(self.inertias, payload_mass=float(mass))
-        )
+        return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, payload_mass=float(mass)))
 
     def with_inertia_error(self, scale: float) -> RobotParameters:
         """A copy whose inertias (actuators, rear arms, forearms' inertial part) are scaled.
@@ -216,9 +212,7 @@ class RobotParameters:
         """
         if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
             raise ParameterError(f"inertia scale must be a finite number > 0, got {scale!r}")
-        return dataclasses.replace(
-            self, inertias=dataclasses.replace(self.inertias, inertia_scale=float(scale))
-        )
+        return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, inertia_scale=float(scale)))
 
     def without_gravity(self) -> RobotParameters:
         """A copy with gravity switched off."""

@@ -14,7 +14,14 @@ from t3kr.run import Run  # noqa: E402
 from t3kr.trajectory.ballistics import ballistic_position  # noqa: E402
 from t3kr.trajectory.pick_and_throw import SampledReference  # noqa: E402
 
-COLORS = {"IRC": "tab:red", "FF-RISE": "tab:blue", "FF-ST-SMC": "tab:green", "iPID": "tab:orange", "CT": "tab:purple", "PD": "tab:gray"}
+COLORS = {
+    "IRC": "tab:red",
+    "FF-RISE": "tab:blue",
+    "FF-ST-SMC": "tab:green",
+    "iPID": "tab:orange",
+    "CT": "tab:purple",
+    "PD": "tab:gray",
+}
 
 
 def plot_reference_path(reference: SampledReference, path: Path) -> Path:

@@ -19,8 +19,16 @@ from t3kr import plots
 from t3kr.run import Run, improvement
 from t3kr.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
 
-SUMMARY_KEYS = ("rmse_x_mm", "rmse_j_deg", "peak_torque_nm", "landing_error_mm", "rms_torque_nm", "torque_noise_nm",
-                "energy_tau2", "energy_work")
+SUMMARY_KEYS = (
+    "rmse_x_mm",
+    "rmse_j_deg",
+    "peak_torque_nm",
+    "landing_error_mm",
+    "rms_torque_nm",
+    "torque_noise_nm",
+    "energy_tau2",
+    "energy_work",
+)
 
 
 def prepare_output(out: Path, overwrite: bool) -> Path:
@@ -138,7 +146,8 @@ def _improvements(scenarios: dict) -> dict:
 def _write_tables(results: dict, out: Path) -> None:
     conditions = results["conditions"]
     lines = [
-        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | peak |τ| [N·m] (joints 1–4) | landing error [mm] (objects 1–3) |",
+        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | peak torque [N·m] (joints 1–4) "
+        "| landing error [mm] (objects 1–3) |",
         "|---|---|---|---|---|---|",
     ]
     rows = []
@@ -151,22 +160,48 @@ def _write_tables(results: dict, out: Path) -> None:
                 f"| {number} ({acceleration:g} G) | {name} | {row['rmse_x_mm']:.4f} ± {row['rmse_x_mm_std']:.4f} "
                 f"| {row['rmse_j_deg']:.5f} ± {row['rmse_j_deg_std']:.5f} | {peak} | {landing} |"
             )
-            rows.append([number, acceleration, name, row["rmse_x_mm"], row["rmse_x_mm_std"], row["rmse_j_deg"],
-                         row["rmse_j_deg_std"], *row["peak_torque_nm"], *row["landing_error_mm"]])
+            rows.append(
+                [
+                    number,
+                    acceleration,
+                    name,
+                    row["rmse_x_mm"],
+                    row["rmse_x_mm_std"],
+                    row["rmse_j_deg"],
+                    row["rmse_j_deg_std"],
+                    *row["peak_torque_nm"],
+                    *row["landing_error_mm"],
+                ]
+            )
         for name, gain in results["improvements"].get(number, {}).items():
-            lines.append(f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % | | |")
+            lines.append(
+                f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % | | |"
+            )
     lines += [
         "",
         f"Conditions: control rate {conditions['control_rate']:g} Hz, joint noise σ = {conditions['noise_std']:g} rad, "
         f"controllers' inertia error ×{conditions['inertia_error']:g}, payload unknown to the models, "
         f"feedforward model: {conditions['ff_model']}, gear ratio {conditions['gear_ratio']:g}, "
-        f"torque saturation {'ON at ' + format(conditions['torque_limit_nm'], 'g') + ' N·m' if conditions['saturation'] else 'OFF'} "
+        f"torque saturation {'ON' if conditions['saturation'] else 'OFF'} "
         f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Mean ± std over the noise seeds.",
     ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
     with (out / "table.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["scenario", "acceleration_g", "controller", "rmse_x_mm", "rmse_x_mm_std", "rmse_j_deg",
-                         "rmse_j_deg_std", "peak_tau1_nm", "peak_tau2_nm", "peak_tau3_nm", "peak_tau4_nm",
-                         *[f"landing{k}_mm" for k in range(1, 4)]])
+        writer.writerow(
+            [
+                "scenario",
+                "acceleration_g",
+                "controller",
+                "rmse_x_mm",
+                "rmse_x_mm_std",
+                "rmse_j_deg",
+                "rmse_j_deg_std",
+                "peak_tau1_nm",
+                "peak_tau2_nm",
+                "peak_tau3_nm",
+                "peak_tau4_nm",
+                *[f"landing{k}_mm" for k in range(1, 4)],
+            ]
+        )
         writer.writerows(rows)

@@ -13,7 +13,6 @@ from t3kr.kinematics import Kinematics, _as_vector
 from t3kr.model import build_closed_loop_model
 from t3kr.parameters import RobotParameters
 
-
 DYNAMICS_CACHE_SIZE = 50_000
 """Configurations whose M, C, G a `T3KR` keeps (about 10 MB); cleared when full."""
 
@@ -132,16 +131,16 @@ class T3KR:
         return mass.copy(), coriolis.copy(), gravity.copy()
 
     def M(self, q) -> np.ndarray:
-        """Joint-space inertia M(q) [kg·m²], shape (4, 4)."""
+        """Joint-space inertia [kg·m²] at q, shape (4, 4)."""
         entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
         return entry[0].copy() if entry is not None else self.dynamics(q, np.zeros(4))[0]
 
     def C(self, q, qd) -> np.ndarray:
-        """Coriolis and centrifugal matrix C(q, q̇) [kg·m²/s], shape (4, 4)."""
+        """Coriolis and centrifugal matrix [kg·m²/s] at (q, q̇), shape (4, 4)."""
         return self.dynamics(q, qd)[1]
 
     def G(self, q) -> np.ndarray:
-        """Gravity torque G(q) [N·m], shape (4,)."""
+        """Gravity torque [N·m] at q, shape (4,)."""
         entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
         return entry[1].copy() if entry is not None else self.dynamics(q, np.zeros(4))[2]
 

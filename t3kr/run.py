@@ -30,8 +30,20 @@ from t3kr.errors import RunFileError
 from t3kr.trajectory.ballistics import landing_error
 
 ARRAY_KEYS = (
-    "t", "q_d", "qd_d", "qdd_d", "q", "qd", "q_meas", "tau", "X_d", "X", "Xd", "payload",
-    "release_times", "release_states",
+    "t",
+    "q_d",
+    "qd_d",
+    "qdd_d",
+    "q",
+    "qd",
+    "q_meas",
+    "tau",
+    "X_d",
+    "X",
+    "Xd",
+    "payload",
+    "release_times",
+    "release_states",
 )
 
 HIGH_FREQUENCY_CUTOFF = 50.0

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from t3kr.codourey import CodoureyModel
-from t3kr.control import Controller, make_controller
+from t3kr.control import Algebraic, Controller, make_controller
 from t3kr.errors import ParameterError
 from t3kr.parameters import Drive, RobotParameters
 from t3kr.plant import T3KRPlant
@@ -38,6 +38,7 @@ PAPER_CONTROLLERS = ("IRC", "FF-RISE", "FF-ST-SMC")
 
 CONTROLLER_KEYS = {
     "IRC": "irc",
+    "IRC-alg": "irc",
     "FF-RISE": "ff-rise",
     "FF-ST-SMC": "ff-st-smc",
     "iPID": "ipid",
@@ -45,6 +46,12 @@ CONTROLLER_KEYS = {
     "PD": "pd",
 }
 """Display name → `make_controller` name."""
+
+ALGEBRAIC_WINDOW = 5
+"""Samples of the algebraic F estimator of "IRC-alg" (T = 4 ms at 1 kHz)."""
+
+CONTROLLER_OPTIONS = {"IRC-alg": {"estimator": Algebraic(window=ALGEBRAIC_WINDOW)}}
+"""Options that distinguish a display name from the plain `make_controller` one."""
 
 FF_MODELS = ("pinocchio", "codourey", "identified")
 
@@ -123,11 +130,15 @@ class Scenario:
         params: robot parameters (defaults with the conditions' gear ratio if None).
     """
 
-    def __init__(self, number: int, conditions: Conditions | None = None, params: RobotParameters | None = None) -> None:
+    def __init__(
+        self, number: int, conditions: Conditions | None = None, params: RobotParameters | None = None
+    ) -> None:
         self.number = number
         self.conditions = conditions or Conditions()
         base = params or RobotParameters()
-        self.params = dataclasses.replace(base, drive=dataclasses.replace(base.drive, gear_ratio=self.conditions.gear_ratio))
+        self.params = dataclasses.replace(
+            base, drive=dataclasses.replace(base.drive, gear_ratio=self.conditions.gear_ratio)
+        )
         self.robot = T3KR(self.params)
         self.plan: PickAndThrowPlan = plan_pick_and_throw(scenario_task(number))
         self.reference: SampledReference = sample_reference(self.robot, self.plan, self.conditions.control_period)
@@ -147,8 +158,10 @@ class Scenario:
         return self.params.drive.joint_torque_limit
 
     def controller(self, name: str, **options) -> Controller:
-        """A controller by name ("irc" or "IRC", …) with the scenario's model."""
-        return make_controller(CONTROLLER_KEYS[display_name(name)], model=self.model, **options)
+        """A controller by name ("irc" or "IRC", …) with the scenario's model and `options`."""
+        display = display_name(name)
+        options = {**CONTROLLER_OPTIONS.get(display, {}), **options}
+        return make_controller(CONTROLLER_KEYS[display], model=self.model, **options)
 
     def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`."""

@@ -36,7 +36,9 @@ def test_regressor_times_theta_is_the_inverse_dynamics():
     rng = np.random.default_rng(1)
     q = T3KR().inverse_kinematics(POSES[1])
     qd, qdd = rng.normal(size=4), rng.normal(size=4) * 50
-    np.testing.assert_allclose(model.regressor(q, qd, qdd) @ model.theta, model.inverse_dynamics(q, qd, qdd), rtol=1e-12)
+    np.testing.assert_allclose(
+        model.regressor(q, qd, qdd) @ model.theta, model.inverse_dynamics(q, qd, qdd), rtol=1e-12
+    )
 
 
 def test_inertia_error_scales_only_inertial_terms():

@@ -107,6 +107,4 @@ def test_gear_ratio_reflects_rotor_inertia():
     geared = T3KR(RobotParameters(drive=__import__("t3kr").Drive(gear_ratio=10.0)))
     direct = T3KR()
     q = direct.inverse_kinematics(POSES[0])
-    np.testing.assert_allclose(
-        np.diag(geared.M(q) - direct.M(q)), (100.0 - 1.0) * 0.000969 * np.ones(4), rtol=1e-9
-    )
+    np.testing.assert_allclose(np.diag(geared.M(q) - direct.M(q)), (100.0 - 1.0) * 0.000969 * np.ones(4), rtol=1e-9)

@@ -68,7 +68,9 @@ def test_closure_residual_stays_at_round_off_over_ten_seconds(robot):
     worst = 0.0
     for k in range(10_000):
         phase = 2 * np.pi * k * 1e-3
-        target = robot.inverse_kinematics(CENTRAL + 0.05 * np.array([np.sin(phase), np.cos(phase), np.sin(2 * phase), 0]))
+        target = robot.inverse_kinematics(
+            CENTRAL + 0.05 * np.array([np.sin(phase), np.cos(phase), np.sin(2 * phase), 0])
+        )
         plant.advance(hold + 2000.0 * (target - plant.q) - 60.0 * plant.qd, 1e-3)
         if k % 500 == 0:
             worst = max(worst, plant.closure_residual())

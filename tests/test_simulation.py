@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
+from t3kr.control import CONTROLLER_NAMES, JointReference, make_controller
 
 import t3kr
 from t3kr import DivergenceError, RunFileError
-from t3kr.control import CONTROLLER_NAMES, JointReference, make_controller
 from t3kr.run import Run
 from t3kr.scenarios import Conditions, Scenario
 from t3kr.simulation import Sensor, simulate
@@ -18,7 +18,9 @@ def scenario():
 def short_reference(scenario):
     joints = scenario.reference.joints
     n = 300  # the first 0.3 s: settle, move towards pick 1
-    return JointReference(t=joints.t[:n], q=joints.q[:n], qd=joints.qd[:n], qdd=joints.qdd[:n]), scenario.reference.pose[:n]
+    return JointReference(
+        t=joints.t[:n], q=joints.q[:n], qd=joints.qd[:n], qdd=joints.qdd[:n]
+    ), scenario.reference.pose[:n]
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
@@ -34,7 +36,8 @@ def test_every_controller_gives_finite_bounded_torques_on_a_short_loop(scenario,
 def test_same_seed_gives_the_same_run_bit_for_bit(scenario, short_reference):
     reference, _ = short_reference
     runs = [
-        simulate(t3kr.T3KRPlant(), scenario.controller("irc"), reference, rng=np.random.default_rng(7)) for _ in range(2)
+        simulate(t3kr.T3KRPlant(), scenario.controller("irc"), reference, rng=np.random.default_rng(7))
+        for _ in range(2)
     ]
     np.testing.assert_array_equal(runs[0].tau, runs[1].tau)
     np.testing.assert_array_equal(runs[0].q, runs[1].q)
@@ -44,8 +47,9 @@ def test_same_seed_gives_the_same_run_bit_for_bit(scenario, short_reference):
 
 def test_noise_is_on_the_measurement_not_on_the_true_state(scenario, short_reference):
     reference, _ = short_reference
-    run = simulate(t3kr.T3KRPlant(), scenario.controller("pd"), reference, sensor=Sensor(1e-4),
-                   rng=np.random.default_rng(0))
+    run = simulate(
+        t3kr.T3KRPlant(), scenario.controller("pd"), reference, sensor=Sensor(1e-4), rng=np.random.default_rng(0)
+    )
     np.testing.assert_allclose(np.std(run.q_meas - run.q), 1e-4, rtol=0.1)
 
 
@@ -85,8 +89,13 @@ def test_a_diverging_controller_stops_with_time_and_state(scenario, short_refere
 def test_saturation_clips_torques_at_the_actuator_limit(short_reference):
     reference, _ = short_reference
     saturated = Scenario(1, Conditions(saturation=True))
-    run = simulate(t3kr.T3KRPlant(), saturated.controller("ff-rise"), reference, rng=np.random.default_rng(0),
-                   saturation=t3kr.simulation.Saturation(saturated.torque_limit))
+    run = simulate(
+        t3kr.T3KRPlant(),
+        saturated.controller("ff-rise"),
+        reference,
+        rng=np.random.default_rng(0),
+        saturation=t3kr.simulation.Saturation(saturated.torque_limit),
+    )
     assert np.abs(run.tau).max() <= 28.9 + 1e-12
 
 

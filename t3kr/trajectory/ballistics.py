@@ -52,9 +52,7 @@ def _positive(name: str, value: float, unit: str) -> float:
     return value
 
 
-def ballistic_position(
-    p0: npt.ArrayLike, v0: npt.ArrayLike, t: npt.ArrayLike, g: float = GRAVITY
-) -> np.ndarray:
+def ballistic_position(p0: npt.ArrayLike, v0: npt.ArrayLike, t: npt.ArrayLike, g: float = GRAVITY) -> np.ndarray:
     """Position of a drag-free projectile.
 
     Args:
@@ -118,8 +116,7 @@ def landing_point(
     apex = p0[2] + max(vz, 0.0) ** 2 / (2.0 * g)
     if disc < 0.0:
         raise ParameterError(
-            f"target_z = {target_z!r} m is above the apex of the flight ({apex:.6g} m): "
-            "the object never reaches it"
+            f"target_z = {target_z!r} m is above the apex of the flight ({apex:.6g} m): the object never reaches it"
         )
     t = (vz + math.sqrt(disc)) / g
     if t < 0.0:
@@ -208,9 +205,7 @@ class Throw:
             ParameterError: The limits do not allow reaching the release speed
                 over the release distance (see :class:`SCurve`).
         """
-        return LinearSegment(
-            self.pick, self.release_point, limits, v_start=v_start, v_end=self.speed
-        )
+        return LinearSegment(self.pick, self.release_point, limits, v_start=v_start, v_end=self.speed)
 
 
 def release_for_target(
@@ -269,9 +264,7 @@ def release_for_target(
     distance = _positive("distance", distance, "m")
     elevation = float(elevation)
     if not math.isfinite(elevation) or not 0.0 < elevation < math.pi / 2:
-        raise ParameterError(
-            f"elevation = {elevation!r} rad: expected an upward angle in (0, pi/2)"
-        )
+        raise ParameterError(f"elevation = {elevation!r} rad: expected an upward angle in (0, pi/2)")
     max_speed = float(max_speed)
     if math.isnan(max_speed) or max_speed <= 0.0:
         raise ParameterError(f"max_speed = {max_speed!r} m/s: expected a value > 0")
@@ -315,8 +308,7 @@ def release_for_target(
     speed = math.sqrt(g * dh * dh / (2.0 * cos_t * cos_t * lift))
     if speed > max_speed:
         raise ParameterError(
-            f"release speed {speed:.6g} m/s needed for target = {target!r} m exceeds "
-            f"max_speed = {max_speed!r} m/s"
+            f"release speed {speed:.6g} m/s needed for target = {target!r} m exceeds max_speed = {max_speed!r} m/s"
         )
     if limits is not None:
         if not isinstance(limits, MotionLimits):

@@ -84,8 +84,7 @@ class LinearSegment:
         length = float(np.linalg.norm(end - start))
         if length <= 0.0:
             raise ParameterError(
-                f"start = end = {start!r}: a linear segment needs two distinct points "
-                "(use Dwell to hold a point)"
+                f"start = end = {start!r}: a linear segment needs two distinct points (use Dwell to hold a point)"
             )
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "end", end)
@@ -264,9 +263,7 @@ class PathEvent:
             raise ParameterError(f"segment = {self.segment!r}: expected an integer index")
         object.__setattr__(self, "segment", int(self.segment))
         if self.at not in ("start", "end"):
-            raise ParameterError(
-                f"at = {self.at!r} for event {self.name!r}: expected 'start' or 'end'"
-            )
+            raise ParameterError(f"at = {self.at!r} for event {self.name!r}: expected 'start' or 'end'")
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,9 +297,7 @@ class CartesianPath:
             raise ParameterError("segments is empty: a path needs at least one segment")
         for k, seg in enumerate(segments):
             if not isinstance(seg, (LinearSegment, Dwell)):
-                raise ParameterError(
-                    f"segments[{k}] = {seg!r}: expected a LinearSegment or a Dwell"
-                )
+                raise ParameterError(f"segments[{k}] = {seg!r}: expected a LinearSegment or a Dwell")
         for k in range(1, len(segments)):
             prev, seg = segments[k - 1], segments[k]
             gap = float(np.linalg.norm(seg.start - prev.end))
@@ -327,8 +322,7 @@ class CartesianPath:
             names.add(ev.name)
             if not -len(segments) <= ev.segment < len(segments):
                 raise ParameterError(
-                    f"event {ev.name!r} refers to segment {ev.segment}, but the path has "
-                    f"{len(segments)} segments"
+                    f"event {ev.name!r} refers to segment {ev.segment}, but the path has {len(segments)} segments"
                 )
         object.__setattr__(self, "segments", segments)
         object.__setattr__(self, "events", events)
@@ -378,9 +372,7 @@ class CartesianPath:
         p, v, a, j = out
         return p, v, a, j
 
-    def sample(
-        self, dt: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Sample the path on the uniform grid t_k = k dt, k = 0..n.
 
         The grid starts at t = 0 and its last point is the first grid point at

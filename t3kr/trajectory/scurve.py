@@ -67,9 +67,7 @@ class MotionLimits:
             "acceleration",
             _check_positive_finite("acceleration", self.acceleration, "m/s²"),
         )
-        object.__setattr__(
-            self, "velocity", _check_positive_finite("velocity", self.velocity, "m/s")
-        )
+        object.__setattr__(self, "velocity", _check_positive_finite("velocity", self.velocity, "m/s"))
 
 
 def _velocity_change(dv: float, limits: MotionLimits) -> tuple[float, float]:
@@ -125,9 +123,7 @@ def _check_boundary_speed(name: str, value: float, limits: MotionLimits) -> floa
     if not math.isfinite(value) or value < 0.0:
         raise ParameterError(f"{name} = {value!r} m/s: expected a finite speed >= 0")
     if value > limits.velocity:
-        raise ParameterError(
-            f"{name} = {value!r} m/s exceeds the velocity limit {limits.velocity!r} m/s"
-        )
+        raise ParameterError(f"{name} = {value!r} m/s exceeds the velocity limit {limits.velocity!r} m/s")
     return value
 
 
@@ -213,9 +209,7 @@ class SCurve:
         object.__setattr__(self, "peak_velocity", v_peak)
 
     @staticmethod
-    def _peak_velocity(
-        length: float, v0: float, v1: float, limits: MotionLimits
-    ) -> tuple[float, float]:
+    def _peak_velocity(length: float, v0: float, v1: float, limits: MotionLimits) -> tuple[float, float]:
         """Peak speed [m/s] and cruise duration [s] that cover ``length`` exactly."""
         low = max(v0, v1)
 

@@ -13,8 +13,9 @@ import pytest
 from t3kr.control import Controller, JointReference
 
 
-def sine_reference(steps: int, n: int, dt: float, amplitude: float = 0.2,
-                   base_hz: float = 1.0, offset: float = 0.0) -> JointReference:
+def sine_reference(
+    steps: int, n: int, dt: float, amplitude: float = 0.2, base_hz: float = 1.0, offset: float = 0.0
+) -> JointReference:
     """q_d = offset + amplitude·sin(ω_i t + i), ω_i = 2π·base_hz·(1 + 0.3 i), exact derivatives."""
     t = np.arange(steps) * dt
     i = np.arange(n)
@@ -35,8 +36,9 @@ class LinearMassPlant:
         self.inertia = np.asarray(inertia, dtype=float)
         self.gravity = np.asarray(gravity, dtype=float)
 
-    def advance(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, t: float,
-                dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def advance(
+        self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, t: float, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         acc = (tau - self.gravity) / self.inertia
         return q + dt * qd + 0.5 * dt**2 * acc, qd + dt * acc
 
@@ -64,16 +66,18 @@ class UltraLocalPlant:
     integrated exactly for U held over each period.
     """
 
-    def __init__(self, alpha: np.ndarray | float, c: np.ndarray, A: np.ndarray,
-                 omega: np.ndarray, phi: np.ndarray) -> None:
+    def __init__(
+        self, alpha: np.ndarray | float, c: np.ndarray, A: np.ndarray, omega: np.ndarray, phi: np.ndarray
+    ) -> None:
         self.alpha = alpha
         self.c, self.A, self.omega, self.phi = c, A, omega, phi
 
     def F(self, t: float) -> np.ndarray:
         return self.c + self.A * np.sin(self.omega * t + self.phi)
 
-    def advance(self, q: np.ndarray, qd: np.ndarray, u: np.ndarray, t: float,
-                dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def advance(
+        self, q: np.ndarray, qd: np.ndarray, u: np.ndarray, t: float, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         w, ph, A = self.omega, self.phi, self.A
         a_held = self.c + self.alpha * u
         cos0, cos1 = np.cos(w * t + ph), np.cos(w * (t + dt) + ph)
@@ -83,8 +87,9 @@ class UltraLocalPlant:
         return q + dq, qd + dv
 
 
-def closed_loop(controller: Controller, plant: object, reference: JointReference,
-                q0: np.ndarray, qd0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def closed_loop(
+    controller: Controller, plant: object, reference: JointReference, q0: np.ndarray, qd0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Run the loop over the whole reference; return (q, tau), both of shape (N, n)."""
     controller.reset(reference)
     steps, dt = reference.t.shape[0], reference.dt
@@ -103,6 +108,10 @@ def closed_loop(controller: Controller, plant: object, reference: JointReference
 def kit() -> SimpleNamespace:
     """The helpers above: sine_reference, LinearMassPlant, DiagonalModel, UltraLocalPlant,
     closed_loop."""
-    return SimpleNamespace(sine_reference=sine_reference, LinearMassPlant=LinearMassPlant,
-                           DiagonalModel=DiagonalModel, UltraLocalPlant=UltraLocalPlant,
-                           closed_loop=closed_loop)
+    return SimpleNamespace(
+        sine_reference=sine_reference,
+        LinearMassPlant=LinearMassPlant,
+        DiagonalModel=DiagonalModel,
+        UltraLocalPlant=UltraLocalPlant,
+        closed_loop=closed_loop,
+    )

@@ -72,8 +72,7 @@ def test_returned_torque_belongs_to_the_caller(kit, name, options):
 def test_computed_torque_with_an_exact_model_tracks_to_the_sampling_floor(kit):
     ref = kit.sine_reference(500, 3, DT, amplitude=0.2, base_hz=1.0)
     controller = make_controller("computed-torque", model=kit.DiagonalModel(INERTIA, GRAVITY))
-    q, _ = kit.closed_loop(controller, kit.LinearMassPlant(INERTIA, GRAVITY), ref, ref.q[0],
-                           ref.qd[0])
+    q, _ = kit.closed_loop(controller, kit.LinearMassPlant(INERTIA, GRAVITY), ref, ref.q[0], ref.qd[0])
     # Holding the torque over a period lags q̈_d by ~dt/2: a disturbance of ~jerk·dt/2,
     # which the outer loop turns into |e1| ≈ jerk·dt/(2 Kp).
     jerk = 0.2 * (2 * np.pi * 1.0 * (1 + 0.3 * 2)) ** 3  # fastest joint [rad/s³]

@@ -21,8 +21,7 @@ def _window_times(m, dt, t0):
     return t0 + np.arange(m) * dt
 
 
-@given(m=windows, dt=periods, a=coefficient, b=coefficient, c=coefficient,
-       t0=st.floats(-1.0, 1.0))
+@given(m=windows, dt=periods, a=coefficient, b=coefficient, c=coefficient, t0=st.floats(-1.0, 1.0))
 def test_algebraic_estimator_is_exact_on_quadratics(m, dt, a, b, c, t0):
     w = algebraic_weights(m, dt)
     t = _window_times(m, dt, t0)
@@ -33,8 +32,7 @@ def test_algebraic_estimator_is_exact_on_quadratics(m, dt, a, b, c, t0):
     np.testing.assert_allclose(f_hat, [2.0 * c], rtol=1e-9, atol=atol)
 
 
-@given(m=windows, dt=periods, F=coefficient, u=coefficient, alpha=st.floats(0.1, 10.0),
-       q0=coefficient, v0=coefficient)
+@given(m=windows, dt=periods, F=coefficient, u=coefficient, alpha=st.floats(0.1, 10.0), q0=coefficient, v0=coefficient)
 def test_algebraic_estimator_recovers_F_under_a_constant_input(m, dt, F, u, alpha, q0, v0):
     # q̈ = F + αu with u constant: y = q0 + v0 σ + (F + αu)σ²/2.
     w = algebraic_weights(m, dt)
@@ -57,15 +55,14 @@ def _zoh_ultra_local(F, alpha, inputs, dt, q0=0.3, v0=-0.2, rates=False):
 
 
 @settings(max_examples=50)
-@given(m=windows, F=coefficient, alpha=st.floats(0.1, 10.0),
-       data=st.data())
+@given(m=windows, F=coefficient, alpha=st.floats(0.1, 10.0), data=st.data())
 def test_estimators_are_exact_on_the_sampled_ultra_local_model(m, F, alpha, data):
     dt = 1e-3
     extra = data.draw(st.integers(0, 5))  # inputs before the window must not matter
     inputs = data.draw(arrays(float, m - 1 + extra, elements=st.floats(-20.0, 20.0)))
     y = _zoh_ultra_local(F, alpha, inputs, dt)
     w = algebraic_weights(m, dt)
-    f_hat = estimate_f(w, y[-m:, None], inputs[-(m - 1):, None], alpha)
+    f_hat = estimate_f(w, y[-m:, None], inputs[-(m - 1) :, None], alpha)
     atol = 1e-12 * np.abs(w.y).sum()
     np.testing.assert_allclose(f_hat, [F], rtol=1e-9, atol=atol)
 
@@ -139,6 +136,6 @@ def test_running_estimator_matches_the_pure_function_per_joint():
     for k in range(40):
         f_hat = est.estimate(ys[k], np.zeros(n), alpha)
         if k >= m - 1:
-            expected = estimate_f(w, ys[k - m + 1:k + 1], us[k - m + 1:k], alpha)
+            expected = estimate_f(w, ys[k - m + 1 : k + 1], us[k - m + 1 : k], alpha)
             np.testing.assert_allclose(f_hat, expected, rtol=1e-12, atol=1e-9)
         est.record_input(us[k])

@@ -23,9 +23,14 @@ def model(kit):
 
 
 def test_every_name_builds_its_class(model):
-    classes = {"irc": IrcController, "ff-rise": FfRiseController, "ff-st-smc": FfStSmcController,
-               "ipid": IpidController, "pd": PdController,
-               "computed-torque": ComputedTorqueController}
+    classes = {
+        "irc": IrcController,
+        "ff-rise": FfRiseController,
+        "ff-st-smc": FfStSmcController,
+        "ipid": IpidController,
+        "pd": PdController,
+        "computed-torque": ComputedTorqueController,
+    }
     assert set(CONTROLLER_NAMES) == set(classes)
     for name, cls in classes.items():
         controller = make_controller(name, model=model)
@@ -33,8 +38,11 @@ def test_every_name_builds_its_class(model):
 
 
 def test_unknown_name_lists_the_valid_ones():
-    with pytest.raises(ParameterError, match=r"unknown controller 'rise'; valid names: irc, "
-                                             r"ff-rise, ff-st-smc, ipid, pd, computed-torque"):
+    with pytest.raises(
+        ParameterError,
+        match=r"unknown controller 'rise'; valid names: irc, "
+        r"ff-rise, ff-st-smc, ipid, pd, computed-torque",
+    ):
         make_controller("rise")
 
 
@@ -65,8 +73,11 @@ def test_gain_fields_and_gains_options(model):
 
 
 def test_bad_options_are_reported():
-    with pytest.raises(ParameterError, match=r"irc: unknown option\(s\) window; valid: gains, "
-                                             r"lam, Lambda, Ks, beta, alpha, estimator"):
+    with pytest.raises(
+        ParameterError,
+        match=r"irc: unknown option\(s\) window; valid: gains, "
+        r"lam, Lambda, Ks, beta, alpha, estimator",
+    ):
         make_controller("irc", window=5)
     with pytest.raises(ParameterError, match="gains must be a IrcGains, got RiseGains"):
         make_controller("irc", gains=RiseGains())

@@ -52,8 +52,13 @@ def test_non_negative_gain_must_not_be_negative(cls, field, value):
 @pytest.mark.parametrize("cls", list(STRICT))
 @pytest.mark.parametrize(
     ("value", "match"),
-    [(np.nan, "must be finite"), (np.inf, "must be finite"), ("fast", "real number"),
-     (np.ones((2, 2)), r"shape \(n,\), got shape \(2, 2\)"), ([], r"got shape \(0,\)")],
+    [
+        (np.nan, "must be finite"),
+        (np.inf, "must be finite"),
+        ("fast", "real number"),
+        (np.ones((2, 2)), r"shape \(n,\), got shape \(2, 2\)"),
+        ([], r"got shape \(0,\)"),
+    ],
 )
 def test_malformed_gain_names_the_field(cls, value, match):
     field = STRICT[cls][0]
@@ -67,8 +72,7 @@ def test_rise_message_is_the_documented_one():
 
 
 def test_defaults_are_table_2():
-    assert (RiseGains().lam, RiseGains().Lambda, RiseGains().Ks, RiseGains().beta) == (
-        150.0, 0.3, 22.0, 2.5)
+    assert (RiseGains().lam, RiseGains().Lambda, RiseGains().Ks, RiseGains().beta) == (150.0, 0.3, 22.0, 2.5)
     g = IrcGains()
     assert (g.lam, g.Lambda, g.Ks, g.beta, g.alpha) == (150.0, 0.3, 22.0, 2.5, 1.6)
     s = StSmcGains()
@@ -91,8 +95,7 @@ def test_per_joint_lengths_must_agree():
 
 def test_per_joint_length_must_match_the_reference_at_reset(kit):
     controller = IrcController(IrcGains(Ks=[20.0, 21.0, 22.0]))
-    with pytest.raises(ParameterError,
-                       match=r"IrcGains\.Ks has shape \(3,\), expected \(\) or \(2,\)"):
+    with pytest.raises(ParameterError, match=r"IrcGains\.Ks has shape \(3,\), expected \(\) or \(2,\)"):
         controller.reset(kit.sine_reference(10, 2, 1e-3))
 
 

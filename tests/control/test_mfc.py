@@ -21,20 +21,22 @@ ESTIMATORS = [FiniteDifference(), FiniteDifference("held"), Algebraic(window=7)]
 def _controllers(estimator):
     # IRC with Table 2 gains but a faster integral (Λ = 10 1/s): with Λ = 0.3 the
     # e2(t0) offset of eq. 7 is removed with a 3.3 s time constant.
-    return [IpidController(estimator=estimator),
-            IrcController(IrcGains(Lambda=10.0), estimator=estimator)]
+    return [IpidController(estimator=estimator), IrcController(IrcGains(Lambda=10.0), estimator=estimator)]
 
 
 def test_mfc_input_is_eq_3():
-    u = mfc_input(np.array([2.0, 4.0]), f_hat=np.array([1.0, -1.0]),
-                  qdd_d=np.array([3.0, 3.0]), u_c=np.array([0.5, 1.0]))
+    u = mfc_input(
+        np.array([2.0, 4.0]), f_hat=np.array([1.0, -1.0]), qdd_d=np.array([3.0, 3.0]), u_c=np.array([0.5, 1.0])
+    )
     np.testing.assert_allclose(u, [(3.0 + 0.5 - 1.0) / 2.0, (3.0 + 1.0 + 1.0) / 4.0], rtol=1e-15)
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(c=arrays(float, 2, elements=st.floats(-50.0, 50.0)),
-       offset=arrays(float, 2, elements=st.floats(0.01, 0.05)),
-       sign=st.sampled_from([-1.0, 1.0]))
+@given(
+    c=arrays(float, 2, elements=st.floats(-50.0, 50.0)),
+    offset=arrays(float, 2, elements=st.floats(0.01, 0.05)),
+    sign=st.sampled_from([-1.0, 1.0]),
+)
 @pytest.mark.parametrize("estimator", ESTIMATORS, ids=str)
 def test_mfc_converges_with_an_unknown_constant_F(kit, estimator, c, offset, sign):
     ref = kit.sine_reference(1500, 2, DT)
@@ -48,9 +50,11 @@ def test_mfc_converges_with_an_unknown_constant_F(kit, estimator, c, offset, sig
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(A=arrays(float, 2, elements=st.floats(-40.0, 40.0)),
-       hz=arrays(float, 2, elements=st.floats(0.5, 3.0)),
-       phi=arrays(float, 2, elements=st.floats(0.0, 6.0)))
+@given(
+    A=arrays(float, 2, elements=st.floats(-40.0, 40.0)),
+    hz=arrays(float, 2, elements=st.floats(0.5, 3.0)),
+    phi=arrays(float, 2, elements=st.floats(0.0, 6.0)),
+)
 @pytest.mark.parametrize("estimator", ESTIMATORS, ids=str)
 def test_mfc_tracks_despite_an_unknown_time_varying_F(kit, estimator, A, hz, phi):
     # Started on the reference with Table 2 gains: the error stays at the level set
@@ -75,6 +79,8 @@ def test_exact_F_gives_the_same_loop_for_both_estimators(kit):
     # With constant F both ZOH-matched estimators are exact after start-up: the loops agree.
     ref = kit.sine_reference(800, 2, DT)
     plant = kit.UltraLocalPlant(1.6, np.array([-20.0, 15.0]), np.zeros(2), np.ones(2), np.zeros(2))
-    runs = [kit.closed_loop(IrcController(estimator=est), plant, ref, ref.q[0] + 0.01, ref.qd[0])[1]
-            for est in (FiniteDifference("held"), Algebraic(window=9))]
+    runs = [
+        kit.closed_loop(IrcController(estimator=est), plant, ref, ref.q[0] + 0.01, ref.qd[0])[1]
+        for est in (FiniteDifference("held"), Algebraic(window=9))
+    ]
     np.testing.assert_allclose(runs[0][9:], runs[1][9:], rtol=1e-6, atol=1e-6)

@@ -32,14 +32,12 @@ def test_feedforward_is_inverse_dynamics_along_the_reference(kit):
         q, qd, qdd = ref.q[k], ref.qd[k], ref.qdd[k]
         expected = model.M(q) @ qdd + model.C(q, qd) @ qd + model.G(q)
         np.testing.assert_allclose(tau[k], expected, rtol=1e-14, atol=1e-14)
-    np.testing.assert_allclose(gravity_torque(model, ref),
-                               [model.G(q) for q in ref.q], rtol=1e-14, atol=0)
+    np.testing.assert_allclose(gravity_torque(model, ref), [model.G(q) for q in ref.q], rtol=1e-14, atol=0)
 
 
 def test_wrong_model_shapes_name_the_method_and_shapes(kit):
     ref = kit.sine_reference(5, 2, 1e-3)
-    with pytest.raises(ParameterError,
-                       match=r"model\.M\(q\) must have shape \(2, 2\), got \(3, 3\)"):
+    with pytest.raises(ParameterError, match=r"model\.M\(q\) must have shape \(2, 2\), got \(3, 3\)"):
         feedforward_torque(WrongShapes(), ref)
     controller = make_controller("computed-torque", model=WrongShapes())
     with pytest.raises(ParameterError, match=r"model\.M\(q\)"):
@@ -67,5 +65,4 @@ def test_pd_with_a_model_adds_gravity_along_the_reference(kit):
     plain.reset(ref)
     with_g.reset(ref)
     q, qd = ref.q[0] + 0.01, ref.qd[0]
-    np.testing.assert_allclose(with_g.step(0, q, qd) - plain.step(0, q, qd), model.G(ref.q[0]),
-                               rtol=1e-13)
+    np.testing.assert_allclose(with_g.step(0, q, qd) - plain.step(0, q, qd), model.G(ref.q[0]), rtol=1e-13)

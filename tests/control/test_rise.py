@@ -14,12 +14,10 @@ from t3kr.control import (
 finite = st.floats(-1e3, 1e3, allow_nan=False)
 positive = st.floats(1e-3, 1e3)
 non_negative = st.floats(0.0, 1e3)
-rise_gains = st.builds(RiseGains, lam=positive, Lambda=non_negative, Ks=positive,
-                       beta=non_negative)
+rise_gains = st.builds(RiseGains, lam=positive, Lambda=non_negative, Ks=positive, beta=non_negative)
 
 
-@given(gains=rise_gains, e2_0=arrays(float, st.integers(1, 6), elements=finite),
-       dt=st.floats(1e-5, 1e-1))
+@given(gains=rise_gains, e2_0=arrays(float, st.integers(1, 6), elements=finite), dt=st.floats(1e-5, 1e-1))
 def test_rise_output_is_exactly_zero_at_t0_for_any_initial_error(gains, e2_0, dt):
     u, state = rise_step(gains, rise_initial_state(e2_0), e2_0, dt)
     assert np.array_equal(u, np.zeros_like(e2_0))
@@ -35,8 +33,7 @@ def test_rise_increments_follow_the_derivative_of_eq_7(gains, e2, dt):
         u, state = rise_step(gains, state, row, dt)
         us.append(u)
     ks1 = gains.Ks + 1.0
-    expected = ks1 * np.diff(e2, axis=0) + dt * (ks1 * gains.Lambda * e2[:-1]
-                                                  + gains.beta * np.sign(e2[:-1]))
+    expected = ks1 * np.diff(e2, axis=0) + dt * (ks1 * gains.Lambda * e2[:-1] + gains.beta * np.sign(e2[:-1]))
     scale = 1.0 + np.abs(np.array(us)).max() + np.abs(expected).max()
     np.testing.assert_allclose(np.diff(us, axis=0), expected, rtol=0, atol=1e-9 * scale)
 
@@ -59,8 +56,7 @@ def test_rise_accepts_per_joint_gains():
 
 
 @settings(max_examples=30, deadline=None)
-@given(dq=arrays(float, 3, elements=st.floats(-0.5, 0.5)),
-       dqd=arrays(float, 3, elements=st.floats(-5.0, 5.0)))
+@given(dq=arrays(float, 3, elements=st.floats(-0.5, 0.5)), dqd=arrays(float, 3, elements=st.floats(-5.0, 5.0)))
 def test_ff_rise_torque_at_t0_is_exactly_the_feedforward(kit, dq, dqd):
     ref = kit.sine_reference(20, 3, 1e-3)
     controller = FfRiseController(kit.DiagonalModel([0.8, 1.5, 2.5], [4.0, -3.0, 6.0]))
@@ -70,8 +66,7 @@ def test_ff_rise_torque_at_t0_is_exactly_the_feedforward(kit, dq, dqd):
 
 
 @settings(max_examples=30, deadline=None)
-@given(dq=arrays(float, 3, elements=st.floats(-0.5, 0.5)),
-       dqd=arrays(float, 3, elements=st.floats(-5.0, 5.0)))
+@given(dq=arrays(float, 3, elements=st.floats(-0.5, 0.5)), dqd=arrays(float, 3, elements=st.floats(-5.0, 5.0)))
 def test_irc_feedback_is_zero_at_t0(kit, dq, dqd):
     # F̂ = 0 before the estimator has 3 samples and U_c(t0) = 0, so U(0) = q̈_d(0)/α.
     ref = kit.sine_reference(20, 3, 1e-3)

@@ -71,9 +71,7 @@ def test_landing_point_above_apex_raises():
 )
 def test_designed_flight_passes_through_target(pick, target, distance, elevation_deg):
     try:
-        throw = release_for_target(
-            pick, target, distance=distance, elevation=np.radians(elevation_deg)
-        )
+        throw = release_for_target(pick, target, distance=distance, elevation=np.radians(elevation_deg))
     except ParameterError:
         assume(False)
         return
@@ -99,9 +97,7 @@ def test_designed_flight_passes_through_target(pick, target, distance, elevation
 def test_robot_release_state_lands_on_target(accel_g):
     """End to end: the sampled robot state at release throws the object into the target."""
     limits = MotionLimits(jerk=10000.0, acceleration=accel_g * GRAVITY, velocity=6.0)
-    throw = release_for_target(
-        PICK, TARGET, distance=0.25, elevation=np.radians(45.0), limits=limits
-    )
+    throw = release_for_target(PICK, TARGET, distance=0.25, elevation=np.radians(45.0), limits=limits)
     seg = throw.segment(limits)
     brake = LinearSegment.stopping(throw.release_point, throw.release_velocity, limits)
     path = CartesianPath([seg, brake])
@@ -118,9 +114,7 @@ def test_higher_target_needs_more_elevation():
         release_for_target(PICK, high, distance=0.1, elevation=np.radians(15.0))
     with pytest.raises(ParameterError, match="on the way up"):
         release_for_target(PICK, high, distance=0.1, elevation=np.radians(30.0))
-    throw = release_for_target(
-        PICK, high, distance=0.1, elevation=np.radians(30.0), descending=False
-    )
+    throw = release_for_target(PICK, high, distance=0.1, elevation=np.radians(30.0), descending=False)
     p = ballistic_position(throw.release_point, throw.release_velocity, throw.flight_time)
     np.testing.assert_allclose(p, high, atol=EXACT_TOL)
     assert ballistic_velocity(throw.release_velocity, throw.flight_time)[2] > 0.0

@@ -28,9 +28,7 @@ def pick_and_throw_path(limits: MotionLimits = LIMITS) -> CartesianPath:
     segments, events = [], []
     here = HOME
     for k, pick in enumerate(PICKS, start=1):
-        throw = release_for_target(
-            pick, TARGET, distance=0.25, elevation=np.radians(40.0), limits=limits
-        )
+        throw = release_for_target(pick, TARGET, distance=0.25, elevation=np.radians(40.0), limits=limits)
         segments.append(LinearSegment(here, pick, limits))
         segments.append(Dwell(pick, 0.05))
         events.append(PathEvent(f"pick {k}", len(segments) - 1, "start"))

@@ -1,0 +1,106 @@
+"""Fair retuning: the same automatic search, with the same budget, for every controller.
+
+Table 2's gains were tuned by hand on the authors' model; ours differs (geometry, noise,
+sampling). Starting from Table 2, each controller's gains get a coordinate search in
+log scale: try each gain ×f and ×1/f, keep the best, sweep again; when a sweep brings
+nothing, f ← √f. Objective: RMSE_x of Scenario 1, noise seed 0, at the default
+conditions; a diverged run scores +∞. Every controller gets exactly `--budget` runs.
+The tuned gains are then evaluated on both scenarios with other seeds (1, 2).
+
+IRC with the algebraic estimator of F ("IRC-alg", window 5 samples) is tuned the same
+way; Table 2's α = 1.6 diverges with it (DESIGN §3), so its search starts from there
+and must find its own α.
+
+Run: python studies/tune_gains.py [--budget 30] [--out studies/tuned_gains.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from t3kr.errors import DivergenceError
+from t3kr.scenarios import Scenario
+
+CONTROLLERS = ("IRC", "FF-RISE", "FF-ST-SMC", "IRC-alg")
+
+
+def score(scenario: Scenario, name: str, gains: dict, seed: int = 0) -> float:
+    try:
+        return scenario.run(name, seed=seed, **gains).indices().rmse_x_mm
+    except DivergenceError:
+        return math.inf
+
+
+def coordinate_search(scenario: Scenario, name: str, start: dict, budget: int, bar) -> tuple[dict, float, int]:
+    best, best_score = dict(start), score(scenario, name, start)
+    used, factor = 1, 2.0
+    bar.update(1)
+    while used < budget:
+        improved = False
+        for key in list(best):
+            for multiplier in (factor, 1.0 / factor):
+                if used >= budget:
+                    break
+                trial = dict(best, **{key: best[key] * multiplier})
+                value = score(scenario, name, trial)
+                used += 1
+                bar.update(1)
+                if value < best_score:
+                    best, best_score, improved = trial, value, True
+        if not improved:
+            factor = math.sqrt(factor)
+    return best, best_score, used
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--budget", type=int, default=30, help="runs per controller (default 30)")
+    parser.add_argument("--out", type=Path, default=None, help="write the tuned gains as JSON here")
+    args = parser.parse_args(argv)
+
+    train = Scenario(1)
+    tuned = {}
+    with tqdm(total=args.budget * len(CONTROLLERS), desc="tuning runs") as bar:
+        for name in CONTROLLERS:
+            gains = train.controller(name).gains
+            start = {f.name: float(getattr(gains, f.name)) for f in dataclasses.fields(gains)}
+            best, best_score, used = coordinate_search(train, name, start, args.budget, bar)
+            tuned[name] = {"table2": start, "tuned": best, "train_rmse_x_mm": best_score, "runs": used}
+
+    print(
+        "| controller | gain set | "
+        + " | ".join(["S1 RMSE_x [mm]", "S1 RMSE_J [deg]", "S2 RMSE_x [mm]", "S2 RMSE_J [deg]"])
+        + " | gains |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    scenarios = {1: train, 2: Scenario(2)}
+    for name, entry in tuned.items():
+        for label in ("table2", "tuned"):
+            cells = []
+            for scenario in scenarios.values():
+                values = []
+                for seed in (1, 2):
+                    try:
+                        indices = scenario.run(name, seed=seed, **entry[label]).indices()
+                        values.append((indices.rmse_x_mm, indices.rmse_j_deg))
+                    except DivergenceError:
+                        values.append((math.inf, math.inf))
+                mean = np.mean(values, axis=0)
+                cells += [f"{mean[0]:.4f}", f"{mean[1]:.5f}"] if np.all(np.isfinite(mean)) else ["diverged", ""]
+            text = ", ".join(f"{key}={value:.4g}" for key, value in entry[label].items())
+            print(f"| {name} | {'Table 2' if label == 'table2' else 'tuned'} | {' | '.join(cells)} | {text} |")
+    if args.out is not None:
+        args.out.write_text(json.dumps(tuned, indent=2))
+        print(f"\ntuned gains written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
