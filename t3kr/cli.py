@@ -80,7 +80,11 @@ def _run(args: argparse.Namespace) -> int:
     from t3kr.scenarios import Scenario
 
     scenario = Scenario(args.scenario, _conditions(args))
-    run = scenario.run(args.controller, seed=args.seed)
+    from t3kr.reproduce import load_gains
+    from t3kr.scenarios import display_name
+
+    overrides = load_gains(args.gains).get(display_name(args.controller), {}) if args.gains else {}
+    run = scenario.run(args.controller, seed=args.seed, **overrides)
     out = Path(args.out)
     path = run.save(
         out / f"s{args.scenario}_{run.metadata['controller'].lower()}_seed{args.seed}.npz", overwrite=args.overwrite
@@ -104,8 +108,17 @@ def _reproduce(args: argparse.Namespace) -> int:
     def progress(**kwargs):
         return tqdm(file=sys.stderr, disable=None, **kwargs)
 
+    from t3kr.reproduce import load_gains
+    from t3kr.scenarios import display_name
+
     results = reproduce(
-        Path(args.out), seeds=args.seeds, conditions=_conditions(args), overwrite=args.overwrite, progress=progress
+        Path(args.out),
+        seeds=args.seeds,
+        conditions=_conditions(args),
+        controllers=[display_name(name) for name in args.controllers],
+        overwrite=args.overwrite,
+        progress=progress,
+        gains=load_gains(args.gains) if args.gains else None,
     )
     if args.json:
         print(json.dumps(results))
@@ -130,6 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
+    run.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
     _add_conditions(run)
     run.set_defaults(handler=_run)
 
@@ -137,6 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--out", default="results", help="output folder (default results)")
     reproduce.add_argument("--seeds", type=int, default=3, help="noise seeds per scenario and controller (default 3)")
     reproduce.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
+    reproduce.add_argument("--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC"],
+                           help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD)")
+    reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
     _add_conditions(reproduce)
     reproduce.set_defaults(handler=_reproduce)
     return parser

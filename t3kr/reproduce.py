@@ -40,6 +40,33 @@ def prepare_output(out: Path, overwrite: bool) -> Path:
     return out
 
 
+def load_gains(path: Path) -> dict[str, dict]:
+    """Gains per controller display name from a JSON file.
+
+    Accepts {"IRC": {"lam": 300, ...}, ...} or the output of `studies/tune_gains.py`
+    ({"IRC": {"tuned": {...}, ...}}), whose "tuned" set is taken.
+
+    Raises:
+        ParameterError: unreadable file, or a controller or gain it does not know.
+    """
+    from t3kr.errors import ParameterError
+    from t3kr.scenarios import display_name
+
+    try:
+        document = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise ParameterError(f"cannot read gains from {path}: {error}") from error
+    if not isinstance(document, dict):
+        raise ParameterError(f"gains file {path} must hold a mapping of controller names to gains")
+    gains = {}
+    for name, entry in document.items():
+        values = entry.get("tuned", entry) if isinstance(entry, dict) else None
+        if not isinstance(values, dict):
+            raise ParameterError(f"gains file {path}: the entry of {name!r} is not a mapping of gains")
+        gains[display_name(name)] = {key: float(value) for key, value in values.items()}
+    return gains
+
+
 def summarize(indices: list[dict]) -> dict:
     """Mean (and `<key>_std` over seeds) of each index; lists are averaged per element."""
     summary = {}
@@ -60,6 +87,7 @@ def reproduce(
     progress: Callable | None = None,
     figures: bool = True,
     after_run: Callable[[Run, Path], None] | None = None,
+    gains: dict[str, dict] | None = None,
 ) -> dict:
     """Run every scenario × controller × seed, write the results, return them.
 
@@ -73,6 +101,8 @@ def reproduce(
         progress: a tqdm-like factory `progress(total=..., desc=...)`, or None.
         figures: write the figures.
         after_run: called with each run and its saved path (e.g. to write a replay).
+        gains: per display name, gain fields overriding the defaults (Table 2), as
+            read by `load_gains`.
 
     Returns:
         {"scenarios": {"1": {"IRC": {...means and stds...}, ...}, ...},
@@ -82,29 +112,29 @@ def reproduce(
     out = prepare_output(out, overwrite)
     runs_dir = out / "runs"
     started = time.perf_counter()
-    results: dict = {"scenarios": {}, "conditions": conditions.as_dict()}
+    results: dict = {"scenarios": {}, "conditions": conditions.as_dict(), "gain_overrides": gains or {}}
     bar = progress(total=len(scenarios) * len(controllers) * seeds, desc="runs") if progress else None
     for number in scenarios:
         scenario = Scenario(number, conditions)
         per_controller: dict[str, dict] = {}
         shown: dict[str, Run] = {}
-        gains: dict[str, dict] = {}
+        gains_used: dict[str, dict] = {}
         for name in controllers:
             indices = []
             for seed in range(seeds):
-                run = scenario.run(name, seed=seed)
+                run = scenario.run(name, seed=seed, **(gains or {}).get(name, {}))
                 path = run.save(runs_dir / f"s{number}_{name.lower()}_seed{seed}.npz", overwrite=overwrite)
                 if after_run is not None:
                     after_run(run, path)
                 indices.append(run.indices().as_dict())
                 if seed == 0:
                     shown[name] = run
-                    gains[name] = run.metadata["gains"]
+                    gains_used[name] = run.metadata["gains"]
                 if bar is not None:
                     bar.update(1)
             per_controller[name] = summarize(indices)
         results["scenarios"][str(number)] = per_controller
-        results.setdefault("gains", {}).update(gains)
+        results.setdefault("gains", {}).update(gains_used)
         results.setdefault("tasks", {})[str(number)] = {
             "acceleration_g": scenario.plan.task.acceleration_g,
             "duration_s": scenario.plan.path.duration,
@@ -183,7 +213,16 @@ def _write_tables(results: dict, out: Path) -> None:
         f"controllers' inertia error ×{conditions['inertia_error']:g}, payload unknown to the models, "
         f"feedforward model: {conditions['ff_model']}, gear ratio {conditions['gear_ratio']:g}, "
         f"torque saturation {'ON' if conditions['saturation'] else 'OFF'} "
-        f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Mean ± std over the noise seeds.",
+        f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Gains: "
+        + (
+            "Table 2, except " + "; ".join(
+                f"{name}: " + ", ".join(f"{key}={value:.4g}" for key, value in values.items())
+                for name, values in results["gain_overrides"].items()
+            )
+            if results["gain_overrides"]
+            else "Table 2 (IRC-alg: its own α, see studies/tune_gains.py)"
+        )
+        + ". Mean ± std over the noise seeds.",
     ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
     with (out / "table.csv").open("w", newline="") as handle:

@@ -1,0 +1,730 @@
+"""Watchable runs: one self-contained HTML file that replays a run, or compares several.
+
+`write_replay` turns saved runs into a meshcat scene and writes it in the format of
+meshcat's static export: the viewer's JavaScript bundle that ships in the `meshcat`
+package, inlined, followed by the scene as msgpack-encoded meshcat commands. The file
+opens from disk in any WebGL browser with no network and no server.
+
+The scene, all on one time line driven by meshcat's animation player (Open Controls →
+Animations: play, pause, reset, a time slider):
+
+- the robot drawn from the URDF's visual geometry, posed at the run's true actuated
+  angles q (the closures solved by `T3KR.assemble`), keyed at the display rate;
+- the reference TCP path X_d and the actual TCP path X as lines, the target P_f;
+- each thrown object: waiting at its pick point, carried at the TCP, then flying its
+  drag-free ballistic path from the plant's true state at release to the target height,
+  where it stays;
+- with several runs (a comparison), the first run's robot solid, the others as
+  translucent ghosts in their controller's colour, every run's TCP path and objects in
+  that colour, and a legend saying which colour is which controller.
+
+Two differences from `meshcat.Visualizer.static_html`, which asks a running meshcat server
+for the same text: the commands are built here without a server, and they are decoded
+synchronously in the order written (meshcat's export wraps each in an asynchronous
+`fetch` of a data URL, so the order and the moment the scene is complete are not fixed).
+The page also reads a time from its URL fragment: `replay.html#t=1.25` opens paused at
+t = 1.25 s (a link to a moment of a run; the browser test uses it).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+import umsgpack
+from meshcat.animation import Animation, AnimationClip, AnimationTrack
+from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
+from meshcat.path import Path as MeshcatPath
+
+from t3kr.errors import ModelFileError, ParameterError, RunFileError, T3KRError
+from t3kr.robot import T3KR
+from t3kr.run import Run
+from t3kr.trajectory.ballistics import ballistic_position, landing_point
+from t3kr.urdf import generate_urdf
+
+__all__ = [
+    "DISPLAY_FPS",
+    "REPLAY_KEYS",
+    "REPLAY_METADATA",
+    "Camera",
+    "ReplayError",
+    "RobotVisual",
+    "camera_for_points",
+    "check_replay_run",
+    "default_camera",
+    "load_replay_run",
+    "object_positions",
+    "write_replay",
+]
+
+DISPLAY_FPS = 30.0
+"""Default display rate of the replay's animation [frames/s]."""
+REPLAY_KEYS = ("t", "q", "X", "X_d", "release_times", "release_states")
+"""Arrays of a run file that a replay needs (`payload`, if present, gives the pick times)."""
+REPLAY_METADATA = ("controller", "scenario", "target")
+"""Metadata entries that a replay needs."""
+
+MESHCAT_BUNDLE = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+"""The meshcat viewer's JavaScript bundle, inlined in every replay."""
+MESHCAT_FOV_DEG = 75.0
+"""Vertical field of view of meshcat's default camera [deg] (fixed by the viewer)."""
+
+ROOT = "/meshcat/t3kr"
+"""Scene path under which everything of a replay lives."""
+VIEW_DIRECTION = np.array([1.0, 0.55, 0.45])
+"""World direction from the point looked at to the camera (normalized on use)."""
+GHOST_OPACITY = 0.3
+BACKGROUND_TOP = [255, 255, 255]
+BACKGROUND_BOTTOM = [214, 219, 226]
+REFERENCE_COLOR = "#111111"
+TARGET_COLOR = "#f2b705"
+OBJECT_COLORS = ("#00a6c8", "#c2185b", "#7cb342", "#6a1b9a", "#795548")
+"""Colours of the thrown objects in a single replay (object 1, 2, ...)."""
+CONTROLLER_COLORS = {
+    "IRC": "#d62728",
+    "FF-RISE": "#1f77b4",
+    "FF-ST-SMC": "#2ca02c",
+    "iPID": "#ff7f0e",
+    "CT": "#9467bd",
+    "PD": "#7f7f7f",
+}
+"""Colour of each controller: the same as in the figures (`t3kr.plots.COLORS`, tab10)."""
+SPARE_COLORS = ("#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
+"""Colours for controllers not in `CONTROLLER_COLORS` or seen twice."""
+OBJECT_RADIUS = 0.035
+"""Drawn radius of a 0.1 kg object [m] (radius ∝ mass^(1/3); large enough to show
+around the TCP body while carried)."""
+
+_Y_TO_Z = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+"""R_x(90°): turns three.js's y-axis cylinder into the URDF's z-axis cylinder."""
+
+
+class ReplayError(T3KRError, ValueError):
+    """Runs that cannot be replayed together, or a broken meshcat installation."""
+
+
+# --- the robot's visual geometry -------------------------------------------------------
+
+
+class _ZCylinder(mg.Cylinder):
+    """A cylinder along its z-axis (URDF, coal), drawn by three.js whose cylinders are along y."""
+
+    def intrinsic_transform(self) -> np.ndarray:
+        # meshcat flattens this matrix row by row and three.js reads it column by column.
+        return _Y_TO_Z.T
+
+
+def _hex(color: str) -> int:
+    return int(color.lstrip("#"), 16)
+
+
+def _rgba_to_int(rgba: np.ndarray) -> int:
+    r, g, b = (int(round(255 * min(max(float(c), 0.0), 1.0))) for c in rgba[:3])
+    return (r << 16) | (g << 8) | b
+
+
+class RobotVisual:
+    """The visual geometry of the robot's URDF as meshcat objects, posed at actuated angles.
+
+    Args:
+        robot: the robot (its URDF file if it was loaded from one, else the URDF generated
+            from its parameters); `T3KR()` if None.
+
+    Attributes:
+        names: geometry object names, shape (G,).
+        colors: material colours RGBA in [0, 1], shape (G, 4).
+        moving: whether each geometry moves with the joints (False: fixed to the base), (G,).
+
+    Raises:
+        ModelFileError: a visual geometry is not a cylinder, box or sphere (the replay
+            draws primitives only; the message names the geometry).
+    """
+
+    def __init__(self, robot: T3KR | None = None) -> None:
+        self.robot = robot or T3KR()
+        model = self.robot.closed_loop.model
+        source = self.robot.closed_loop.source
+        if Path(source).is_file():
+            geometry_model = pin.buildGeomFromUrdf(model, source, pin.GeometryType.VISUAL)
+        else:
+            geometry_model = pin.buildGeomFromUrdfString(
+                model, generate_urdf(self.robot.params), pin.GeometryType.VISUAL
+            )
+        self._model = model
+        self._data = model.createData()
+        self._geometry_model = geometry_model
+        self._geometry_data = pin.GeometryData(geometry_model)
+        objects = geometry_model.geometryObjects
+        self.names = tuple(o.name for o in objects)
+        self.colors = np.array([np.asarray(o.meshColor, dtype=float) for o in objects])
+        self.moving = np.array([o.parentJoint != 0 for o in objects])
+        self._shapes = [self._shape(o) for o in objects]
+
+    @staticmethod
+    def _shape(geometry_object) -> mg.Geometry:
+        shape = geometry_object.geometry
+        kind = type(shape).__name__
+        if kind == "Cylinder":
+            return _ZCylinder(2.0 * float(shape.halfLength), float(shape.radius))
+        if kind == "Box":
+            return mg.Box((2.0 * np.asarray(shape.halfSide, dtype=float)).tolist())
+        if kind == "Sphere":
+            return mg.Sphere(float(shape.radius))
+        raise ModelFileError(
+            f"visual geometry {geometry_object.name!r} is a {kind}: the replay draws cylinders, boxes and spheres"
+        )
+
+    def meshes(self, color: str | None = None, opacity: float = 1.0) -> list[mg.Mesh]:
+        """New meshcat meshes, one per geometry object (in `names` order).
+
+        Args:
+            color: one colour (`"#rrggbb"`) for all, or None for the URDF materials.
+            opacity: in (0, 1]; below 1 the material is transparent (a ghost).
+        """
+        meshes = []
+        for shape, rgba in zip(self._shapes, self.colors, strict=True):
+            value = _hex(color) if color is not None else _rgba_to_int(rgba)
+            material = mg.MeshPhongMaterial(color=value, opacity=float(opacity), transparent=opacity < 1.0)
+            meshes.append(mg.Mesh(shape, material))
+        return meshes
+
+    def placements(self, q: np.ndarray) -> np.ndarray:
+        """World placements of every geometry object at actuated angles q.
+
+        Args:
+            q: actuated joint angles [rad], shape (4,).
+
+        Returns:
+            Homogeneous transforms world ← geometry [m], shape (G, 4, 4).
+
+        Raises:
+            DivergenceError, SingularityError: q is not an assembly of the mechanism.
+        """
+        configuration = self.robot.assemble(q).configuration
+        pin.forwardKinematics(self._model, self._data, configuration)
+        pin.updateGeometryPlacements(self._model, self._data, self._geometry_model, self._geometry_data)
+        return np.array([placement.homogeneous for placement in self._geometry_data.oMg])
+
+    def tcp_position(self, q: np.ndarray) -> np.ndarray:
+        """TCP position [m], shape (3,), at actuated angles q [rad], shape (4,)."""
+        return self.robot.forward_kinematics(q)[:3]
+
+
+# --- camera ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Where the replay's camera is; meshcat orbits it about `target`, z up.
+
+    Attributes:
+        target: world point the camera looks at [m], shape (3,).
+        position: world position of the camera [m], shape (3,).
+        fov_deg: vertical field of view [deg] (meshcat's viewer fixes it to 75°).
+    """
+
+    target: np.ndarray
+    position: np.ndarray
+    fov_deg: float = MESHCAT_FOV_DEG
+
+    def __post_init__(self) -> None:
+        for name in ("target", "position"):
+            value = np.array(getattr(self, name), dtype=float)
+            if value.shape != (3,) or not np.all(np.isfinite(value)):
+                raise ParameterError(f"camera {name} = {value!r}: expected 3 finite coordinates [m]")
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        if np.linalg.norm(self.position - self.target) < 1e-6:
+            raise ParameterError(f"camera position {self.position} coincides with its target: no view direction")
+
+
+def camera_for_points(points: np.ndarray, direction: np.ndarray = VIEW_DIRECTION) -> Camera:
+    """A camera that sees every point of `points` [m], shape (M, 3), from `direction`."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    points = points[np.all(np.isfinite(points), axis=1)]
+    low, high = points.min(axis=0), points.max(axis=0)
+    target = 0.5 * (low + high)
+    radius = max(0.5 * float(np.linalg.norm(high - low)), 0.1)
+    distance = 1.05 * radius / math.sin(math.radians(MESHCAT_FOV_DEG) / 2.0)
+    direction = np.asarray(direction, dtype=float)
+    return Camera(target=target, position=target + distance * direction / np.linalg.norm(direction))
+
+
+def _base_points(visual: RobotVisual) -> np.ndarray:
+    """Points of the fixed base geometry (its placement centres and a ring of its radius)."""
+    placements = visual.placements(np.zeros(4))[~visual.moving]
+    centres = placements[:, :3, 3]
+    ring = np.array([[np.cos(a), np.sin(a), 0.0] for a in np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)])
+    reach = float(np.max(np.linalg.norm(centres[:, :2], axis=1))) + 0.05
+    return np.vstack([centres, centres.mean(axis=0) + reach * ring])
+
+
+def default_camera(runs: Sequence[Run], visual: RobotVisual | None = None) -> Camera:
+    """The camera of a replay of `runs`: the base, the TCP paths, the flights and the target."""
+    visual = visual or RobotVisual()
+    points = [_base_points(visual)]
+    for run in runs:
+        points += [run.X[:, :3], run.X_d[:, :3], np.asarray(run.metadata["target"], dtype=float)[None, :]]
+        for flight in _flights(run):
+            points.append(flight.path(16))
+    return camera_for_points(np.vstack(points))
+
+
+# --- runs --------------------------------------------------------------------------------
+
+
+def check_replay_run(run: Run, name: str) -> Run:
+    """Check that `run` has what a replay draws; return it.
+
+    Args:
+        run: the run.
+        name: how the messages name it (its file, or "run 2").
+
+    Raises:
+        RunFileError: a metadata entry of `REPLAY_METADATA` is missing, or an array has
+            the wrong shape or is not finite (the message names the key and both shapes).
+    """
+    missing = [key for key in REPLAY_METADATA if key not in run.metadata]
+    if missing:
+        raise RunFileError(f"run {name} lacks the metadata key(s) {', '.join(missing)} that a replay needs")
+    target = np.asarray(run.metadata["target"], dtype=float)
+    if target.shape != (3,) or not np.all(np.isfinite(target)):
+        raise RunFileError(f"run {name}: metadata target = {run.metadata['target']!r}: expected 3 finite coordinates [m]")
+    n = run.t.shape[0] if run.t.ndim == 1 else -1
+    if n < 2:
+        raise RunFileError(f"run {name}: t has shape {run.t.shape}: expected (N,) with N >= 2")
+    if not (np.all(np.isfinite(run.t)) and np.all(np.diff(run.t) > 0.0)):
+        raise RunFileError(f"run {name}: t is not finite and strictly increasing")
+    k = run.release_times.shape[0] if run.release_times.ndim == 1 else -1
+    expected = {"q": (n, 4), "X": (n, 4), "X_d": (n, 4), "release_times": (k,), "release_states": (k, 8)}
+    for key, shape in expected.items():
+        actual = getattr(run, key).shape
+        if actual != shape or k < 0:
+            raise RunFileError(f"run {name}: {key} has shape {actual}: expected {shape}")
+    for key in ("q", "X"):
+        if not np.all(np.isfinite(getattr(run, key))):
+            raise RunFileError(f"run {name}: {key} is not finite")
+    return run
+
+
+def load_replay_run(source: Path | Run, name: str | None = None) -> Run:
+    """A run to replay: read from a file (only the keys a replay needs) or given, and checked.
+
+    Raises:
+        RunFileError: the file is missing, unreadable, or lacks a key of `REPLAY_KEYS` or
+            `REPLAY_METADATA`, or an array has the wrong shape (the message names the file).
+    """
+    if isinstance(source, Run):
+        return check_replay_run(source, name or "given")
+    path = Path(source)
+    return check_replay_run(Run.load(path, required=REPLAY_KEYS), str(path))
+
+
+@dataclass(frozen=True)
+class _Flight:
+    """One thrown object: picked, carried at the TCP, released, flying, landed."""
+
+    index: int
+    mass: float
+    pick_time: float
+    release_time: float
+    release_position: np.ndarray
+    release_velocity: np.ndarray
+    landing_time: float
+    landing_position: np.ndarray = field(repr=False)
+
+    def path(self, samples: int) -> np.ndarray:
+        """Points of the flight from release to landing [m], shape (samples, 3)."""
+        s = np.linspace(0.0, self.landing_time - self.release_time, samples)
+        return ballistic_position(self.release_position, self.release_velocity, s)
+
+
+def _pick_time(run: Run, release_time: float, previous: float) -> float:
+    """When the object released at `release_time` was picked: where the payload last rose."""
+    payload = run.payload
+    if payload.shape == run.t.shape:
+        before = np.flatnonzero((run.t[1:] <= release_time + 1e-12) & (payload[:-1] <= 0.0) & (payload[1:] > 0.0))
+        if before.size:
+            return float(run.t[before[-1] + 1])
+    return previous
+
+
+def _flights(run: Run) -> list[_Flight]:
+    """The run's thrown objects (releases whose state is not finite are left out)."""
+    target_z = float(np.asarray(run.metadata["target"], dtype=float)[2])
+    masses = list(run.metadata.get("masses", []))
+    flights = []
+    previous = float(run.t[0])
+    for k, (release_time, state) in enumerate(zip(run.release_times, run.release_states, strict=True)):
+        release_time = float(release_time)
+        if not np.all(np.isfinite(state[:7])):
+            continue
+        position, velocity = state[:3].copy(), state[4:7].copy()
+        try:
+            flight_time, landing = landing_point(position, velocity, target_z)
+        except ParameterError:  # never reaches the target height: fly one second
+            flight_time = 1.0
+            landing = ballistic_position(position, velocity, flight_time)
+        mass = float(masses[k]) if k < len(masses) else 0.1
+        flights.append(_Flight(k, mass, _pick_time(run, release_time, previous), release_time, position,
+                               velocity, release_time + float(flight_time), landing))
+        previous = release_time
+    return flights
+
+
+def object_positions(run: Run, flight: _Flight, times: np.ndarray) -> np.ndarray:
+    """Where a thrown object is drawn at `times` [s], shape (M,) → (M, 3) [m].
+
+    At its pick point (the TCP at the pick time) before the pick, at the TCP until the
+    release, on its ballistic path until it reaches the target height, then there.
+    """
+    tcp = np.column_stack([np.interp(times, run.t, run.X[:, i]) for i in range(3)])
+    pick = np.array([np.interp(flight.pick_time, run.t, run.X[:, i]) for i in range(3)])
+    positions = tcp.copy()
+    positions[times < flight.pick_time] = pick
+    flying = (times >= flight.release_time) & (times <= flight.landing_time)
+    positions[flying] = ballistic_position(flight.release_position, flight.release_velocity,
+                                           times[flying] - flight.release_time)
+    positions[times > flight.landing_time] = flight.landing_position
+    return positions
+
+
+def _rmse_x_mm(run: Run) -> float:
+    error = run.X_d[:, :3] - run.X[:, :3]
+    error = error[np.all(np.isfinite(error), axis=1)]
+    return 1e3 * math.sqrt(float(np.mean(np.sum(error**2, axis=1)))) if error.size else math.nan
+
+
+# --- the scene -----------------------------------------------------------------------------
+
+
+def _meshcat_path(path: str) -> MeshcatPath:
+    return MeshcatPath(tuple(part for part in path.split("/") if part))
+
+
+def _translation(p: np.ndarray) -> np.ndarray:
+    matrix = np.eye(4)
+    matrix[:3, 3] = p
+    return matrix
+
+
+class _Scene:
+    """meshcat commands in the order they are to run, msgpack-encoded as meshcat sends them."""
+
+    def __init__(self) -> None:
+        self.commands: list[bytes] = []
+
+    def _send(self, command) -> None:
+        self.commands.append(umsgpack.packb(command.lower()))
+
+    def set_object(self, path: str, obj: mg.Object) -> None:
+        self._send(SetObject(obj, path=_meshcat_path(path)))
+
+    def set_transform(self, path: str, matrix: np.ndarray) -> None:
+        self._send(SetTransform(np.asarray(matrix, dtype=float), _meshcat_path(path)))
+
+    def set_property(self, path: str, key: str, value) -> None:
+        self._send(SetProperty(key, value, _meshcat_path(path)))
+
+    def set_animation(self, animation: Animation) -> None:
+        self._send(SetAnimation(animation, play=True, repetitions=1))
+
+
+def setup_view(sink, camera: Camera, floor_z: float) -> None:
+    """Background, grid at the floor, no axes, and the camera, on a meshcat scene `sink`.
+
+    `sink` has `set_object(path, obj)`, `set_transform(path, matrix)` and
+    `set_property(path, key, value)` (`_Scene` here, a live visualizer in `t3kr.live`).
+    Everything of the robot goes under `ROOT`, shifted so that the camera's target is at
+    the origin, about which meshcat's orbit controls turn.
+    """
+    sink.set_property("/Background", "top_color", BACKGROUND_TOP)
+    sink.set_property("/Background", "bottom_color", BACKGROUND_BOTTOM)
+    sink.set_transform("/Grid", _translation([0.0, 0.0, floor_z - camera.target[2]]))
+    sink.set_property("/Axes", "visible", False)
+    offset = camera.position - camera.target
+    # The camera lives in meshcat's y-up frame "rotated" = R_x(90°) of the world.
+    sink.set_property("/Cameras/default/rotated/<object>", "position", [offset[0], offset[2], -offset[1]])
+    sink.set_transform(ROOT, _translation(-camera.target))
+
+
+def _line(points: np.ndarray, color: str, opacity: float = 1.0) -> mg.Line:
+    points = np.asarray(points, dtype=float)
+    points = points[np.all(np.isfinite(points), axis=1)]
+    material = mg.LineBasicMaterial(color=_hex(color), opacity=opacity, transparent=opacity < 1.0)
+    return mg.Line(mg.PointsGeometry(np.ascontiguousarray(points.T, dtype=np.float32)), material)
+
+
+def _frame_times(t_end: float, fps: float) -> np.ndarray:
+    """Display frames 0, 1/fps, … and t_end [s]."""
+    times = np.arange(int(math.floor(t_end * fps + 1e-9)) + 1) / fps
+    if t_end - times[-1] > 1e-9:
+        times = np.append(times, t_end)
+    return times
+
+
+def _transform_clip(transforms: np.ndarray, times: np.ndarray, fps: float) -> AnimationClip:
+    """A clip keying position and quaternion of transforms (F, 4, 4) at times (F,) [s]."""
+    frames = (times * fps).tolist()
+    positions = transforms[:, :3, 3].tolist()
+    quaternions = [pin.Quaternion(matrix[:3, :3]).coeffs().tolist() for matrix in transforms]  # x, y, z, w
+    return AnimationClip(
+        tracks={
+            "position": AnimationTrack("position", "vector3", frames, positions),
+            "quaternion": AnimationTrack("quaternion", "quaternion", frames, quaternions),
+        },
+        fps=fps,
+    )
+
+
+def _position_clip(positions: np.ndarray, times: np.ndarray, fps: float) -> AnimationClip:
+    frames = (times * fps).tolist()
+    return AnimationClip(tracks={"position": AnimationTrack("position", "vector3", frames, positions.tolist())}, fps=fps)
+
+
+@dataclass
+class _Entry:
+    run: Run
+    label: str
+    color: str
+    solid: bool
+
+
+def _entries(runs: list[Run]) -> list[_Entry]:
+    controllers = [str(run.metadata["controller"]) for run in runs]
+    entries, used = [], set()
+    spare = iter(SPARE_COLORS * (1 + len(runs)))
+    for i, (run, controller) in enumerate(zip(runs, controllers, strict=True)):
+        label = controller
+        if controllers.count(controller) > 1:
+            label += f" (seed {run.metadata['seed']})" if "seed" in run.metadata else f" (run {i + 1})"
+        color = CONTROLLER_COLORS.get(controller)
+        while color is None or color in used:
+            color = next(spare)
+        used.add(color)
+        entries.append(_Entry(run, label, color, solid=i == 0))
+    return entries
+
+
+def _build(entries: list[_Entry], fps: float, visual: RobotVisual, camera: Camera) -> _Scene:
+    scene = _Scene()
+    flights = [_flights(entry.run) for entry in entries]
+    t_end = max(
+        max([float(entry.run.t[-1])] + [flight.landing_time for flight in entry_flights])
+        for entry, entry_flights in zip(entries, flights, strict=True)
+    )
+    target = np.asarray(entries[0].run.metadata["target"], dtype=float)
+    setup_view(scene, camera, floor_z=float(target[2]))
+    times = _frame_times(t_end, fps)
+    single = len(entries) == 1
+    animation = Animation(default_framerate=fps)
+
+    # Static: reference path, target.
+    scene.set_object(f"{ROOT}/reference_path", _line(entries[0].run.X_d[:, :3], REFERENCE_COLOR))
+    disc = mg.Mesh(_ZCylinder(0.004, 0.05), mg.MeshPhongMaterial(color=_hex(TARGET_COLOR), opacity=0.8))
+    scene.set_object(f"{ROOT}/target/disc", disc)
+    scene.set_object(f"{ROOT}/target/point", mg.Mesh(mg.Sphere(0.012), mg.MeshPhongMaterial(color=_hex(TARGET_COLOR))))
+    scene.set_transform(f"{ROOT}/target", _translation(target))
+
+    for i, (entry, entry_flights) in enumerate(zip(entries, flights, strict=True)):
+        run = entry.run
+        q = np.column_stack([np.interp(times, run.t, run.q[:, j]) for j in range(4)])
+        placements = np.array([visual.placements(row) for row in q])  # (F, G, 4, 4)
+        group = f"{ROOT}/robot" if entry.solid else f"{ROOT}/ghost_{i}"
+        meshes = visual.meshes() if entry.solid else visual.meshes(entry.color, GHOST_OPACITY)
+        for g, (name, mesh) in enumerate(zip(visual.names, meshes, strict=True)):
+            if not visual.moving[g] and not entry.solid:
+                continue  # the base is the same for every run
+            scene.set_object(f"{group}/{name}", mesh)
+            scene.set_transform(f"{group}/{name}", placements[0, g])
+            if visual.moving[g]:
+                animation.clips[_meshcat_path(f"{group}/{name}")] = _transform_clip(placements[:, g], times, fps)
+        scene.set_object(f"{ROOT}/tcp_path_{i}", _line(run.X[:, :3], entry.color))
+        for flight in entry_flights:
+            color = OBJECT_COLORS[flight.index % len(OBJECT_COLORS)] if single else entry.color
+            radius = OBJECT_RADIUS * (max(flight.mass, 1e-3) / 0.1) ** (1.0 / 3.0)
+            path = f"{ROOT}/objects_{i}/object_{flight.index + 1}"
+            scene.set_object(f"{path}/ball", mg.Mesh(mg.Sphere(radius), mg.MeshPhongMaterial(color=_hex(color))))
+            keys = np.union1d(times, [flight.pick_time, flight.release_time, min(flight.landing_time, t_end)])
+            keys = keys[(keys >= 0.0) & (keys <= t_end)]
+            positions = object_positions(run, flight, keys)
+            scene.set_transform(path, _translation(positions[0]))
+            animation.clips[_meshcat_path(path)] = _position_clip(positions, keys, fps)
+            scene.set_object(f"{ROOT}/flight_paths_{i}/object_{flight.index + 1}", _line(flight.path(60), color, 0.6))
+    scene.set_animation(animation)
+    return scene
+
+
+# --- the page -------------------------------------------------------------------------------
+
+_STYLE = """
+body { margin: 0; }
+#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; }
+#t3kr-legend { position: absolute; left: 10px; top: 10px; padding: 8px 10px; max-width: 46vw;
+  background: rgba(255, 255, 255, 0.88); border: 1px solid #ccc; border-radius: 4px;
+  font: 13px/1.45 sans-serif; color: #222; pointer-events: none; }
+#t3kr-legend h1 { font-size: 14px; margin: 0 0 4px 0; }
+#t3kr-legend .row { white-space: nowrap; }
+#t3kr-legend .swatch { display: inline-block; width: 22px; height: 10px; margin-right: 6px;
+  vertical-align: middle; border: 1px solid rgba(0, 0, 0, 0.25); }
+#t3kr-legend .line { height: 0; border: 0; border-top: 2px solid; }
+#t3kr-legend .hint { margin-top: 4px; color: #666; font-size: 11px; }
+"""
+
+_LOADER = """
+(function () {
+  var commands = %s;
+  for (var i = 0; i < commands.length; i++) {
+    var text = atob(commands[i]);
+    var bytes = new Uint8Array(text.length);
+    for (var j = 0; j < text.length; j++) { bytes[j] = text.charCodeAt(j); }
+    viewer.handle_command_bytearray(bytes);
+  }
+  // Show the animation controls, with the long scene tree folded.
+  viewer.gui.open();
+  if (viewer.gui.__folders && viewer.gui.__folders["Scene"]) { viewer.gui.__folders["Scene"].close(); }
+  // "#t=1.25" in the URL: pause the animation at 1.25 s.
+  function seekFromHash() {
+    var t = parseFloat(new URLSearchParams(window.location.hash.slice(1)).get("t"));
+    if (!isFinite(t)) { return; }
+    viewer.animator.pause();
+    viewer.animator.seek(t);
+    viewer.animator.display_progress(t);
+  }
+  seekFromHash();
+  window.addEventListener("hashchange", seekFromHash);
+})();
+"""
+
+
+def _swatch(color: str, text: str, kind: str = "box", opacity: float = 1.0) -> str:
+    style = f"border-top-color: {color};" if kind == "line" else f"background: {color}; opacity: {opacity:g};"
+    css = "swatch line" if kind == "line" else "swatch"
+    return f'<div class="row"><span class="{css}" style="{style}"></span>{html.escape(text)}</div>'
+
+
+def _summary(run: Run) -> str:
+    parts = [f"RMSE_x {_rmse_x_mm(run):.3f} mm"]
+    target = np.asarray(run.metadata["target"], dtype=float)
+    misses = [1e3 * float(np.linalg.norm(f.landing_position[:2] - target[:2])) for f in _flights(run)]
+    if misses:
+        parts.append("landing error " + " / ".join(f"{m:.1f}" for m in misses) + " mm")
+    return ", ".join(parts)
+
+
+def _legend(entries: list[_Entry]) -> str:
+    run = entries[0].run
+    scenario = run.metadata["scenario"]
+    rows = []
+    if len(entries) == 1:
+        seed = f", seed {run.metadata['seed']}" if "seed" in run.metadata else ""
+        title = f"Scenario {scenario}: {entries[0].label}{seed}"
+        rows.append(_swatch(REFERENCE_COLOR, "reference TCP path X_d", "line"))
+        rows.append(_swatch(entries[0].color, f"actual TCP path X ({_summary(run)})", "line"))
+        for flight in _flights(run):
+            rows.append(_swatch(OBJECT_COLORS[flight.index % len(OBJECT_COLORS)],
+                                f"object {flight.index + 1} ({flight.mass:g} kg), released at {flight.release_time:.3f} s"))
+    else:
+        title = f"Scenario {scenario}: {len(entries)} runs compared"
+        rows.append(_swatch(REFERENCE_COLOR, "reference TCP path X_d", "line"))
+        for entry in entries:
+            role = "solid robot" if entry.solid else "ghost"
+            rows.append(_swatch(entry.color, f"{entry.label} — {role}, TCP path, objects ({_summary(entry.run)})",
+                                opacity=1.0 if entry.solid else 0.55))
+    rows.append(_swatch(TARGET_COLOR, "target P_f"))
+    hint = "Open Controls → Animations: play, pause, time slider. Add #t=1.2 to the URL to open at 1.2 s."
+    return (f'<div id="t3kr-legend"><h1>{html.escape(title)}</h1>{"".join(rows)}'
+            f'<div class="hint">{html.escape(hint)}</div></div>')
+
+
+def _page(scene: _Scene, title: str, legend: str) -> str:
+    try:
+        bundle = MESHCAT_BUNDLE.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ReplayError(f"meshcat's viewer bundle {MESHCAT_BUNDLE} cannot be read ({error}): reinstall meshcat") from error
+    commands = json.dumps([base64.b64encode(command).decode("ascii") for command in scene.commands])
+    return "\n".join([
+        "<!DOCTYPE html>",
+        "<html>",
+        f'<head><meta charset="utf-8"><title>{html.escape(title)}</title><style>{_STYLE}</style></head>',
+        "<body>",
+        '<div id="meshcat-pane"></div>',
+        legend,
+        f"<script>\n{bundle}\n</script>",
+        '<script>\nvar viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
+        + _LOADER % commands + "</script>",
+        "</body>",
+        "</html>",
+        "",
+    ])
+
+
+def write_replay(
+    run_paths_or_runs: Sequence[Path | Run],
+    out: Path,
+    *,
+    overwrite: bool = False,
+    fps: float = DISPLAY_FPS,
+    robot: T3KR | None = None,
+    camera: Camera | None = None,
+) -> Path:
+    """Write the replay of one run, or the comparison of several runs of one scenario.
+
+    Args:
+        run_paths_or_runs: run files (`.npz` from `Run.save`) or `Run` objects. One run:
+            its replay. Several: a comparison; the first run's robot is solid, the others
+            are ghosts, and a legend names each colour's controller.
+        out: the HTML file to write (".html" is appended if it has another suffix).
+        overwrite: replace `out` if it exists.
+        fps: display rate of the animation [frames/s], > 0; the robot is keyed at this
+            rate whatever the run's sample rate, which bounds the file size.
+        robot: the robot whose URDF is drawn; `T3KR()` if None.
+        camera: the camera; `default_camera(runs)` if None.
+
+    Returns:
+        The path written.
+
+    Raises:
+        FileExistsError: `out` exists and `overwrite` is False.
+        RunFileError: a run file is missing, unreadable, or lacks what a replay needs (the
+            message names the file and the missing keys).
+        ReplayError: no run, or runs of different scenarios to compare.
+        ParameterError: `fps` is not a finite positive number.
+    """
+    out = Path(out)
+    if out.suffix.lower() not in (".html", ".htm"):
+        out = out.with_suffix(".html")
+    if out.exists() and not overwrite:
+        raise FileExistsError(f"{out} exists; pass overwrite=True (or --overwrite) to replace it")
+    fps = float(fps)
+    if not (math.isfinite(fps) and fps > 0.0):
+        raise ParameterError(f"fps = {fps!r} frames/s: expected a finite value > 0")
+    if len(run_paths_or_runs) == 0:
+        raise ReplayError("write_replay needs at least one run")
+    runs = [load_replay_run(source, f"run {i + 1}") for i, source in enumerate(run_paths_or_runs)]
+    names = [str(s) if not isinstance(s, Run) else f"run {i + 1}" for i, s in enumerate(run_paths_or_runs)]
+    scenarios = [run.metadata["scenario"] for run in runs]
+    if len(set(map(str, scenarios))) > 1:
+        listing = ", ".join(f"{name} is scenario {s}" for name, s in zip(names, scenarios, strict=True))
+        raise ReplayError(f"a comparison overlays runs of one scenario: {listing}")
+    visual = RobotVisual(robot)
+    camera = camera or default_camera(runs, visual)
+    entries = _entries(runs)
+    scene = _build(entries, fps, visual, camera)
+    title = f"T3KR scenario {scenarios[0]}: " + ", ".join(entry.label for entry in entries)
+    text = _page(scene, title, _legend(entries))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = out.with_name(out.name + ".part")
+    partial.write_text(text, encoding="utf-8")
+    os.replace(partial, out)
+    return out
