@@ -220,7 +220,7 @@ def _write_tables(results: dict, out: Path) -> None:
                 for name, values in results["gain_overrides"].items()
             )
             if results["gain_overrides"]
-            else "Table 2 (IRC-alg: its own α, see studies/tune_gains.py)"
+            else "Table 2 (IRC-alg: Table 2 with its own α = 0.6, see studies/alpha_scan.py)"
         )
         + ". Mean ± std over the noise seeds.",
     ]

@@ -50,7 +50,12 @@ CONTROLLER_KEYS = {
 ALGEBRAIC_WINDOW = 5
 """Samples of the algebraic F estimator of "IRC-alg" (T = 4 ms at 1 kHz)."""
 
-CONTROLLER_OPTIONS = {"IRC-alg": {"estimator": Algebraic(window=ALGEBRAIC_WINDOW)}}
+ALGEBRAIC_ALPHA = 0.6
+"""α of "IRC-alg": Table 2's 1.6 is too large for this estimator's delay; 0.6 is the smallest
+stable value of the scan in `studies/alpha_scan.py` (paper §5.4 step ii), with Table 2's
+other gains."""
+
+CONTROLLER_OPTIONS = {"IRC-alg": {"estimator": Algebraic(window=ALGEBRAIC_WINDOW), "alpha": ALGEBRAIC_ALPHA}}
 """Options that distinguish a display name from the plain `make_controller` one."""
 
 FF_MODELS = ("pinocchio", "codourey", "identified")

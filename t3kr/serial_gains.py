@@ -42,7 +42,7 @@ from t3kr.control import (
 )
 from t3kr.errors import ParameterError
 
-PAPER_JOINT_INERTIA = 0.9302
+PAPER_JOINT_INERTIA = 1.377
 """Joint inertia the paper's gains were tuned for [kg·m²]: 1/(M⁻¹)_ii of the T3KR's
 controller model (25% inertia error) at q = 0, the same on the four joints (checked
 against the model in the tests)."""
