@@ -8,8 +8,8 @@ conditions; a diverged run scores +∞. Every controller gets exactly `--budget`
 The tuned gains are then evaluated on both scenarios with other seeds (1, 2).
 
 IRC with the algebraic estimator of F ("IRC-alg", window 5 samples) is tuned the same
-way; Table 2's α = 1.6 diverges with it (DESIGN §3), so its search starts from there
-and must find its own α.
+way, starting from Table 2 with its own α (0.6, from studies/alpha_scan.py: Table 2's
+1.6 is too large for the estimator's delay, DESIGN §3).
 
 Run: python studies/tune_gains.py [--budget 30] [--out studies/tuned_gains.json]
 """
