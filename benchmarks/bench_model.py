@@ -39,7 +39,8 @@ def main() -> int:
         ("inverse_kinematics", per_call_us(lambda: robot.inverse_kinematics(pose), 3000)),
         ("forward_kinematics (warm)", per_call_us(lambda: robot.forward_kinematics(q), 3000)),
         ("jacobian", per_call_us(lambda: robot.jacobian(q), 2000)),
-        ("dynamics (M, C, G)", per_call_us(lambda: robot.dynamics(q, qd), 300)),
+        ("dynamics (M, C, G), computed", per_call_us(lambda: robot.reduced_dynamics(q, qd), 300)),
+        ("dynamics (M, C, G), cached along a trajectory", per_call_us(lambda: robot.dynamics(q, qd), 3000)),
         ("forward_dynamics", per_call_us(lambda: robot.forward_dynamics(q, qd, tau), 1000)),
         (
             "pin.constraintDynamics (floor)",

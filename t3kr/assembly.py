@@ -66,23 +66,8 @@ class Assembly:
         angles = np.asarray(geometry.actuator_angles)
         self.ca, self.sa = np.cos(angles), np.sin(angles)
         self.signs = kinematics.signs
-        # B_i − A_i = P + s_i V(ψ) + (c_i − A_i): the constant part, world x and y.
-        constant = kinematics.end_offsets - kinematics.actuator_positions
-        self.kx, self.ky, self.kz = constant[:, 0].copy(), constant[:, 1].copy(), constant[:, 2].copy()
         self.la, self.lf = geometry.arm_length, geometry.forearm_length
         self.half = 0.5 * geometry.subplate_distance
-
-    def _forearms(self, pose: np.ndarray, cq: np.ndarray, sq: np.ndarray):
-        """Forearm vectors f_i in world axes (fx, fy, fz) and chain axes (fr, ft)."""
-        cpsi, spsi = np.cos(pose[3]), np.sin(pose[3])
-        wx = pose[0] + self.signs * (self.half * cpsi) + self.kx
-        wy = pose[1] + self.signs * (self.half * spsi) + self.ky
-        fz = pose[2] + self.kz + self.la * sq
-        fr = self.ca * wx + self.sa * wy - self.la * cq
-        ft = self.ca * wy - self.sa * wx
-        fx = self.ca * fr - self.sa * ft
-        fy = self.sa * fr + self.ca * ft
-        return fx, fy, fz, fr, ft, cpsi, spsi
 
     def assemble(
         self, q: np.ndarray, qd: np.ndarray, pose_guess: np.ndarray, tolerance: float = 1e-14, max_iterations: int = 20
@@ -104,7 +89,7 @@ class Assembly:
         pose = pose_guess.copy()
         a_matrix = np.empty((4, 4))
         for _ in range(max_iterations):
-            fx, fy, fz, fr, ft, cpsi, spsi = self._forearms(pose, cq, sq)
+            fx, fy, fz, fr, ft, cpsi, spsi = self.kinematics.forearm_parts(pose, cq, sq)
             residual = 0.5 * (fx * fx + fy * fy + fz * fz - self.lf * self.lf)
             a_matrix[:, 0], a_matrix[:, 1], a_matrix[:, 2] = fx, fy, fz
             a_matrix[:, 3] = self.signs * (self.half * (cpsi * fy - spsi * fx))

@@ -76,6 +76,10 @@ class Kinematics:
         for array in (self.radial, self.axes, self.actuator_positions, self.end_offsets):
             array.setflags(write=False)
         self._z = np.array([0.0, 0.0, 1.0])
+        self._cos_alpha, self._sin_alpha = np.cos(angles), np.sin(angles)
+        # B_i − A_i = P + s_i V(ψ) + (c_i − A_i): its constant part by world component.
+        constant = self.end_offsets - self.actuator_positions
+        self._constant_x, self._constant_y, self._constant_z = (constant[:, k].copy() for k in range(3))
 
     # --- building blocks -------------------------------------------------------------
 
@@ -103,20 +107,45 @@ class Kinematics:
         forearm = self.forearm_ends(pose) - self.actuator_positions - arm
         return ChainPoint(arm=arm, arm_tangent=np.cross(self.axes, arm), forearm=forearm)
 
+    def forearm_parts(self, pose: np.ndarray, cos_q: np.ndarray, sin_q: np.ndarray) -> tuple:
+        """Forearm vectors f_i by components, for the hot loops (no small-array numpy helpers).
+
+        Args:
+            pose: X = [x, y, z, ψ].
+            cos_q: cos q_i, shape (4,).
+            sin_q: sin q_i, shape (4,).
+
+        Returns:
+            (fx, fy, fz, fr, ft, cos ψ, sin ψ): world components of f_i, then its radial and
+            tangential components in chain i's axes (e_r,i, u_i, e_z), each of shape (4,).
+        """
+        cos_psi, sin_psi = np.cos(pose[3]), np.sin(pose[3])
+        half = 0.5 * self.geometry.subplate_distance
+        length = self.geometry.arm_length
+        wx = pose[0] + self.signs * (half * cos_psi) + self._constant_x
+        wy = pose[1] + self.signs * (half * sin_psi) + self._constant_y
+        fz = pose[2] + self._constant_z + length * sin_q
+        fr = self._cos_alpha * wx + self._sin_alpha * wy - length * cos_q
+        ft = self._cos_alpha * wy - self._sin_alpha * wx
+        fx = self._cos_alpha * fr - self._sin_alpha * ft
+        fy = self._sin_alpha * fr + self._cos_alpha * ft
+        return fx, fy, fz, fr, ft, cos_psi, sin_psi
+
     def closure_residual(self, pose: np.ndarray, q: np.ndarray) -> np.ndarray:
         """½(|f_i|² − L_f²) for each chain [m²], shape (4,): zero on the closed mechanism."""
-        forearm = self.forearm_ends(pose) - self.elbows(q)
-        return 0.5 * (np.einsum("ij,ij->i", forearm, forearm) - self.geometry.forearm_length**2)
+        fx, fy, fz, *_ = self.forearm_parts(pose, np.cos(q), np.sin(q))
+        return 0.5 * (fx * fx + fy * fy + fz * fz - self.geometry.forearm_length**2)
 
     def velocity_matrices(self, pose: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A (4×4) and the diagonal of B (4,) of the velocity relation A Ẋ = B q̇."""
-        point = self.chain_point(pose, q)
+        cos_q, sin_q = np.cos(q), np.sin(q)
+        fx, fy, fz, fr, _, cos_psi, sin_psi = self.forearm_parts(pose, cos_q, sin_q)
         half = 0.5 * self.geometry.subplate_distance
-        v0 = np.array([-half * np.sin(pose[3]), half * np.cos(pose[3]), 0.0])
         a_matrix = np.empty((4, 4))
-        a_matrix[:, :3] = point.forearm
-        a_matrix[:, 3] = self.signs * (point.forearm @ v0)
-        b_diagonal = np.einsum("ij,ij->i", point.arm_tangent, point.forearm)
+        a_matrix[:, 0], a_matrix[:, 1], a_matrix[:, 2] = fx, fy, fz
+        a_matrix[:, 3] = self.signs * (half * (cos_psi * fy - sin_psi * fx))
+        # (u_i × a_i)·f_i with u_i × a_i = −L_a (sin q_i e_r,i + cos q_i e_z).
+        b_diagonal = -self.geometry.arm_length * (sin_q * fr + cos_q * fz)
         return a_matrix, b_diagonal
 
     # --- inverse and forward kinematics ---------------------------------------------
