@@ -134,7 +134,7 @@ def reproduce(
                     bar.update(1)
             per_controller[name] = summarize(indices)
         results["scenarios"][str(number)] = per_controller
-        results.setdefault("gains", {}).update(gains_used)
+        results["conditions"].setdefault("gains", {}).update(gains_used)
         results.setdefault("tasks", {})[str(number)] = {
             "acceleration_g": scenario.plan.task.acceleration_g,
             "duration_s": scenario.plan.path.duration,

@@ -1,0 +1,47 @@
+import json
+
+import pytest
+
+from t3kr.cli import main
+
+
+@pytest.mark.slow
+def test_reproduce_json_has_the_documented_shape(tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main(["reproduce", "--out", str(out), "--seeds", "1", "--json"]) == 0
+    results = json.loads(capsys.readouterr().out)
+    for scenario in ("1", "2"):
+        for name in ("IRC", "FF-RISE", "FF-ST-SMC"):
+            row = results["scenarios"][scenario][name]
+            assert row["rmse_x_mm"] > 0 and row["rmse_j_deg"] > 0
+            assert len(row["peak_torque_nm"]) == 4
+            assert len(row["landing_error_mm"]) == 3
+    conditions = results["conditions"]
+    assert conditions["saturation"] is False
+    assert conditions["control_period_s"] == pytest.approx(1e-3)
+    assert conditions["inertia_error"] == 1.25
+    assert conditions["noise_std"] > 0
+    assert conditions["gains"]["IRC"]["alpha"] == 1.6
+    for name in ("table.md", "table.csv", "results.json", "fig2_path_s1.png", "fig_errors_s2.png", "fig_torques_s1.png"):
+        assert (out / name).is_file()
+    assert len(list((out / "runs").glob("*.npz"))) == 6
+    # A second call must not overwrite the results without --overwrite.
+    assert main(["reproduce", "--out", str(out), "--seeds", "1"]) == 2
+    assert "not empty" in capsys.readouterr().err
+
+
+def test_run_writes_a_run_file_and_reports_the_indices(tmp_path, capsys):
+    assert main(["run", "--scenario", "1", "--controller", "ff-rise", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "RMSE_x" in out and "saturation off" in out
+    assert (tmp_path / "s1_ff-rise_seed0.npz").is_file()
+
+
+def test_unknown_controller_is_a_clear_error(tmp_path, capsys):
+    assert main(["run", "--scenario", "1", "--controller", "lqr", "--out", str(tmp_path)]) == 2
+    assert "unknown controller 'lqr'" in capsys.readouterr().err
+
+
+def test_info_prints_the_model_summary(capsys):
+    assert main(["info"]) == 0
+    assert "point closures" in capsys.readouterr().out
