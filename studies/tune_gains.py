@@ -17,7 +17,6 @@ Run: python studies/tune_gains.py [--budget 30] [--out studies/tuned_gains.json]
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 from pathlib import Path
@@ -27,36 +26,17 @@ from tqdm import tqdm
 
 from t3kr.errors import DivergenceError
 from t3kr.scenarios import Scenario
+from t3kr.tuning import coordinate_search, gains_dict
 
 CONTROLLERS = ("IRC", "FF-RISE", "FF-ST-SMC", "IRC-alg")
 
 
-def score(scenario: Scenario, name: str, gains: dict, seed: int = 0) -> float:
+def score(scenario: Scenario, name: str, gains, seed: int = 0) -> float:
+    """RMSE_x [mm] of one run with a gain dataclass, +∞ if it diverges."""
     try:
-        return scenario.run(name, seed=seed, **gains).indices().rmse_x_mm
+        return scenario.run(name, seed=seed, gains=gains).indices().rmse_x_mm
     except DivergenceError:
         return math.inf
-
-
-def coordinate_search(scenario: Scenario, name: str, start: dict, budget: int, bar) -> tuple[dict, float, int]:
-    best, best_score = dict(start), score(scenario, name, start)
-    used, factor = 1, 2.0
-    bar.update(1)
-    while used < budget:
-        improved = False
-        for key in list(best):
-            for multiplier in (factor, 1.0 / factor):
-                if used >= budget:
-                    break
-                trial = dict(best, **{key: best[key] * multiplier})
-                value = score(scenario, name, trial)
-                used += 1
-                bar.update(1)
-                if value < best_score:
-                    best, best_score, improved = trial, value, True
-        if not improved:
-            factor = math.sqrt(factor)
-    return best, best_score, used
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,10 +49,19 @@ def main(argv: list[str] | None = None) -> int:
     tuned = {}
     with tqdm(total=args.budget * len(CONTROLLERS), desc="tuning runs") as bar:
         for name in CONTROLLERS:
-            gains = train.controller(name).gains
-            start = {f.name: float(getattr(gains, f.name)) for f in dataclasses.fields(gains)}
-            best, best_score, used = coordinate_search(train, name, start, args.budget, bar)
-            tuned[name] = {"table2": start, "tuned": best, "train_rmse_x_mm": best_score, "runs": used}
+            start = train.controller(name).gains
+            result = coordinate_search(
+                lambda gains, name=name: score(train, name, gains),
+                start,
+                args.budget,
+                on_evaluation=lambda: bar.update(1),
+            )
+            tuned[name] = {
+                "table2": gains_dict(start),
+                "tuned": gains_dict(result.gains),
+                "train_rmse_x_mm": result.score,
+                "runs": result.evaluations,
+            }
 
     print(
         "| controller | gain set | "

@@ -19,6 +19,7 @@ from t3kr.errors import (
 from t3kr.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.plant import T3KRPlant
 from t3kr.robot import T3KR
+from t3kr.simulation import Saturation, Sensor, simulate
 
 __all__ = [
     "CodoureyModel",
@@ -30,9 +31,12 @@ __all__ = [
     "ParameterError",
     "RobotParameters",
     "RunFileError",
+    "Saturation",
+    "Sensor",
     "SingularityError",
     "T3KR",
     "T3KRError",
     "T3KRPlant",
     "WorkspaceError",
+    "simulate",
 ]

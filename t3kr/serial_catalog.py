@@ -8,10 +8,11 @@ so the package folder handed to Pinocchio is ``<prefix>/share``.
 
 The catalogue lists the open-chain, fixed-base arms whose joints are all
 one-dimensional once the grippers' fingers are locked (nq = nv, so q is a vector of
-joint angles and displacements). The names follow the loaders of the
-example-robot-data project (``ur5``, ``ur5_limited``, ``panda``, ``double_pendulum``,
-...). Robots with continuous joints (``kinova``, ``double_pendulum_continuous``: their
-joints have nq = 2), floating bases and trees of several arms are not listed.
+joint angles and displacements). The names are those of the loaders of
+the example-robot-data project (``ur5``, ``ur5_limited``, ``panda``, ``double_pendulum``,
+...) where it has one (``xarm7`` is ours). Robots with continuous joints (``kinova``,
+``double_pendulum_continuous``: their joints have nq = 2), floating bases and trees of
+several arms are not listed.
 """
 
 from __future__ import annotations

@@ -78,8 +78,7 @@ def joint_inertias(model: DynamicsModel, q: np.ndarray) -> np.ndarray:
     return np.mean([1.0 / np.diag(np.linalg.inv(model.M(row))) for row in q], axis=0)
 
 
-def scale_gains(name: str, joint_inertia: np.ndarray, reference_inertia: float = PAPER_JOINT_INERTIA,
-                gains=None):
+def scale_gains(name: str, joint_inertia: np.ndarray, reference_inertia: float = PAPER_JOINT_INERTIA, gains=None):
     """The gains of controller `name` carried over to joints of inertia `joint_inertia`.
 
     Args:

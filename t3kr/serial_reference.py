@@ -47,7 +47,9 @@ def point_to_point_reference(
     """
     waypoints = np.asarray(waypoints, dtype=float)
     if waypoints.ndim != 2 or waypoints.shape[0] < 2 or waypoints.shape[1] != robot.n:
-        raise ParameterError(f"{robot.name}: waypoints must have shape (K, {robot.n}) with K >= 2, got {waypoints.shape}")
+        raise ParameterError(
+            f"{robot.name}: waypoints must have shape (K, {robot.n}) with K >= 2, got {waypoints.shape}"
+        )
     if not np.all(np.isfinite(waypoints)):
         raise ParameterError(f"{robot.name}: waypoints must be finite")
     for label, value, minimum in (("move_time", move_time, 0.0), ("dt", dt, 0.0)):

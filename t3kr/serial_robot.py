@@ -305,7 +305,9 @@ def load_robot(name: str) -> SerialRobot:
     robots = robots_directory()
     urdf = robots / entry.urdf
     if not urdf.is_file():
-        raise ModelFileError(f"robot {name!r}: {urdf} does not exist (example-robot-data {example_robot_data_version()})")
+        raise ModelFileError(
+            f"robot {name!r}: {urdf} does not exist (example-robot-data {example_robot_data_version()})"
+        )
     try:
         model = pin.buildModelFromUrdf(str(urdf))
     except (RuntimeError, ValueError) as error:
