@@ -84,7 +84,18 @@ def _run(args: argparse.Namespace) -> int:
     from t3kr.scenarios import display_name
 
     overrides = load_gains(args.gains).get(display_name(args.controller), {}) if args.gains else {}
-    run = scenario.run(args.controller, seed=args.seed, **overrides)
+    if args.live:
+        from t3kr.live import LiveViewer, watch
+
+        with LiveViewer(reference=scenario.reference.pose, target=scenario.plan.task.target) as viewer:
+            print(f"live view: open {viewer.url} in a browser; the run starts when it is open (Ctrl-C cancels)",
+                  flush=True)
+            viewer.wait_for_browser()
+            controller = watch(scenario.controller(args.controller, **overrides), viewer)
+            run = scenario.run(args.controller, seed=args.seed, controller=controller)
+        print("live view stopped")
+    else:
+        run = scenario.run(args.controller, seed=args.seed, **overrides)
     out = Path(args.out)
     path = run.save(
         out / f"s{args.scenario}_{run.metadata['controller'].lower()}_seed{args.seed}.npz", overwrite=args.overwrite
@@ -128,6 +139,15 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from t3kr.replay import write_replay
+
+    path = write_replay([Path(p) for p in args.runs], Path(args.output), overwrite=args.overwrite, fps=args.fps)
+    kind = "comparison" if len(args.runs) > 1 else "replay"
+    print(f"wrote {kind} {path} ({path.stat().st_size / 1e6:.1f} MB): open it in a browser, no network needed")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the `t3kr` command."""
     parser = argparse.ArgumentParser(prog="t3kr", description="T3KR control research toolkit")
@@ -144,8 +164,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
     run.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
+    run.add_argument("--live", action="store_true",
+                     help="stream the run to a meshcat viewer on 127.0.0.1 (URL printed), stopped at the end")
     _add_conditions(run)
     run.set_defaults(handler=_run)
+
+    replay = commands.add_parser("replay", help="write a self-contained HTML replay (or a comparison) of run files")
+    replay.add_argument("runs", nargs="+", help="run files (.npz); several give a comparison")
+    replay.add_argument("-o", "--output", default="replay.html", help="HTML file to write (default replay.html)")
+    replay.add_argument("--fps", type=float, default=30.0, help="display rate of the animation (default 30)")
+    replay.add_argument("--overwrite", action="store_true", help="replace the HTML file if it exists")
+    replay.set_defaults(handler=_replay)
 
     reproduce = commands.add_parser("reproduce", help="both scenarios, the paper's three controllers, several seeds")
     reproduce.add_argument("--out", default="results", help="output folder (default results)")

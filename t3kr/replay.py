@@ -5,8 +5,8 @@ meshcat's static export: the viewer's JavaScript bundle that ships in the `meshc
 package, inlined, followed by the scene as msgpack-encoded meshcat commands. The file
 opens from disk in any WebGL browser with no network and no server.
 
-The scene, all on one time line driven by meshcat's animation player (Open Controls →
-Animations: play, pause, reset, a time slider):
+The scene, all on one time line driven by meshcat's animation player (Controls, top
+right → Animations: play, pause, reset, a time slider):
 
 - the robot drawn from the URDF's visual geometry, posed at the run's true actuated
   angles q (the closures solved by `T3KR.assemble`), keyed at the display rate;
@@ -33,18 +33,14 @@ import html
 import json
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import meshcat
-import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 import umsgpack
-from meshcat.animation import Animation, AnimationClip, AnimationTrack
-from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
-from meshcat.path import Path as MeshcatPath
 
 from t3kr.errors import ModelFileError, ParameterError, RunFileError, T3KRError
 from t3kr.robot import T3KR
@@ -52,18 +48,35 @@ from t3kr.run import Run
 from t3kr.trajectory.ballistics import ballistic_position, landing_point
 from t3kr.urdf import generate_urdf
 
+with warnings.catch_warnings():
+    # meshcat 0.3.2 imports zmq.eventloop.ioloop (for its server), deprecated since pyzmq 17.
+    warnings.filterwarnings("ignore", message="zmq.eventloop.ioloop is deprecated", category=DeprecationWarning)
+    import meshcat
+    import meshcat.geometry as mg
+    from meshcat.animation import Animation, AnimationClip, AnimationTrack
+    from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
+    from meshcat.path import Path as MeshcatPath
+
 __all__ = [
     "DISPLAY_FPS",
     "REPLAY_KEYS",
     "REPLAY_METADATA",
     "Camera",
+    "Flight",
     "ReplayError",
     "RobotVisual",
     "camera_for_points",
     "check_replay_run",
     "default_camera",
+    "draw_target",
+    "flights",
+    "floor_grid",
     "load_replay_run",
     "object_positions",
+    "path_line",
+    "scene_points",
+    "setup_view",
+    "translation",
     "write_replay",
 ]
 
@@ -81,12 +94,15 @@ MESHCAT_FOV_DEG = 75.0
 
 ROOT = "/meshcat/t3kr"
 """Scene path under which everything of a replay lives."""
-VIEW_DIRECTION = np.array([1.0, 0.55, 0.45])
+VIEW_DIRECTION = np.array([-1.0, -0.4, 0.5])
 """World direction from the point looked at to the camera (normalized on use)."""
 GHOST_OPACITY = 0.3
-BACKGROUND_TOP = [255, 255, 255]
-BACKGROUND_BOTTOM = [214, 219, 226]
+BACKGROUND_CSS = "linear-gradient(#ffffff, #d5dae1)"
+"""The page's background, seen through the viewer's transparent canvas."""
 REFERENCE_COLOR = "#111111"
+FLOOR_COLOR = "#a7adb5"
+FLOOR_SPACING = 0.1
+"""Spacing of the floor grid, drawn at the target's height [m]."""
 TARGET_COLOR = "#f2b705"
 OBJECT_COLORS = ("#00a6c8", "#c2185b", "#7cb342", "#6a1b9a", "#795548")
 """Colours of the thrown objects in a single replay (object 1, 2, ...)."""
@@ -230,12 +246,10 @@ class Camera:
     Attributes:
         target: world point the camera looks at [m], shape (3,).
         position: world position of the camera [m], shape (3,).
-        fov_deg: vertical field of view [deg] (meshcat's viewer fixes it to 75°).
     """
 
     target: np.ndarray
     position: np.ndarray
-    fov_deg: float = MESHCAT_FOV_DEG
 
     def __post_init__(self) -> None:
         for name in ("target", "position"):
@@ -246,6 +260,11 @@ class Camera:
             object.__setattr__(self, name, value)
         if np.linalg.norm(self.position - self.target) < 1e-6:
             raise ParameterError(f"camera position {self.position} coincides with its target: no view direction")
+
+    @property
+    def fov_deg(self) -> float:
+        """Vertical field of view [deg]: meshcat's viewer fixes it."""
+        return MESHCAT_FOV_DEG
 
 
 def camera_for_points(points: np.ndarray, direction: np.ndarray = VIEW_DIRECTION) -> Camera:
@@ -269,15 +288,20 @@ def _base_points(visual: RobotVisual) -> np.ndarray:
     return np.vstack([centres, centres.mean(axis=0) + reach * ring])
 
 
-def default_camera(runs: Sequence[Run], visual: RobotVisual | None = None) -> Camera:
-    """The camera of a replay of `runs`: the base, the TCP paths, the flights and the target."""
-    visual = visual or RobotVisual()
+def scene_points(runs: Sequence[Run], visual: RobotVisual) -> np.ndarray:
+    """Points a replay of `runs` must show [m], shape (M, 3): base, TCP paths, flights, target."""
     points = [_base_points(visual)]
     for run in runs:
         points += [run.X[:, :3], run.X_d[:, :3], np.asarray(run.metadata["target"], dtype=float)[None, :]]
-        for flight in _flights(run):
+        for flight in flights(run):
             points.append(flight.path(16))
-    return camera_for_points(np.vstack(points))
+    points = np.vstack(points)
+    return points[np.all(np.isfinite(points), axis=1)]
+
+
+def default_camera(runs: Sequence[Run], visual: RobotVisual | None = None) -> Camera:
+    """The camera of a replay of `runs`: it sees `scene_points(runs)`."""
+    return camera_for_points(scene_points(runs, visual or RobotVisual()))
 
 
 # --- runs --------------------------------------------------------------------------------
@@ -299,18 +323,23 @@ def check_replay_run(run: Run, name: str) -> Run:
         raise RunFileError(f"run {name} lacks the metadata key(s) {', '.join(missing)} that a replay needs")
     target = np.asarray(run.metadata["target"], dtype=float)
     if target.shape != (3,) or not np.all(np.isfinite(target)):
-        raise RunFileError(f"run {name}: metadata target = {run.metadata['target']!r}: expected 3 finite coordinates [m]")
-    n = run.t.shape[0] if run.t.ndim == 1 else -1
-    if n < 2:
+        raise RunFileError(
+            f"run {name}: metadata target = {run.metadata['target']!r}: expected 3 finite coordinates [m]"
+        )
+    if run.t.ndim != 1 or run.t.shape[0] < 2:
         raise RunFileError(f"run {name}: t has shape {run.t.shape}: expected (N,) with N >= 2")
     if not (np.all(np.isfinite(run.t)) and np.all(np.diff(run.t) > 0.0)):
         raise RunFileError(f"run {name}: t is not finite and strictly increasing")
-    k = run.release_times.shape[0] if run.release_times.ndim == 1 else -1
-    expected = {"q": (n, 4), "X": (n, 4), "X_d": (n, 4), "release_times": (k,), "release_states": (k, 8)}
+    if run.release_times.ndim != 1:
+        raise RunFileError(f"run {name}: release_times has shape {run.release_times.shape}: expected (K,)")
+    n, k = run.t.shape[0], run.release_times.shape[0]
+    expected = {"q": (n, 4), "X": (n, 4), "X_d": (n, 4), "release_states": (k, 8)}
     for key, shape in expected.items():
         actual = getattr(run, key).shape
-        if actual != shape or k < 0:
-            raise RunFileError(f"run {name}: {key} has shape {actual}: expected {shape}")
+        if actual != shape:
+            raise RunFileError(
+                f"run {name}: {key} has shape {actual}: expected {shape} (N = len(t), K = len(release_times))"
+            )
     for key in ("q", "X"):
         if not np.all(np.isfinite(getattr(run, key))):
             raise RunFileError(f"run {name}: {key} is not finite")
@@ -331,8 +360,19 @@ def load_replay_run(source: Path | Run, name: str | None = None) -> Run:
 
 
 @dataclass(frozen=True)
-class _Flight:
-    """One thrown object: picked, carried at the TCP, released, flying, landed."""
+class Flight:
+    """One thrown object: picked, carried at the TCP, released, flying, landed.
+
+    Attributes:
+        index: object number, from 0.
+        mass: its mass [kg] (metadata "masses"; 0.1 if absent).
+        pick_time: when the payload carrying it rose [s] (the previous release if the run has no payload).
+        release_time: release instant [s].
+        release_position: TCP position at release [m], shape (3,).
+        release_velocity: TCP velocity at release [m/s], shape (3,).
+        landing_time: when it reaches the target's height [s] (release + 1 s if it never does).
+        landing_position: where [m], shape (3,).
+    """
 
     index: int
     mass: float
@@ -359,11 +399,11 @@ def _pick_time(run: Run, release_time: float, previous: float) -> float:
     return previous
 
 
-def _flights(run: Run) -> list[_Flight]:
-    """The run's thrown objects (releases whose state is not finite are left out)."""
+def flights(run: Run) -> list[Flight]:
+    """The run's thrown objects, from its true release states (non-finite ones are left out)."""
     target_z = float(np.asarray(run.metadata["target"], dtype=float)[2])
     masses = list(run.metadata.get("masses", []))
-    flights = []
+    result = []
     previous = float(run.t[0])
     for k, (release_time, state) in enumerate(zip(run.release_times, run.release_states, strict=True)):
         release_time = float(release_time)
@@ -376,13 +416,23 @@ def _flights(run: Run) -> list[_Flight]:
             flight_time = 1.0
             landing = ballistic_position(position, velocity, flight_time)
         mass = float(masses[k]) if k < len(masses) else 0.1
-        flights.append(_Flight(k, mass, _pick_time(run, release_time, previous), release_time, position,
-                               velocity, release_time + float(flight_time), landing))
+        result.append(
+            Flight(
+                k,
+                mass,
+                _pick_time(run, release_time, previous),
+                release_time,
+                position,
+                velocity,
+                release_time + float(flight_time),
+                landing,
+            )
+        )
         previous = release_time
-    return flights
+    return result
 
 
-def object_positions(run: Run, flight: _Flight, times: np.ndarray) -> np.ndarray:
+def object_positions(run: Run, flight: Flight, times: np.ndarray) -> np.ndarray:
     """Where a thrown object is drawn at `times` [s], shape (M,) → (M, 3) [m].
 
     At its pick point (the TCP at the pick time) before the pick, at the TCP until the
@@ -393,8 +443,9 @@ def object_positions(run: Run, flight: _Flight, times: np.ndarray) -> np.ndarray
     positions = tcp.copy()
     positions[times < flight.pick_time] = pick
     flying = (times >= flight.release_time) & (times <= flight.landing_time)
-    positions[flying] = ballistic_position(flight.release_position, flight.release_velocity,
-                                           times[flying] - flight.release_time)
+    positions[flying] = ballistic_position(
+        flight.release_position, flight.release_velocity, times[flying] - flight.release_time
+    )
     positions[times > flight.landing_time] = flight.landing_position
     return positions
 
@@ -412,7 +463,8 @@ def _meshcat_path(path: str) -> MeshcatPath:
     return MeshcatPath(tuple(part for part in path.split("/") if part))
 
 
-def _translation(p: np.ndarray) -> np.ndarray:
+def translation(p: np.ndarray) -> np.ndarray:
+    """The homogeneous transform, shape (4, 4), of a translation by p [m], shape (3,)."""
     matrix = np.eye(4)
     matrix[:3, 3] = p
     return matrix
@@ -440,29 +492,53 @@ class _Scene:
         self._send(SetAnimation(animation, play=True, repetitions=1))
 
 
-def setup_view(sink, camera: Camera, floor_z: float) -> None:
-    """Background, grid at the floor, no axes, and the camera, on a meshcat scene `sink`.
+def floor_grid(points: np.ndarray, floor_z: float, spacing: float = FLOOR_SPACING) -> mg.LineSegments:
+    """A square grid at height `floor_z` [m] under the points (M, 3) [m], `spacing` [m] apart."""
+    low = np.floor((points[:, :2].min(axis=0) - 0.2) / spacing) * spacing
+    high = np.ceil((points[:, :2].max(axis=0) + 0.2) / spacing) * spacing
+    xs = np.arange(low[0], high[0] + spacing / 2, spacing)
+    ys = np.arange(low[1], high[1] + spacing / 2, spacing)
+    segments = [[(x, low[1], floor_z), (x, high[1], floor_z)] for x in xs]
+    segments += [[(low[0], y, floor_z), (high[0], y, floor_z)] for y in ys]
+    vertices = np.asarray(segments, dtype=np.float32).reshape(-1, 3)
+    return mg.LineSegments(mg.PointsGeometry(vertices.T.copy()), mg.LineBasicMaterial(color=_hex(FLOOR_COLOR)))
+
+
+def setup_view(sink, camera: Camera, floor: mg.LineSegments) -> None:
+    """Background, floor grid, no axes, and the camera, on a meshcat scene `sink`.
 
     `sink` has `set_object(path, obj)`, `set_transform(path, matrix)` and
     `set_property(path, key, value)` (`_Scene` here, a live visualizer in `t3kr.live`).
     Everything of the robot goes under `ROOT`, shifted so that the camera's target is at
-    the origin, about which meshcat's orbit controls turn.
+    the origin, about which meshcat's orbit controls turn. meshcat's own 20 m grid is
+    hidden: in headless Chromium's software WebGL only its far part was drawn (its lines
+    run behind the camera), and a floor sized to the scene, at the target's height,
+    reads better.
     """
-    sink.set_property("/Background", "top_color", BACKGROUND_TOP)
-    sink.set_property("/Background", "bottom_color", BACKGROUND_BOTTOM)
-    sink.set_transform("/Grid", _translation([0.0, 0.0, floor_z - camera.target[2]]))
+    sink.set_property("/Background", "visible", False)  # the canvas is clear: the page shows
+    sink.set_property("/Grid", "visible", False)
     sink.set_property("/Axes", "visible", False)
+    sink.set_object(f"{ROOT}/floor", floor)
     offset = camera.position - camera.target
     # The camera lives in meshcat's y-up frame "rotated" = R_x(90°) of the world.
     sink.set_property("/Cameras/default/rotated/<object>", "position", [offset[0], offset[2], -offset[1]])
-    sink.set_transform(ROOT, _translation(-camera.target))
+    sink.set_transform(ROOT, translation(-camera.target))
 
 
-def _line(points: np.ndarray, color: str, opacity: float = 1.0) -> mg.Line:
+def path_line(points: np.ndarray, color: str, opacity: float = 1.0) -> mg.Line:
+    """A polyline through the finite rows of `points` [m], shape (M, 3), colour "#rrggbb"."""
     points = np.asarray(points, dtype=float)
     points = points[np.all(np.isfinite(points), axis=1)]
     material = mg.LineBasicMaterial(color=_hex(color), opacity=opacity, transparent=opacity < 1.0)
     return mg.Line(mg.PointsGeometry(np.ascontiguousarray(points.T, dtype=np.float32)), material)
+
+
+def draw_target(sink, target: np.ndarray) -> None:
+    """The target P_f [m], shape (3,), as a disc and a point on a meshcat scene `sink`."""
+    disc = mg.Mesh(_ZCylinder(0.004, 0.05), mg.MeshPhongMaterial(color=_hex(TARGET_COLOR), opacity=0.8))
+    sink.set_object(f"{ROOT}/target/disc", disc)
+    sink.set_object(f"{ROOT}/target/point", mg.Mesh(mg.Sphere(0.012), mg.MeshPhongMaterial(color=_hex(TARGET_COLOR))))
+    sink.set_transform(f"{ROOT}/target", translation(target))
 
 
 def _frame_times(t_end: float, fps: float) -> np.ndarray:
@@ -489,7 +565,8 @@ def _transform_clip(transforms: np.ndarray, times: np.ndarray, fps: float) -> An
 
 def _position_clip(positions: np.ndarray, times: np.ndarray, fps: float) -> AnimationClip:
     frames = (times * fps).tolist()
-    return AnimationClip(tracks={"position": AnimationTrack("position", "vector3", frames, positions.tolist())}, fps=fps)
+    track = AnimationTrack("position", "vector3", frames, positions.tolist())
+    return AnimationClip(tracks={"position": track}, fps=fps)
 
 
 @dataclass
@@ -518,25 +595,22 @@ def _entries(runs: list[Run]) -> list[_Entry]:
 
 def _build(entries: list[_Entry], fps: float, visual: RobotVisual, camera: Camera) -> _Scene:
     scene = _Scene()
-    flights = [_flights(entry.run) for entry in entries]
+    points = scene_points([entry.run for entry in entries], visual)
+    per_entry = [flights(entry.run) for entry in entries]
     t_end = max(
         max([float(entry.run.t[-1])] + [flight.landing_time for flight in entry_flights])
-        for entry, entry_flights in zip(entries, flights, strict=True)
+        for entry, entry_flights in zip(entries, per_entry, strict=True)
     )
     target = np.asarray(entries[0].run.metadata["target"], dtype=float)
-    setup_view(scene, camera, floor_z=float(target[2]))
+    setup_view(scene, camera, floor_grid(points, float(target[2])))
     times = _frame_times(t_end, fps)
     single = len(entries) == 1
     animation = Animation(default_framerate=fps)
 
-    # Static: reference path, target.
-    scene.set_object(f"{ROOT}/reference_path", _line(entries[0].run.X_d[:, :3], REFERENCE_COLOR))
-    disc = mg.Mesh(_ZCylinder(0.004, 0.05), mg.MeshPhongMaterial(color=_hex(TARGET_COLOR), opacity=0.8))
-    scene.set_object(f"{ROOT}/target/disc", disc)
-    scene.set_object(f"{ROOT}/target/point", mg.Mesh(mg.Sphere(0.012), mg.MeshPhongMaterial(color=_hex(TARGET_COLOR))))
-    scene.set_transform(f"{ROOT}/target", _translation(target))
+    scene.set_object(f"{ROOT}/reference_path", path_line(entries[0].run.X_d[:, :3], REFERENCE_COLOR))
+    draw_target(scene, target)
 
-    for i, (entry, entry_flights) in enumerate(zip(entries, flights, strict=True)):
+    for i, (entry, entry_flights) in enumerate(zip(entries, per_entry, strict=True)):
         run = entry.run
         q = np.column_stack([np.interp(times, run.t, run.q[:, j]) for j in range(4)])
         placements = np.array([visual.placements(row) for row in q])  # (F, G, 4, 4)
@@ -549,7 +623,7 @@ def _build(entries: list[_Entry], fps: float, visual: RobotVisual, camera: Camer
             scene.set_transform(f"{group}/{name}", placements[0, g])
             if visual.moving[g]:
                 animation.clips[_meshcat_path(f"{group}/{name}")] = _transform_clip(placements[:, g], times, fps)
-        scene.set_object(f"{ROOT}/tcp_path_{i}", _line(run.X[:, :3], entry.color))
+        scene.set_object(f"{ROOT}/tcp_path_{i}", path_line(run.X[:, :3], entry.color))
         for flight in entry_flights:
             color = OBJECT_COLORS[flight.index % len(OBJECT_COLORS)] if single else entry.color
             radius = OBJECT_RADIUS * (max(flight.mass, 1e-3) / 0.1) ** (1.0 / 3.0)
@@ -558,9 +632,10 @@ def _build(entries: list[_Entry], fps: float, visual: RobotVisual, camera: Camer
             keys = np.union1d(times, [flight.pick_time, flight.release_time, min(flight.landing_time, t_end)])
             keys = keys[(keys >= 0.0) & (keys <= t_end)]
             positions = object_positions(run, flight, keys)
-            scene.set_transform(path, _translation(positions[0]))
+            scene.set_transform(path, translation(positions[0]))
             animation.clips[_meshcat_path(path)] = _position_clip(positions, keys, fps)
-            scene.set_object(f"{ROOT}/flight_paths_{i}/object_{flight.index + 1}", _line(flight.path(60), color, 0.6))
+            flight_line = path_line(flight.path(60), color, 0.6)
+            scene.set_object(f"{ROOT}/flight_paths_{i}/object_{flight.index + 1}", flight_line)
     scene.set_animation(animation)
     return scene
 
@@ -569,8 +644,8 @@ def _build(entries: list[_Entry], fps: float, visual: RobotVisual, camera: Camer
 
 _STYLE = """
 body { margin: 0; }
-#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; }
-#t3kr-legend { position: absolute; left: 10px; top: 10px; padding: 8px 10px; max-width: 46vw;
+#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; background: %s; }
+#t3kr-legend { position: absolute; left: 10px; bottom: 10px; padding: 8px 10px;
   background: rgba(255, 255, 255, 0.88); border: 1px solid #ccc; border-radius: 4px;
   font: 13px/1.45 sans-serif; color: #222; pointer-events: none; }
 #t3kr-legend h1 { font-size: 14px; margin: 0 0 4px 0; }
@@ -616,7 +691,7 @@ def _swatch(color: str, text: str, kind: str = "box", opacity: float = 1.0) -> s
 def _summary(run: Run) -> str:
     parts = [f"RMSE_x {_rmse_x_mm(run):.3f} mm"]
     target = np.asarray(run.metadata["target"], dtype=float)
-    misses = [1e3 * float(np.linalg.norm(f.landing_position[:2] - target[:2])) for f in _flights(run)]
+    misses = [1e3 * float(np.linalg.norm(f.landing_position[:2] - target[:2])) for f in flights(run)]
     if misses:
         parts.append("landing error " + " / ".join(f"{m:.1f}" for m in misses) + " mm")
     return ", ".join(parts)
@@ -631,42 +706,58 @@ def _legend(entries: list[_Entry]) -> str:
         title = f"Scenario {scenario}: {entries[0].label}{seed}"
         rows.append(_swatch(REFERENCE_COLOR, "reference TCP path X_d", "line"))
         rows.append(_swatch(entries[0].color, f"actual TCP path X ({_summary(run)})", "line"))
-        for flight in _flights(run):
-            rows.append(_swatch(OBJECT_COLORS[flight.index % len(OBJECT_COLORS)],
-                                f"object {flight.index + 1} ({flight.mass:g} kg), released at {flight.release_time:.3f} s"))
+        for flight in flights(run):
+            text = f"object {flight.index + 1} ({flight.mass:g} kg), released at {flight.release_time:.3f} s"
+            rows.append(_swatch(OBJECT_COLORS[flight.index % len(OBJECT_COLORS)], text))
     else:
         title = f"Scenario {scenario}: {len(entries)} runs compared"
         rows.append(_swatch(REFERENCE_COLOR, "reference TCP path X_d", "line"))
         for entry in entries:
             role = "solid robot" if entry.solid else "ghost"
-            rows.append(_swatch(entry.color, f"{entry.label} — {role}, TCP path, objects ({_summary(entry.run)})",
-                                opacity=1.0 if entry.solid else 0.55))
+            rows.append(
+                _swatch(
+                    entry.color,
+                    f"{entry.label} — {role}, TCP path, objects ({_summary(entry.run)})",
+                    opacity=1.0 if entry.solid else 0.55,
+                )
+            )
     rows.append(_swatch(TARGET_COLOR, "target P_f"))
-    hint = "Open Controls → Animations: play, pause, time slider. Add #t=1.2 to the URL to open at 1.2 s."
-    return (f'<div id="t3kr-legend"><h1>{html.escape(title)}</h1>{"".join(rows)}'
-            f'<div class="hint">{html.escape(hint)}</div></div>')
+    hint = (
+        "Controls (top right) → Animations: play, pause, reset, time slider; "
+        "#t=1.2 after the file name opens paused at 1.2 s."
+    )
+    return (
+        f'<div id="t3kr-legend"><h1>{html.escape(title)}</h1>{"".join(rows)}'
+        f'<div class="hint">{html.escape(hint)}</div></div>'
+    )
 
 
 def _page(scene: _Scene, title: str, legend: str) -> str:
     try:
         bundle = MESHCAT_BUNDLE.read_text(encoding="utf-8")
     except OSError as error:
-        raise ReplayError(f"meshcat's viewer bundle {MESHCAT_BUNDLE} cannot be read ({error}): reinstall meshcat") from error
+        raise ReplayError(
+            f"meshcat's viewer bundle {MESHCAT_BUNDLE} cannot be read ({error}): reinstall meshcat"
+        ) from error
     commands = json.dumps([base64.b64encode(command).decode("ascii") for command in scene.commands])
-    return "\n".join([
-        "<!DOCTYPE html>",
-        "<html>",
-        f'<head><meta charset="utf-8"><title>{html.escape(title)}</title><style>{_STYLE}</style></head>',
-        "<body>",
-        '<div id="meshcat-pane"></div>',
-        legend,
-        f"<script>\n{bundle}\n</script>",
-        '<script>\nvar viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
-        + _LOADER % commands + "</script>",
-        "</body>",
-        "</html>",
-        "",
-    ])
+    return "\n".join(
+        [
+            "<!DOCTYPE html>",
+            "<html>",
+            f'<head><meta charset="utf-8"><title>{html.escape(title)}</title>',
+            f"<style>{_STYLE % BACKGROUND_CSS}</style></head>",
+            "<body>",
+            '<div id="meshcat-pane"></div>',
+            legend,
+            f"<script>\n{bundle}\n</script>",
+            '<script>\nvar viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
+            + _LOADER % commands
+            + "</script>",
+            "</body>",
+            "</html>",
+            "",
+        ]
+    )
 
 
 def write_replay(

@@ -1,8 +1,9 @@
 """`t3kr reproduce`: both scenarios, the paper's controllers, several noise seeds.
 
 Writes into the output folder: `runs/s{scenario}_{controller}_seed{seed}.npz`,
-`table.md`, `table.csv`, `results.json` and the figures `fig2_path_s*.png`,
-`fig_errors_s*.png`, `fig_torques_s*.png`.
+`replays/` (an HTML replay of each run and `compare_s{scenario}.html`), `table.md`,
+`table.csv`, `results.json` and the figures `fig2_path_s*.png`, `fig_errors_s*.png`,
+`fig_torques_s*.png`.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from t3kr import plots
+from t3kr.replay import write_replay
 from t3kr.run import Run, improvement
 from t3kr.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
 
@@ -88,6 +90,7 @@ def reproduce(
     figures: bool = True,
     after_run: Callable[[Run, Path], None] | None = None,
     gains: dict[str, dict] | None = None,
+    replays: bool = True,
 ) -> dict:
     """Run every scenario × controller × seed, write the results, return them.
 
@@ -103,6 +106,8 @@ def reproduce(
         after_run: called with each run and its saved path (e.g. to write a replay).
         gains: per display name, gain fields overriding the defaults (Table 2), as
             read by `load_gains`.
+        replays: write an HTML replay of every run (`replays/`) and a comparison of the
+            controllers per scenario (`replays/compare_s{scenario}.html`, seed 0).
 
     Returns:
         {"scenarios": {"1": {"IRC": {...means and stds...}, ...}, ...},
@@ -124,6 +129,8 @@ def reproduce(
             for seed in range(seeds):
                 run = scenario.run(name, seed=seed, **(gains or {}).get(name, {}))
                 path = run.save(runs_dir / f"s{number}_{name.lower()}_seed{seed}.npz", overwrite=overwrite)
+                if replays:
+                    write_replay([run], out / "replays" / f"{path.stem}.html", overwrite=overwrite, robot=scenario.robot)
                 if after_run is not None:
                     after_run(run, path)
                 indices.append(run.indices().as_dict())
@@ -134,6 +141,9 @@ def reproduce(
                     bar.update(1)
             per_controller[name] = summarize(indices)
         results["scenarios"][str(number)] = per_controller
+        if replays and len(shown) > 1:
+            write_replay(list(shown.values()), out / "replays" / f"compare_s{number}.html", overwrite=overwrite,
+                         robot=scenario.robot)
         results["conditions"].setdefault("gains", {}).update(gains_used)
         results.setdefault("tasks", {})[str(number)] = {
             "acceleration_g": scenario.plan.task.acceleration_g,
