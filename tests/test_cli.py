@@ -34,7 +34,13 @@ def test_run_writes_a_run_file_and_reports_the_indices(tmp_path, capsys):
     assert main(["run", "--scenario", "1", "--controller", "ff-rise", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "RMSE_x" in out and "saturation off" in out
-    assert (tmp_path / "s1_ff-rise_seed0.npz").is_file()
+    run_file = tmp_path / "s1_ff-rise_seed0.npz"
+    assert run_file.is_file()
+    html = tmp_path / "replay.html"
+    assert main(["replay", str(run_file), "-o", str(html)]) == 0
+    assert html.stat().st_size > 100_000
+    assert main(["replay", str(run_file), "-o", str(html)]) == 2  # no silent overwrite
+    assert "exists" in capsys.readouterr().err
 
 
 def test_unknown_controller_is_a_clear_error(tmp_path, capsys):
