@@ -127,34 +127,24 @@ class ClosedLoopModel:
         frames = self.data.oMf
         return np.array([frames[a].translation - frames[b].translation for a, b in self.frame_pairs])
 
-    def _closure_jacobians(self, q: np.ndarray, v: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
-        """J_c and J̇_c (3 rows per closure, world axes); J̇_c only when v is given."""
-        model, data = self.model, self.data
+    def _pair_rows(self, getter) -> np.ndarray:
+        """Stack getter(frame_a) − getter(frame_b), linear rows, for every closure pair."""
         frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        if v is None:
-            pin.computeJointJacobians(model, data, q)
-        else:
-            pin.computeJointJacobiansTimeVariation(model, data, q, v)
-            pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        rows = []
-        rate_rows = []
-        for a, b in self.frame_pairs:
-            rows.append(
-                pin.getFrameJacobian(model, data, a, frame)[:3] - pin.getFrameJacobian(model, data, b, frame)[:3]
-            )
-            if v is not None:
-                rate_rows.append(
-                    pin.getFrameJacobianTimeVariation(model, data, a, frame)[:3]
-                    - pin.getFrameJacobianTimeVariation(model, data, b, frame)[:3]
-                )
-        jac = np.vstack(rows) if rows else np.zeros((0, model.nv))
-        jac_rate = (np.vstack(rate_rows) if rate_rows else np.zeros((0, model.nv))) if v is not None else None
-        return jac, jac_rate
+        model, data = self.model, self.data
+        rows = [getter(model, data, a, frame)[:3] - getter(model, data, b, frame)[:3] for a, b in self.frame_pairs]
+        return np.vstack(rows) if rows else np.zeros((0, model.nv))
 
     def closure_jacobian(self, q: np.ndarray) -> np.ndarray:
         """J_c(q), shape (3·n_closures, nv): J_c v is the relative velocity of the pairs."""
-        return self._closure_jacobians(q, None)[0]
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        return self._pair_rows(pin.getFrameJacobian)
+
+    def closure_jacobian_rate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """J̇_c(q, v), shape (3·n_closures, nv), in the same world axes as `closure_jacobian`."""
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)
+        pin.updateFramePlacements(self.model, self.data)
+        return self._pair_rows(pin.getFrameJacobianTimeVariation)
 
     def nullspace(self, q: np.ndarray, jac: np.ndarray | None = None) -> np.ndarray:
         """S(q), shape (nv, n_actuated): full velocity v = S q̇_a on the closed mechanism.
@@ -187,7 +177,7 @@ class ClosedLoopModel:
         jac = self.closure_jacobian(q)
         selection = self.nullspace(q, jac)
         v = selection @ qd_actuated
-        _, jac_rate = self._closure_jacobians(q, v)
+        jac_rate = self.closure_jacobian_rate(q, v)
         selection_rate = np.zeros_like(selection)
         if self.passive.size:
             selection_rate[self.passive] = -np.linalg.solve(jac[:, self.passive], jac_rate @ selection)

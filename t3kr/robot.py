@@ -150,9 +150,9 @@ class T3KR:
         With a model-only inertia scale, this is the dynamics of that uncertain model.
         """
         tau = _as_vector(tau, "torques tau")
-        terms = self.reduced_dynamics(q, qd) if self._gravity_model is not self.closed_loop else None
-        if terms is not None:
-            return np.linalg.solve(terms.M, tau - terms.C @ np.asarray(qd, dtype=float) - terms.G)
+        if self._gravity_model is not self.closed_loop:
+            mass, coriolis, gravity = self.dynamics(q, qd)
+            return np.linalg.solve(mass, tau - coriolis @ np.asarray(qd, dtype=float) - gravity)
         state = self.assemble(q, qd)
         full = self.closed_loop.constrained_acceleration(
             state.configuration, state.velocity, self.closed_loop.actuated_torque(tau)

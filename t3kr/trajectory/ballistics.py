@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from t3kr.errors import ParameterError
+from t3kr.parameters import GRAVITY
 from t3kr.trajectory.path import LinearSegment
 from t3kr.trajectory.scurve import MotionLimits, min_distance
 
@@ -32,8 +33,6 @@ __all__ = [
     "release_for_target",
 ]
 
-#: Standard gravity [m/s²], acting along −z.
-GRAVITY = 9.81
 
 
 def _vector(name: str, value: npt.ArrayLike) -> np.ndarray:
