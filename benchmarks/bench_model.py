@@ -1,5 +1,8 @@
 """Cost of the T3KR model calls and the plant's real-time factor (issue: model benchmark).
 
+Times are the best of 3 batches, in CPU time of this process (the machine is shared);
+the real-time factor is given in wall and CPU time.
+
 Run: python benchmarks/bench_model.py
 """
 
@@ -15,10 +18,13 @@ import t3kr
 
 def per_call_us(function, repeat: int) -> float:
     function()
-    start = time.perf_counter()
-    for _ in range(repeat):
-        function()
-    return (time.perf_counter() - start) / repeat * 1e6
+    best = float("inf")
+    for _ in range(3):
+        start = time.process_time()
+        for _ in range(repeat):
+            function()
+        best = min(best, time.process_time() - start)
+    return best / repeat * 1e6
 
 
 def main() -> int:
@@ -35,48 +41,44 @@ def main() -> int:
     plant.reset(q)
     hold = robot.G(q)
 
-    rows = [
-        ("inverse_kinematics", per_call_us(lambda: robot.inverse_kinematics(pose), 3000)),
-        ("forward_kinematics (warm)", per_call_us(lambda: robot.forward_kinematics(q), 3000)),
-        ("jacobian", per_call_us(lambda: robot.jacobian(q), 2000)),
-        ("dynamics (M, C, G), computed", per_call_us(lambda: robot.reduced_dynamics(q, qd), 300)),
-        ("dynamics (M, C, G), cached along a trajectory", per_call_us(lambda: robot.dynamics(q, qd), 3000)),
-        ("forward_dynamics", per_call_us(lambda: robot.forward_dynamics(q, qd, tau), 1000)),
-        (
-            "pin.constraintDynamics (floor)",
-            per_call_us(
-                lambda: pin.constraintDynamics(
-                    closed.model,
-                    closed.data,
-                    state.configuration,
-                    state.velocity,
-                    tau_full,
-                    closed.constraint_models,
-                    closed.constraint_datas,
-                    closed.proximal,
-                ),
-                5000,
-            ),
-        ),
-        ("plant assembly (projection)", per_call_us(lambda: plant.assembly.assemble(q, qd, pose), 3000)),
-        ("plant.advance over 1 ms", per_call_us(lambda: plant.advance(hold, 1e-3), 3000)),
-    ]
+    def floor():
+        pin.constraintDynamics(
+            closed.model, closed.data, state.configuration, state.velocity, tau_full,
+            closed.constraint_models, closed.constraint_datas, closed.proximal,
+        )  # fmt: skip
+
     codourey = t3kr.CodoureyModel()
-    rows.append(("Codourey M(q) (CasADi)", per_call_us(lambda: codourey.M(q), 2000)))
+    rows = [
+        ("inverse_kinematics", per_call_us(lambda: robot.inverse_kinematics(pose), 2000)),
+        ("forward_kinematics (warm)", per_call_us(lambda: robot.forward_kinematics(q), 2000)),
+        ("jacobian", per_call_us(lambda: robot.jacobian(q), 1000)),
+        ("dynamics (M, C, G), computed", per_call_us(lambda: robot.reduced_dynamics(q, qd), 200)),
+        ("dynamics (M, C, G), cached along a trajectory", per_call_us(lambda: robot.dynamics(q, qd), 2000)),
+        ("forward_dynamics", per_call_us(lambda: robot.forward_dynamics(q, qd, tau), 500)),
+        ("pin.constraintDynamics (floor)", per_call_us(floor, 3000)),
+        ("plant projection (assembly)", per_call_us(lambda: plant.assembly.assemble(q, qd, pose), 2000)),
+        ("plant.advance over one 1 ms control period", per_call_us(lambda: plant.advance(hold, 1e-3), 2000)),
+        ("Codourey M(q) (CasADi)", per_call_us(lambda: codourey.M(q), 1000)),
+    ]
 
     plant.reset(q)
-    steps = 5000
-    start = time.perf_counter()
-    for _ in range(steps):
-        plant.advance(hold, 1e-3)
-    wall = time.perf_counter() - start
+    steps = 2000
+    wall, cpu = [], []
+    for _ in range(3):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        for _ in range(steps):
+            plant.advance(hold, 1e-3)
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+
     print("| call | µs |")
     print("|---|---|")
     for name, value in rows:
         print(f"| {name} | {value:.1f} |")
     print(
-        f"\nplant real-time factor at 1 ms steps: {steps * 1e-3 / wall:.1f}x "
-        f"(closure residual after {steps} steps: {plant.closure_residual():.1e} m)"
+        f"\nplant real-time factor at 1 ms steps: {steps * 1e-3 / min(wall):.1f}x wall, "
+        f"{steps * 1e-3 / min(cpu):.1f}x CPU (closure residual after {3 * steps} steps: "
+        f"{plant.closure_residual():.1e} m)"
     )
     return 0
 

@@ -20,6 +20,8 @@ is recomputed in closed form (`Assembly.assemble`). Why this scheme:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -41,12 +43,12 @@ class T3KRPlant:
         projection_interval: RK4 steps between two projections onto the closed
             mechanism (1 projects after every step). Between projections the closure
             residual grows by round-off only (the acceleration-level constraint holds
-            at every stage), so the default of 4 keeps it far below 1e-10 m.
+            at every stage), so the default of 10 keeps it far below 1e-10 m.
     """
 
     n_actuators = 4
 
-    def __init__(self, params: RobotParameters | None = None, step: float = 1e-3, projection_interval: int = 4) -> None:
+    def __init__(self, params: RobotParameters | None = None, step: float = 1e-3, projection_interval: int = 10) -> None:
         params = params or RobotParameters()
         if not (np.isfinite(step) and step > 0):
             raise ParameterError(f"integration step must be > 0 s, got {step!r}")
@@ -185,7 +187,7 @@ class T3KRPlant:
             a4 = dynamics(model, data, q + h * v3, v4, tau_full, constraints, datas, prox)
             q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
             v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
-            if not (np.isfinite(q_next).all() and np.isfinite(v_next).all()):
+            if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._steps_since_projection += 1
             if self._steps_since_projection >= self.projection_interval:
