@@ -56,14 +56,17 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gear-ratio", type=float, default=1.0, help="reducer ratio N (default 1: Table 1 as written)")
     parser.add_argument(
         "--ff-model",
-        choices=("pinocchio", "codourey"),
+        choices=("pinocchio", "codourey", "identified"),
         default="pinocchio",
-        help="feedforward model of FF-RISE and FF-ST-SMC (default pinocchio)",
+        help="feedforward model of FF-RISE and FF-ST-SMC (default pinocchio); 'identified' uses the parameters "
+        "of `t3kr identify` (--identified DIR, else identified first), and for reproduce adds rows with it beside "
+        "the default ones",
     )
+    parser.add_argument("--identified", help="folder written by `t3kr identify` (for --ff-model identified)")
     parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
 
 
-def _conditions(args: argparse.Namespace):
+def _conditions(args: argparse.Namespace, ff_model: str | None = None, identified_theta=None):
     from t3kr.scenarios import Conditions
 
     return Conditions(
@@ -72,14 +75,26 @@ def _conditions(args: argparse.Namespace):
         inertia_error=args.inertia_error,
         saturation=args.saturation,
         gear_ratio=args.gear_ratio,
-        ff_model=args.ff_model,
+        ff_model=ff_model or args.ff_model,
+        identified_theta=None if identified_theta is None else tuple(identified_theta),
     )
+
+
+def _identified_theta(args: argparse.Namespace, out: Path):
+    """θ of the identified model: read from --identified DIR, or identified now into out/identification."""
+    from t3kr.identification import identify, load_theta
+
+    if args.identified:
+        return load_theta(Path(args.identified))
+    print(f"identifying the robot's parameters into {out / 'identification'} ...", file=sys.stderr)
+    return identify(out / "identification", seed=0, noise_std=args.noise, overwrite=args.overwrite).theta
 
 
 def _run(args: argparse.Namespace) -> int:
     from t3kr.scenarios import Scenario
 
-    scenario = Scenario(args.scenario, _conditions(args))
+    theta = _identified_theta(args, Path(args.out)) if args.ff_model == "identified" else None
+    scenario = Scenario(args.scenario, _conditions(args, identified_theta=theta))
     from t3kr.reproduce import load_gains
     from t3kr.scenarios import display_name
 
@@ -88,8 +103,10 @@ def _run(args: argparse.Namespace) -> int:
         from t3kr.live import LiveViewer, watch
 
         with LiveViewer(reference=scenario.reference.pose, target=scenario.plan.task.target) as viewer:
-            print(f"live view: open {viewer.url} in a browser; the run starts when it is open (Ctrl-C cancels)",
-                  flush=True)
+            print(
+                f"live view: open {viewer.url} in a browser; the run starts when it is open (Ctrl-C cancels)",
+                flush=True,
+            )
             viewer.wait_for_browser()
             controller = watch(scenario.controller(args.controller, **overrides), viewer)
             run = scenario.run(args.controller, seed=args.seed, controller=controller)
@@ -119,13 +136,17 @@ def _reproduce(args: argparse.Namespace) -> int:
     def progress(**kwargs):
         return tqdm(file=sys.stderr, disable=None, **kwargs)
 
+    from t3kr.identification import load_theta
     from t3kr.reproduce import load_gains
     from t3kr.scenarios import display_name
 
+    identified_theta = load_theta(Path(args.identified)) if args.ff_model == "identified" and args.identified else None
     results = reproduce(
         Path(args.out),
         seeds=args.seeds,
-        conditions=_conditions(args),
+        conditions=_conditions(args, ff_model="pinocchio" if args.ff_model == "identified" else None),
+        identified_theta=identified_theta,
+        identify_model=args.ff_model == "identified" and identified_theta is None,
         controllers=[display_name(name) for name in args.controllers],
         overwrite=args.overwrite,
         progress=progress,
@@ -136,6 +157,20 @@ def _reproduce(args: argparse.Namespace) -> int:
     else:
         print((Path(args.out) / "table.md").read_text())
         print(f"results in {args.out} ({results['timing_s']:.1f} s)")
+    return 0
+
+
+def _identify(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from t3kr.identification import identify
+
+    def progress(**kwargs):
+        return tqdm(file=sys.stderr, disable=None, **kwargs)
+
+    result = identify(Path(args.out), seed=args.seed, noise_std=args.noise, overwrite=args.overwrite, progress=progress)
+    print((Path(args.out) / "report.md").read_text())
+    print(f"identified parameters in {Path(args.out) / 'parameters.json'} ({result.timing_s:.1f} s)")
     return 0
 
 
@@ -164,8 +199,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
     run.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
-    run.add_argument("--live", action="store_true",
-                     help="stream the run to a meshcat viewer on 127.0.0.1 (URL printed), stopped at the end")
+    run.add_argument(
+        "--live",
+        action="store_true",
+        help="stream the run to a meshcat viewer on 127.0.0.1 (URL printed), stopped at the end",
+    )
     _add_conditions(run)
     run.set_defaults(handler=_run)
 
@@ -176,12 +214,30 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--overwrite", action="store_true", help="replace the HTML file if it exists")
     replay.set_defaults(handler=_replay)
 
+    identify = commands.add_parser("identify", help="identify the robot's dynamic parameters (IDIM-LS) on the plant")
+    identify.add_argument("--out", default="identification", help="output folder (default identification)")
+    identify.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    from t3kr.simulation import DEFAULT_NOISE_STD
+
+    identify.add_argument(
+        "--noise",
+        type=float,
+        default=DEFAULT_NOISE_STD,
+        help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})",
+    )
+    identify.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
+    identify.set_defaults(handler=_identify)
+
     reproduce = commands.add_parser("reproduce", help="both scenarios, the paper's three controllers, several seeds")
     reproduce.add_argument("--out", default="results", help="output folder (default results)")
     reproduce.add_argument("--seeds", type=int, default=3, help="noise seeds per scenario and controller (default 3)")
     reproduce.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
-    reproduce.add_argument("--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC"],
-                           help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD)")
+    reproduce.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["IRC", "FF-RISE", "FF-ST-SMC"],
+        help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD)",
+    )
     reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
     _add_conditions(reproduce)
     reproduce.set_defaults(handler=_reproduce)

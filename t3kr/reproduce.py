@@ -9,6 +9,7 @@ Writes into the output folder: `runs/s{scenario}_{controller}_seed{seed}.npz`,
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -91,6 +92,8 @@ def reproduce(
     after_run: Callable[[Run, Path], None] | None = None,
     gains: dict[str, dict] | None = None,
     replays: bool = True,
+    identified_theta: np.ndarray | None = None,
+    identify_model: bool = False,
 ) -> dict:
     """Run every scenario × controller × seed, write the results, return them.
 
@@ -108,6 +111,11 @@ def reproduce(
             read by `load_gains`.
         replays: write an HTML replay of every run (`replays/`) and a comparison of the
             controllers per scenario (`replays/compare_s{scenario}.html`, seed 0).
+        identified_theta: Codourey θ from `t3kr.identification`; if given, FF-RISE and
+            FF-ST-SMC are also run with this identified model as their feedforward, in rows
+            "FF-RISE (identified)" and "FF-ST-SMC (identified)".
+        identify_model: identify θ first (`t3kr.identification.identify` into
+            `out/identification`) when `identified_theta` is not given.
 
     Returns:
         {"scenarios": {"1": {"IRC": {...means and stds...}, ...}, ...},
@@ -115,35 +123,59 @@ def reproduce(
     """
     conditions = conditions or Conditions()
     out = prepare_output(out, overwrite)
+    if identify_model and identified_theta is None:
+        from t3kr.identification import identify
+
+        identified_theta = identify(out / "identification", noise_std=conditions.noise_std, overwrite=overwrite).theta
     runs_dir = out / "runs"
     started = time.perf_counter()
     results: dict = {"scenarios": {}, "conditions": conditions.as_dict(), "gain_overrides": gains or {}}
     bar = progress(total=len(scenarios) * len(controllers) * seeds, desc="runs") if progress else None
+    if identified_theta is not None:
+        results["identified_theta"] = np.asarray(identified_theta, dtype=float).tolist()
+    identified = [] if identified_theta is None else [name for name in ("FF-RISE", "FF-ST-SMC") if name in controllers]
+    if identified:
+        if bar is not None:
+            bar.total = len(scenarios) * (len(controllers) + len(identified)) * seeds
     for number in scenarios:
         scenario = Scenario(number, conditions)
         per_controller: dict[str, dict] = {}
         shown: dict[str, Run] = {}
         gains_used: dict[str, dict] = {}
-        for name in controllers:
+        rows = [(name, name, scenario) for name in controllers]
+        if identified:
+            with_identified = Scenario(
+                number,
+                dataclasses.replace(conditions, ff_model="identified", identified_theta=tuple(identified_theta)),
+            )
+            rows += [(f"{name} (identified)", name, with_identified) for name in identified]
+        for label, name, runner in rows:
             indices = []
+            stem = label.lower().replace(" (identified)", "-identified")
             for seed in range(seeds):
-                run = scenario.run(name, seed=seed, **(gains or {}).get(name, {}))
-                path = run.save(runs_dir / f"s{number}_{name.lower()}_seed{seed}.npz", overwrite=overwrite)
+                run = runner.run(name, seed=seed, **(gains or {}).get(name, {}))
+                path = run.save(runs_dir / f"s{number}_{stem}_seed{seed}.npz", overwrite=overwrite)
                 if replays:
-                    write_replay([run], out / "replays" / f"{path.stem}.html", overwrite=overwrite, robot=scenario.robot)
+                    write_replay(
+                        [run], out / "replays" / f"{path.stem}.html", overwrite=overwrite, robot=scenario.robot
+                    )
                 if after_run is not None:
                     after_run(run, path)
                 indices.append(run.indices().as_dict())
                 if seed == 0:
-                    shown[name] = run
-                    gains_used[name] = run.metadata["gains"]
+                    shown[label] = run
+                    gains_used[label] = run.metadata["gains"]
                 if bar is not None:
                     bar.update(1)
-            per_controller[name] = summarize(indices)
+            per_controller[label] = summarize(indices)
         results["scenarios"][str(number)] = per_controller
         if replays and len(shown) > 1:
-            write_replay(list(shown.values()), out / "replays" / f"compare_s{number}.html", overwrite=overwrite,
-                         robot=scenario.robot)
+            write_replay(
+                list(shown.values()),
+                out / "replays" / f"compare_s{number}.html",
+                overwrite=overwrite,
+                robot=scenario.robot,
+            )
         results["conditions"].setdefault("gains", {}).update(gains_used)
         results.setdefault("tasks", {})[str(number)] = {
             "acceleration_g": scenario.plan.task.acceleration_g,
@@ -221,11 +253,18 @@ def _write_tables(results: dict, out: Path) -> None:
         "",
         f"Conditions: control rate {conditions['control_rate']:g} Hz, joint noise σ = {conditions['noise_std']:g} rad, "
         f"controllers' inertia error ×{conditions['inertia_error']:g}, payload unknown to the models, "
-        f"feedforward model: {conditions['ff_model']}, gear ratio {conditions['gear_ratio']:g}, "
+        f"feedforward model: {conditions['ff_model']}"
+        + (
+            " (rows '(identified)': the Codourey model with identified parameters)"
+            if results.get("identified_theta")
+            else ""
+        )
+        + f", gear ratio {conditions['gear_ratio']:g}, "
         f"torque saturation {'ON' if conditions['saturation'] else 'OFF'} "
         f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Gains: "
         + (
-            "Table 2, except " + "; ".join(
+            "Table 2, except "
+            + "; ".join(
                 f"{name}: " + ", ".join(f"{key}={value:.4g}" for key, value in values.items())
                 for name, values in results["gain_overrides"].items()
             )

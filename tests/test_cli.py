@@ -22,7 +22,14 @@ def test_reproduce_json_has_the_documented_shape(tmp_path, capsys):
     assert conditions["inertia_error"] == 1.25
     assert conditions["noise_std"] > 0
     assert conditions["gains"]["IRC"]["alpha"] == 1.6
-    for name in ("table.md", "table.csv", "results.json", "fig2_path_s1.png", "fig_errors_s2.png", "fig_torques_s1.png"):
+    for name in (
+        "table.md",
+        "table.csv",
+        "results.json",
+        "fig2_path_s1.png",
+        "fig_errors_s2.png",
+        "fig_torques_s1.png",
+    ):
         assert (out / name).is_file()
     assert len(list((out / "runs").glob("*.npz"))) == 6
     # A second call must not overwrite the results without --overwrite.
@@ -51,3 +58,30 @@ def test_unknown_controller_is_a_clear_error(tmp_path, capsys):
 def test_info_prints_the_model_summary(capsys):
     assert main(["info"]) == 0
     assert "point closures" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_identify_then_run_with_the_identified_model(tmp_path, capsys):
+    folder = tmp_path / "identified"
+    assert main(["identify", "--out", str(folder)]) == 0
+    assert "parameters.json" in capsys.readouterr().out
+    assert (folder / "parameters.json").is_file() and (folder / "validation.png").is_file()
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "1",
+                "--controller",
+                "ff-rise",
+                "--ff-model",
+                "identified",
+                "--identified",
+                str(folder),
+                "--out",
+                str(tmp_path / "runs"),
+            ]
+        )
+        == 0
+    )
+    assert "RMSE_x" in capsys.readouterr().out
