@@ -26,6 +26,7 @@ import argparse
 import dataclasses
 import functools
 import math
+import sys
 from pathlib import Path
 from typing import NamedTuple
 
@@ -287,9 +288,14 @@ def main(argv: list[str] | None = None) -> int:
             objective = functools.partial(score, task, key)
             candidates["tuned"] = coordinate_search(objective, min(candidates.values(), key=objective), args.tune).gains
         gain_sets[display] = candidates
-        results[display] = {
-            label: evaluate(task, key, gains, args.seeds, args.save, label) for label, gains in candidates.items()
-        }
+        try:
+            results[display] = {
+                label: evaluate(task, key, gains, args.seeds, args.save, label, args.overwrite)
+                for label, gains in candidates.items()
+            }
+        except FileExistsError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 2
     print_table(task, results, args.seeds)
     print_gains(gain_sets)
     return 0
