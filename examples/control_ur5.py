@@ -159,7 +159,9 @@ def score(task: Task, key: str, gains, seed: int = TUNING_SEED) -> float:
         return math.inf
 
 
-def evaluate(task: Task, key: str, gains, seeds: int, save: Path | None, label: str) -> dict:
+def evaluate(
+    task: Task, key: str, gains, seeds: int, save: Path | None, label: str, overwrite: bool = False
+) -> dict:
     """Indices over the seeds (mean and std), or the first divergence."""
     rows = []
     for seed in range(seeds):
@@ -168,7 +170,7 @@ def evaluate(task: Task, key: str, gains, seeds: int, save: Path | None, label: 
         except DivergenceError as error:
             return {"diverged": str(error).split(":")[0]}
         if save is not None:
-            run.save(save / f"{task.robot.name}_{key}_{label}_seed{seed}.npz", overwrite=True)
+            run.save(save / f"{task.robot.name}_{key}_{label}_seed{seed}.npz", overwrite=overwrite)
         rows.append(run.indices())
     result = {}
     for name in ("rmse_j_deg", "rmse_x_mm", "peak_torque_nm", "torque_noise_nm"):
@@ -268,6 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         help=f"joint inertia the paper's gains are tuned for [kg·m²] (default {PAPER_JOINT_INERTIA})",
     )
     parser.add_argument("--save", type=Path, default=None, metavar="DIR", help="write every run (.npz) here")
+    parser.add_argument("--overwrite", action="store_true", help="replace run files that exist in --save DIR")
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.tune < 0:
         parser.error("--seeds must be >= 1 and --tune >= 0")
