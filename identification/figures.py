@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
+from t3kr.plots import save_figure  # noqa: E402
+
 from .payload import PayloadTrack  # noqa: E402
 from .validation import Validation  # noqa: E402
 
@@ -42,7 +44,7 @@ def plot_validation(validation: Validation, path: Path, title: str) -> Path:
     axes[-1, 0].set_xlabel("t [s]")
     axes[-1, 1].set_xlabel("t [s]")
     figure.suptitle(title)
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_payload(
@@ -54,23 +56,27 @@ def plot_payload(
     axis.step(first.t - first.latency, 1e3 * first.true, where="post", color="k", lw=1.4, label="true payload")
     for color, (name, track) in zip(_STYLES, tracks.items(), strict=False):
         rms = 1e3 * float(np.sqrt(np.mean(track.error() ** 2)))
-        axis.plot(track.t, 1e3 * track.estimate, color=color, lw=1.0,
-                  label=f"{name} (memory {1e3 * track.memory:.0f} ms, RMS error {rms:.0f} g)")
+        axis.plot(
+            track.t,
+            1e3 * track.estimate,
+            color=color,
+            lw=1.0,
+            label=f"{name} (memory {1e3 * track.memory:.0f} ms, RMS error {rms:.0f} g)",
+        )
     for time, label in events:
         axis.axvline(time, color="gray", lw=0.5, ls=":")
-        axis.annotate(label, (time, 0.98), xycoords=("data", "axes fraction"), fontsize=7, rotation=90,
-                      va="top", ha="right", color="gray")
+        axis.annotate(
+            label,
+            (time, 0.98),
+            xycoords=("data", "axes fraction"),
+            fontsize=7,
+            rotation=90,
+            va="top",
+            ha="right",
+            color="gray",
+        )
     axis.set_xlabel(f"t [s]  (estimates shown when available: {1e3 * first.latency:.0f} ms after their sample)")
     axis.set_ylabel("payload [g]")
     axis.set_title(title)
     axis.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
-    return _save(figure, path)
-
-
-def _save(figure, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-    return path
+    return save_figure(figure, path)

@@ -32,16 +32,27 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_conditions(parser: argparse.ArgumentParser) -> None:
+def _add_noise(parser: argparse.ArgumentParser) -> None:
     from t3kr.simulation import DEFAULT_NOISE_STD
 
-    parser.add_argument("--control-rate", type=float, default=1000.0, help="controller rate [Hz] (default 1000)")
     parser.add_argument(
         "--noise",
         type=float,
         default=DEFAULT_NOISE_STD,
         help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})",
     )
+
+
+def _progress(**kwargs):
+    """A tqdm progress bar on stderr (silent when stderr is not a terminal)."""
+    from tqdm import tqdm
+
+    return tqdm(file=sys.stderr, disable=None, **kwargs)
+
+
+def _add_conditions(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--control-rate", type=float, default=1000.0, help="controller rate [Hz] (default 1000)")
+    _add_noise(parser)
     parser.add_argument(
         "--inertia-error",
         type=float,
@@ -129,15 +140,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from t3kr.reproduce import reproduce
-
-    def progress(**kwargs):
-        return tqdm(file=sys.stderr, disable=None, **kwargs)
-
     from t3kr.identification import load_theta
-    from t3kr.reproduce import load_gains
+    from t3kr.reproduce import load_gains, reproduce
     from t3kr.scenarios import display_name
 
     identified_theta = load_theta(Path(args.identified)) if args.ff_model == "identified" and args.identified else None
@@ -149,7 +153,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         identify_model=args.ff_model == "identified" and identified_theta is None,
         controllers=[display_name(name) for name in args.controllers],
         overwrite=args.overwrite,
-        progress=progress,
+        progress=_progress,
         gains=load_gains(args.gains) if args.gains else None,
     )
     if args.json:
@@ -161,14 +165,11 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from t3kr.identification import identify
 
-    def progress(**kwargs):
-        return tqdm(file=sys.stderr, disable=None, **kwargs)
-
-    result = identify(Path(args.out), seed=args.seed, noise_std=args.noise, overwrite=args.overwrite, progress=progress)
+    result = identify(
+        Path(args.out), seed=args.seed, noise_std=args.noise, overwrite=args.overwrite, progress=_progress
+    )
     print((Path(args.out) / "report.md").read_text())
     print(f"identified parameters in {Path(args.out) / 'parameters.json'} ({result.timing_s:.1f} s)")
     return 0
@@ -217,14 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     identify = commands.add_parser("identify", help="identify the robot's dynamic parameters (IDIM-LS) on the plant")
     identify.add_argument("--out", default="identification", help="output folder (default identification)")
     identify.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
-    from t3kr.simulation import DEFAULT_NOISE_STD
-
-    identify.add_argument(
-        "--noise",
-        type=float,
-        default=DEFAULT_NOISE_STD,
-        help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})",
-    )
+    _add_noise(identify)
     identify.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
     identify.set_defaults(handler=_identify)
 

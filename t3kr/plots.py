@@ -49,7 +49,7 @@ def plot_reference_path(reference: SampledReference, path: Path) -> Path:
     axes.set_zlabel("z [m]")
     axes.set_title(f"Pick-and-throw reference path ({plan.task.acceleration_g:g} G)")
     axes.legend(loc="upper left", fontsize=8)
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_cartesian_errors(runs: dict[str, Run], path: Path, title: str) -> Path:
@@ -66,7 +66,7 @@ def plot_cartesian_errors(runs: dict[str, Run], path: Path, title: str) -> Path:
     axes[0].legend(ncol=len(runs), fontsize=8)
     axes[0].set_title(title)
     axes[-1].set_xlabel("t [s]  (dotted: releases)")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_torques(runs: dict[str, Run], path: Path, title: str, limit: float) -> Path:
@@ -82,10 +82,11 @@ def plot_torques(runs: dict[str, Run], path: Path, title: str, limit: float) -> 
     axes[0].legend(ncol=len(runs), fontsize=8)
     axes[0].set_title(f"{title}  (dashed: ±{limit:g} N·m actuator limit)")
     axes[-1].set_xlabel("t [s]")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
-def _save(figure, path: Path) -> Path:
+def save_figure(figure, path: Path) -> Path:
+    """Write `figure` to `path` (PNG, folders created) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.tight_layout()
