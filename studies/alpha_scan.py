@@ -11,8 +11,8 @@ Run: python studies/alpha_scan.py
 from __future__ import annotations
 
 import numpy as np
-
 from t3kr.control import Algebraic, FiniteDifference
+
 from t3kr.errors import DivergenceError
 from t3kr.scenarios import Scenario
 

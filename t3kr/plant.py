@@ -48,7 +48,9 @@ class T3KRPlant:
 
     n_actuators = 4
 
-    def __init__(self, params: RobotParameters | None = None, step: float = 1e-3, projection_interval: int = 10) -> None:
+    def __init__(
+        self, params: RobotParameters | None = None, step: float = 1e-3, projection_interval: int = 10
+    ) -> None:
         params = params or RobotParameters()
         if not (np.isfinite(step) and step > 0):
             raise ParameterError(f"integration step must be > 0 s, got {step!r}")

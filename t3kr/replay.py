@@ -8,15 +8,22 @@ opens from disk in any WebGL browser with no network and no server.
 The scene, all on one time line driven by meshcat's animation player (Controls, top
 right → Animations: play, pause, reset, a time slider):
 
-- the robot drawn from the URDF's visual geometry, posed at the run's true actuated
-  angles q (the closures solved by `T3KR.assemble`), keyed at the display rate;
-- the reference TCP path X_d and the actual TCP path X as lines, the target P_f;
+- the robot drawn from its URDF's visual geometry, posed at the run's true joint angles
+  q, keyed at the display rate: for a T3KR run the primitives of its URDF (`RobotVisual`,
+  the closures solved by `T3KR.assemble`), for a run of a serial arm of example-robot-data
+  (its metadata names the robot, `SerialRobot.metadata()`) the arm's own meshes
+  (`t3kr.replay_serial.SerialRobotVisual`); both are `RobotDrawing`s, and `robot_drawing`
+  picks one from the runs' metadata;
+- the reference TCP (or end-effector) path X_d and the actual one X as lines, the target
+  P_f if the run has one;
 - each thrown object: waiting at its pick point, carried at the TCP, then flying its
   drag-free ballistic path from the plant's true state at release to the target height,
   where it stays;
 - with several runs (a comparison), the first run's robot solid, the others as
   translucent ghosts in their controller's colour, every run's TCP path and objects in
-  that colour, and a legend saying which colour is which controller.
+  that colour, and a legend saying which colour is which controller. A mesh file is
+  embedded once: a serial arm's ghosts are copies of the solid robot's meshes, made by
+  the page after the scene is loaded (`_Scene.copy_object`).
 
 Two differences from `meshcat.Visualizer.static_html`, which asks a running meshcat server
 for the same text: the commands are built here without a server, and they are decoded
@@ -37,6 +44,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +53,7 @@ import umsgpack
 from t3kr.errors import ModelFileError, ParameterError, RunFileError, T3KRError
 from t3kr.robot import T3KR
 from t3kr.run import Run
+from t3kr.serial_robot import SerialRobot
 from t3kr.trajectory.ballistics import ballistic_position, landing_point
 from t3kr.urdf import generate_urdf
 
@@ -61,9 +70,11 @@ __all__ = [
     "DISPLAY_FPS",
     "REPLAY_KEYS",
     "REPLAY_METADATA",
+    "SERIAL_REPLAY_METADATA",
     "Camera",
     "Flight",
     "ReplayError",
+    "RobotDrawing",
     "RobotVisual",
     "camera_for_points",
     "check_replay_run",
@@ -71,9 +82,12 @@ __all__ = [
     "draw_target",
     "flights",
     "floor_grid",
+    "is_serial_run",
     "load_replay_run",
     "object_positions",
     "path_line",
+    "primitive_shape",
+    "robot_drawing",
     "scene_points",
     "setup_view",
     "translation",
@@ -85,7 +99,12 @@ DISPLAY_FPS = 30.0
 REPLAY_KEYS = ("t", "q", "X", "X_d", "release_times", "release_states")
 """Arrays of a run file that a replay needs (`payload`, if present, gives the pick times)."""
 REPLAY_METADATA = ("controller", "scenario", "target")
-"""Metadata entries that a replay needs."""
+"""Metadata entries that a replay of a T3KR run needs."""
+SERIAL_REPLAY_METADATA = ("robot", "joint_names")
+"""Metadata entries that a replay of a serial arm's run needs (`SerialRobot.metadata()` gives
+them; "controller", "seed" and "target" are used if present)."""
+T3KR_JOINTS = 4
+"""Actuated joints of the T3KR: a T3KR run's q has shape (N, 4)."""
 
 MESHCAT_BUNDLE = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
 """The meshcat viewer's JavaScript bundle, inlined in every replay."""
@@ -149,8 +168,66 @@ def _rgba_to_int(rgba: np.ndarray) -> int:
     return (r << 16) | (g << 8) | b
 
 
+def primitive_shape(geometry_object: pin.GeometryObject) -> mg.Geometry:
+    """The meshcat geometry of a visual geometry object that is a cylinder, box or sphere.
+
+    Raises:
+        ModelFileError: it is another shape (the message names the geometry).
+    """
+    shape = geometry_object.geometry
+    kind = type(shape).__name__
+    if kind == "Cylinder":
+        return _ZCylinder(2.0 * float(shape.halfLength), float(shape.radius))
+    if kind == "Box":
+        return mg.Box((2.0 * np.asarray(shape.halfSide, dtype=float)).tolist())
+    if kind == "Sphere":
+        return mg.Sphere(float(shape.radius))
+    raise ModelFileError(
+        f"visual geometry {geometry_object.name!r} is a {kind}: the replay draws cylinders, boxes and spheres"
+    )
+
+
+class RobotDrawing(Protocol):
+    """What a replay draws of a robot: G meshcat objects, each posed at the joint angles q.
+
+    Implemented by `RobotVisual` (the T3KR's URDF primitives) and
+    `t3kr.replay_serial.SerialRobotVisual` (a serial arm's own meshes).
+
+    Attributes:
+        names: geometry object names, shape (G,); scene paths are `<group>/<name>`.
+        moving: whether each geometry moves with the joints (False: fixed to the base), (G,).
+        n_joints: n, the number of joint angles of a pose: q has shape (n,), a run's (N, n).
+        title: the robot, as the page title and legend name it ("T3KR", "ur5 (example-robot-data)").
+        point_name: what X and X_d are the path of ("TCP", "end-effector (tool0)").
+        copy_for_ghosts: True: a ghost of a comparison is a copy of the solid robot's
+            objects made by the page (large meshes are embedded once); False: `meshes`
+            are asked for each ghost in its colour.
+    """
+
+    names: tuple[str, ...]
+    moving: np.ndarray
+    n_joints: int
+    title: str
+    point_name: str
+    copy_for_ghosts: bool
+
+    def meshes(self, color: str | None = None, opacity: float = 1.0) -> list[mg.Object]:
+        """New meshcat objects, one per geometry (in `names` order), in their own colours or `color`."""
+        ...
+
+    def placements(self, q: np.ndarray) -> np.ndarray:
+        """Homogeneous transforms world ← geometry [m], shape (G, 4, 4), at joint angles q, shape (n,)."""
+        ...
+
+    def extent_points(self, q: np.ndarray) -> np.ndarray:
+        """World points [m], shape (M, 3), that the view must contain for the poses q, shape (F, n)."""
+        ...
+
+
 class RobotVisual:
     """The visual geometry of the robot's URDF as meshcat objects, posed at actuated angles.
+
+    A `RobotDrawing` of the T3KR.
 
     Args:
         robot: the robot (its URDF file if it was loaded from one, else the URDF generated
@@ -165,6 +242,11 @@ class RobotVisual:
         ModelFileError: a visual geometry is not a cylinder, box or sphere (the replay
             draws primitives only; the message names the geometry).
     """
+
+    n_joints = T3KR_JOINTS
+    title = "T3KR"
+    point_name = "TCP"
+    copy_for_ghosts = False
 
     def __init__(self, robot: T3KR | None = None) -> None:
         self.robot = robot or T3KR()
@@ -184,21 +266,7 @@ class RobotVisual:
         self.names = tuple(o.name for o in objects)
         self.colors = np.array([np.asarray(o.meshColor, dtype=float) for o in objects])
         self.moving = np.array([o.parentJoint != 0 for o in objects])
-        self._shapes = [self._shape(o) for o in objects]
-
-    @staticmethod
-    def _shape(geometry_object) -> mg.Geometry:
-        shape = geometry_object.geometry
-        kind = type(shape).__name__
-        if kind == "Cylinder":
-            return _ZCylinder(2.0 * float(shape.halfLength), float(shape.radius))
-        if kind == "Box":
-            return mg.Box((2.0 * np.asarray(shape.halfSide, dtype=float)).tolist())
-        if kind == "Sphere":
-            return mg.Sphere(float(shape.radius))
-        raise ModelFileError(
-            f"visual geometry {geometry_object.name!r} is a {kind}: the replay draws cylinders, boxes and spheres"
-        )
+        self._shapes = [primitive_shape(o) for o in objects]
 
     def meshes(self, color: str | None = None, opacity: float = 1.0) -> list[mg.Mesh]:
         """New meshcat meshes, one per geometry object (in `names` order).
@@ -234,6 +302,10 @@ class RobotVisual:
     def tcp_position(self, q: np.ndarray) -> np.ndarray:
         """TCP position [m], shape (3,), at actuated angles q [rad], shape (4,)."""
         return self.robot.forward_kinematics(q)[:3]
+
+    def extent_points(self, q: np.ndarray) -> np.ndarray:
+        """Points of the fixed base [m], shape (M, 3), whatever q: with the TCP paths they frame the T3KR."""
+        return _base_points(self)
 
 
 # --- camera ------------------------------------------------------------------------------
@@ -288,44 +360,62 @@ def _base_points(visual: RobotVisual) -> np.ndarray:
     return np.vstack([centres, centres.mean(axis=0) + reach * ring])
 
 
-def scene_points(runs: Sequence[Run], visual: RobotVisual) -> np.ndarray:
-    """Points a replay of `runs` must show [m], shape (M, 3): base, TCP paths, flights, target."""
-    points = [_base_points(visual)]
+EXTENT_SAMPLES = 24
+"""Poses of a run at which `scene_points` asks the robot for its extent."""
+
+
+def scene_points(runs: Sequence[Run], visual: RobotDrawing) -> np.ndarray:
+    """Points a replay of `runs` must show [m], shape (M, 3): robot, TCP paths, flights, target."""
+    points = []
     for run in runs:
-        points += [run.X[:, :3], run.X_d[:, :3], np.asarray(run.metadata["target"], dtype=float)[None, :]]
-        for flight in flights(run):
-            points.append(flight.path(16))
+        samples = np.unique(np.linspace(0, run.t.shape[0] - 1, EXTENT_SAMPLES).round().astype(int))
+        points += [visual.extent_points(run.q[samples]), run.X[:, :3], run.X_d[:, :3]]
+        if "target" in run.metadata:
+            points.append(np.asarray(run.metadata["target"], dtype=float)[None, :])
+            for flight in flights(run):
+                points.append(flight.path(16))
     points = np.vstack(points)
     return points[np.all(np.isfinite(points), axis=1)]
 
 
-def default_camera(runs: Sequence[Run], visual: RobotVisual | None = None) -> Camera:
+def default_camera(runs: Sequence[Run], visual: RobotDrawing | None = None) -> Camera:
     """The camera of a replay of `runs`: it sees `scene_points(runs)`."""
-    return camera_for_points(scene_points(runs, visual or RobotVisual()))
+    return camera_for_points(scene_points(runs, visual or robot_drawing(runs)))
 
 
 # --- runs --------------------------------------------------------------------------------
 
 
+def is_serial_run(run: Run) -> bool:
+    """Whether `run` is of a serial arm (its metadata names the robot) rather than of the T3KR."""
+    return "robot" in run.metadata
+
+
 def check_replay_run(run: Run, name: str) -> Run:
     """Check that `run` has what a replay draws; return it.
+
+    A T3KR run needs the metadata of `REPLAY_METADATA` and q of shape (N, 4); a serial
+    arm's run (`is_serial_run`) those of `SERIAL_REPLAY_METADATA` and q of shape (N, n)
+    with n its number of joint names. The target, if there is one, is 3 finite coordinates.
 
     Args:
         run: the run.
         name: how the messages name it (its file, or "run 2").
 
     Raises:
-        RunFileError: a metadata entry of `REPLAY_METADATA` is missing, or an array has
-            the wrong shape or is not finite (the message names the key and both shapes).
+        RunFileError: a metadata entry is missing, or an array has the wrong shape or is
+            not finite (the message names the key and both shapes).
     """
-    missing = [key for key in REPLAY_METADATA if key not in run.metadata]
+    serial = is_serial_run(run)
+    missing = [key for key in (SERIAL_REPLAY_METADATA if serial else REPLAY_METADATA) if key not in run.metadata]
     if missing:
         raise RunFileError(f"run {name} lacks the metadata key(s) {', '.join(missing)} that a replay needs")
-    target = np.asarray(run.metadata["target"], dtype=float)
-    if target.shape != (3,) or not np.all(np.isfinite(target)):
-        raise RunFileError(
-            f"run {name}: metadata target = {run.metadata['target']!r}: expected 3 finite coordinates [m]"
-        )
+    if "target" in run.metadata:
+        target = np.asarray(run.metadata["target"], dtype=float)
+        if target.shape != (3,) or not np.all(np.isfinite(target)):
+            raise RunFileError(
+                f"run {name}: metadata target = {run.metadata['target']!r}: expected 3 finite coordinates [m]"
+            )
     if run.t.ndim != 1 or run.t.shape[0] < 2:
         raise RunFileError(f"run {name}: t has shape {run.t.shape}: expected (N,) with N >= 2")
     if not (np.all(np.isfinite(run.t)) and np.all(np.diff(run.t) > 0.0)):
@@ -333,7 +423,16 @@ def check_replay_run(run: Run, name: str) -> Run:
     if run.release_times.ndim != 1:
         raise RunFileError(f"run {name}: release_times has shape {run.release_times.shape}: expected (K,)")
     n, k = run.t.shape[0], run.release_times.shape[0]
-    expected = {"q": (n, 4), "X": (n, 4), "X_d": (n, 4), "release_states": (k, 8)}
+    if serial and not (
+        isinstance(run.metadata["joint_names"], list) and all(isinstance(j, str) for j in run.metadata["joint_names"])
+    ):
+        raise RunFileError(
+            f"run {name}: metadata joint_names = {run.metadata['joint_names']!r}: expected a list of names"
+        )
+    joints = len(run.metadata["joint_names"]) if serial else T3KR_JOINTS
+    expected = {"q": (n, joints), "X": (n, 4), "X_d": (n, 4), "release_states": (k, 8)}
+    if k == 0 and run.release_states.size == 0:
+        expected.pop("release_states")  # no throw: an empty array of any shape
     for key, shape in expected.items():
         actual = getattr(run, key).shape
         if actual != shape:
@@ -351,7 +450,8 @@ def load_replay_run(source: Path | Run, name: str | None = None) -> Run:
 
     Raises:
         RunFileError: the file is missing, unreadable, or lacks a key of `REPLAY_KEYS` or
-            `REPLAY_METADATA`, or an array has the wrong shape (the message names the file).
+            of the metadata (`check_replay_run`), or an array has the wrong shape (the
+            message names the file).
     """
     if isinstance(source, Run):
         return check_replay_run(source, name or "given")
@@ -400,7 +500,12 @@ def _pick_time(run: Run, release_time: float, previous: float) -> float:
 
 
 def flights(run: Run) -> list[Flight]:
-    """The run's thrown objects, from its true release states (non-finite ones are left out)."""
+    """The run's thrown objects, from its true release states (non-finite ones are left out).
+
+    A run without a target (metadata "target": where the objects land) has none.
+    """
+    if "target" not in run.metadata:
+        return []
     target_z = float(np.asarray(run.metadata["target"], dtype=float)[2])
     masses = list(run.metadata.get("masses", []))
     result = []
@@ -471,10 +576,15 @@ def translation(p: np.ndarray) -> np.ndarray:
 
 
 class _Scene:
-    """meshcat commands in the order they are to run, msgpack-encoded as meshcat sends them."""
+    """The scene of a replay, as the page builds it.
+
+    meshcat commands in the order they are to run, msgpack-encoded as meshcat sends them,
+    then the copies of objects that the page makes (`copy_object`).
+    """
 
     def __init__(self) -> None:
         self.commands: list[bytes] = []
+        self.copies: list[dict] = []
 
     def _send(self, command) -> None:
         self.commands.append(umsgpack.packb(command.lower()))
@@ -490,6 +600,22 @@ class _Scene:
 
     def set_animation(self, animation: Animation) -> None:
         self._send(SetAnimation(animation, play=True, repetitions=1))
+
+    def copy_object(self, source: str, path: str, color: str, opacity: float) -> None:
+        """Have the page copy the object at `source` to `path` in `color` ("#rrggbb") and `opacity`.
+
+        The copy shares the source's geometry (embedded once) and gets its own materials;
+        the page makes it after running the commands, so `path`'s transform and animation
+        are commands like any other.
+        """
+        self.copies.append(
+            {
+                "source": list(_meshcat_path(source).entries),
+                "path": list(_meshcat_path(path).entries),
+                "color": _hex(color),
+                "opacity": float(opacity),
+            }
+        )
 
 
 def floor_grid(points: np.ndarray, floor_z: float, spacing: float = FLOOR_SPACING) -> mg.LineSegments:
@@ -578,7 +704,7 @@ class _Entry:
 
 
 def _entries(runs: list[Run]) -> list[_Entry]:
-    controllers = [str(run.metadata["controller"]) for run in runs]
+    controllers = [str(run.metadata.get("controller", f"run {i + 1}")) for i, run in enumerate(runs)]
     entries, used = [], set()
     spare = iter(SPARE_COLORS * (1 + len(runs)))
     for i, (run, controller) in enumerate(zip(runs, controllers, strict=True)):
@@ -593,7 +719,11 @@ def _entries(runs: list[Run]) -> list[_Entry]:
     return entries
 
 
-def _build(entries: list[_Entry], fps: float, visual: RobotVisual, camera: Camera) -> _Scene:
+SERIAL_FLOOR_Z = 0.0
+"""Height of the floor grid under a serial arm without a target: its base plane [m]."""
+
+
+def _build(entries: list[_Entry], fps: float, visual: RobotDrawing, camera: Camera) -> _Scene:
     scene = _Scene()
     points = scene_points([entry.run for entry in entries], visual)
     per_entry = [flights(entry.run) for entry in entries]
@@ -601,25 +731,35 @@ def _build(entries: list[_Entry], fps: float, visual: RobotVisual, camera: Camer
         max([float(entry.run.t[-1])] + [flight.landing_time for flight in entry_flights])
         for entry, entry_flights in zip(entries, per_entry, strict=True)
     )
-    target = np.asarray(entries[0].run.metadata["target"], dtype=float)
-    setup_view(scene, camera, floor_grid(points, float(target[2])))
+    metadata = entries[0].run.metadata
+    target = np.asarray(metadata["target"], dtype=float) if "target" in metadata else None
+    setup_view(scene, camera, floor_grid(points, float(target[2]) if target is not None else SERIAL_FLOOR_Z))
     times = _frame_times(t_end, fps)
     single = len(entries) == 1
     animation = Animation(default_framerate=fps)
 
     scene.set_object(f"{ROOT}/reference_path", path_line(entries[0].run.X_d[:, :3], REFERENCE_COLOR))
-    draw_target(scene, target)
+    if target is not None:
+        draw_target(scene, target)
 
     for i, (entry, entry_flights) in enumerate(zip(entries, per_entry, strict=True)):
         run = entry.run
-        q = np.column_stack([np.interp(times, run.t, run.q[:, j]) for j in range(4)])
+        q = np.column_stack([np.interp(times, run.t, run.q[:, j]) for j in range(run.q.shape[1])])
         placements = np.array([visual.placements(row) for row in q])  # (F, G, 4, 4)
         group = f"{ROOT}/robot" if entry.solid else f"{ROOT}/ghost_{i}"
-        meshes = visual.meshes() if entry.solid else visual.meshes(entry.color, GHOST_OPACITY)
-        for g, (name, mesh) in enumerate(zip(visual.names, meshes, strict=True)):
+        if entry.solid:
+            meshes = visual.meshes()
+        elif visual.copy_for_ghosts:
+            meshes = None  # copies of the solid robot's, made by the page
+        else:
+            meshes = visual.meshes(entry.color, GHOST_OPACITY)
+        for g, name in enumerate(visual.names):
             if not visual.moving[g] and not entry.solid:
                 continue  # the base is the same for every run
-            scene.set_object(f"{group}/{name}", mesh)
+            if meshes is None:
+                scene.copy_object(f"{ROOT}/robot/{name}", f"{group}/{name}", entry.color, GHOST_OPACITY)
+            else:
+                scene.set_object(f"{group}/{name}", meshes[g])
             scene.set_transform(f"{group}/{name}", placements[0, g])
             if visual.moving[g]:
                 animation.clips[_meshcat_path(f"{group}/{name}")] = _transform_clip(placements[:, g], times, fps)
@@ -665,6 +805,27 @@ _LOADER = """
     for (var j = 0; j < text.length; j++) { bytes[j] = text.charCodeAt(j); }
     viewer.handle_command_bytearray(bytes);
   }
+  // Copies of objects (a serial arm's ghosts): the source's geometries, shared, in new materials.
+  var copies = %s;
+  function recolour(material, copy) {
+    var result = material.clone();
+    if (result.color) { result.color.setHex(copy.color); }
+    result.transparent = copy.opacity < 1.0;
+    result.opacity = copy.opacity;
+    return result;
+  }
+  copies.forEach(function (copy) {
+    var object = viewer.scene_tree.find(copy.source.concat(["<object>"])).object.clone();
+    object.traverse(function (node) {
+      if (Array.isArray(node.material)) {
+        node.material = node.material.map(function (m) { return recolour(m, copy); });
+      } else if (node.material) {
+        node.material = recolour(node.material, copy);
+      }
+    });
+    viewer.scene_tree.find(copy.path.concat(["<object>"])).set_object(object);
+  });
+  viewer.set_dirty();
   // Show the animation controls, with the long scene tree folded.
   viewer.gui.open();
   if (viewer.gui.__folders && viewer.gui.__folders["Scene"]) { viewer.gui.__folders["Scene"].close(); }
@@ -690,38 +851,49 @@ def _swatch(color: str, text: str, kind: str = "box", opacity: float = 1.0) -> s
 
 def _summary(run: Run) -> str:
     parts = [f"RMSE_x {_rmse_x_mm(run):.3f} mm"]
-    target = np.asarray(run.metadata["target"], dtype=float)
-    misses = [1e3 * float(np.linalg.norm(f.landing_position[:2] - target[:2])) for f in flights(run)]
-    if misses:
+    run_flights = flights(run)
+    if run_flights:
+        target = np.asarray(run.metadata["target"], dtype=float)
+        misses = [1e3 * float(np.linalg.norm(f.landing_position[:2] - target[:2])) for f in run_flights]
         parts.append("landing error " + " / ".join(f"{m:.1f}" for m in misses) + " mm")
     return ", ".join(parts)
 
 
-def _legend(entries: list[_Entry]) -> str:
+def _heading(run: Run, visual: RobotDrawing) -> str:
+    """What the runs are of: "Scenario 1" (a T3KR run), "ur5 (example-robot-data)" (a serial arm's)."""
+    scenario = run.metadata.get("scenario")
+    if not is_serial_run(run):
+        return f"Scenario {scenario}"
+    return visual.title + (f", scenario {scenario}" if scenario is not None else "")
+
+
+def _legend(entries: list[_Entry], visual: RobotDrawing) -> str:
     run = entries[0].run
-    scenario = run.metadata["scenario"]
+    heading, point = _heading(run, visual), visual.point_name
     rows = []
     if len(entries) == 1:
         seed = f", seed {run.metadata['seed']}" if "seed" in run.metadata else ""
-        title = f"Scenario {scenario}: {entries[0].label}{seed}"
-        rows.append(_swatch(REFERENCE_COLOR, "reference TCP path X_d", "line"))
-        rows.append(_swatch(entries[0].color, f"actual TCP path X ({_summary(run)})", "line"))
+        title = f"{heading}: {entries[0].label}{seed}"
+        rows.append(_swatch(REFERENCE_COLOR, f"reference {point} path X_d", "line"))
+        rows.append(_swatch(entries[0].color, f"actual {point} path X ({_summary(run)})", "line"))
         for flight in flights(run):
             text = f"object {flight.index + 1} ({flight.mass:g} kg), released at {flight.release_time:.3f} s"
             rows.append(_swatch(OBJECT_COLORS[flight.index % len(OBJECT_COLORS)], text))
     else:
-        title = f"Scenario {scenario}: {len(entries)} runs compared"
-        rows.append(_swatch(REFERENCE_COLOR, "reference TCP path X_d", "line"))
+        title = f"{heading}: {len(entries)} runs compared"
+        rows.append(_swatch(REFERENCE_COLOR, f"reference {point} path X_d", "line"))
         for entry in entries:
             role = "solid robot" if entry.solid else "ghost"
+            drawn = f"{point} path, objects" if flights(entry.run) else f"{point} path"
             rows.append(
                 _swatch(
                     entry.color,
-                    f"{entry.label} — {role}, TCP path, objects ({_summary(entry.run)})",
+                    f"{entry.label} — {role}, {drawn} ({_summary(entry.run)})",
                     opacity=1.0 if entry.solid else 0.55,
                 )
             )
-    rows.append(_swatch(TARGET_COLOR, "target P_f"))
+    if "target" in run.metadata:
+        rows.append(_swatch(TARGET_COLOR, "target P_f"))
     hint = (
         "Controls (top right) → Animations: play, pause, reset, time slider; "
         "#t=1.2 after the file name opens paused at 1.2 s."
@@ -740,6 +912,7 @@ def _page(scene: _Scene, title: str, legend: str) -> str:
             f"meshcat's viewer bundle {MESHCAT_BUNDLE} cannot be read ({error}): reinstall meshcat"
         ) from error
     commands = json.dumps([base64.b64encode(command).decode("ascii") for command in scene.commands])
+    copies = json.dumps(scene.copies)
     return "\n".join(
         [
             "<!DOCTYPE html>",
@@ -751,7 +924,7 @@ def _page(scene: _Scene, title: str, legend: str) -> str:
             legend,
             f"<script>\n{bundle}\n</script>",
             '<script>\nvar viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));\n'
-            + _LOADER % commands
+            + _LOADER % (commands, copies)
             + "</script>",
             "</body>",
             "</html>",
@@ -760,16 +933,56 @@ def _page(scene: _Scene, title: str, legend: str) -> str:
     )
 
 
+def robot_drawing(
+    runs: Sequence[Run], robot: T3KR | SerialRobot | None = None, names: Sequence[str] | None = None
+) -> RobotDrawing:
+    """The drawing of the robot that `runs` (of one robot) are of, picked from their metadata.
+
+    T3KR runs: `RobotVisual(robot)`. Runs of a serial arm (`is_serial_run`: metadata
+    "robot", as `SerialRobot.metadata()` writes it): its own meshes,
+    `t3kr.replay_serial.SerialRobotVisual`, of `robot` if given, else of the arm of
+    example-robot-data that the metadata names. `names` name the runs in messages.
+
+    Raises:
+        ReplayError: `robot` is not the robot of the runs.
+        RunFileError: the runs name an arm that is not in the catalogue, or one whose
+            joints are not those of the runs (`t3kr.replay_serial.serial_robot_of`).
+    """
+    if not is_serial_run(runs[0]):
+        if isinstance(robot, SerialRobot):
+            raise ReplayError(f"the runs are of the T3KR, and the robot given is the serial arm {robot.name!r}")
+        return RobotVisual(robot)
+    from t3kr.replay_serial import SerialRobotVisual, serial_robot_of  # imports t3kr.replay
+
+    name = runs[0].metadata["robot"]
+    if isinstance(robot, T3KR):
+        raise ReplayError(f"the runs are of the serial arm {name!r}, and the robot given is a T3KR")
+    if robot is not None and robot.name != name:
+        raise ReplayError(f"the runs are of the serial arm {name!r}, and the robot given is {robot.name!r}")
+    return SerialRobotVisual(serial_robot_of(runs, robot, names))
+
+
+def _task(run: Run) -> str:
+    """What a comparison's runs must share: "scenario 1" (T3KR), "ur5" (a serial arm)."""
+    if not is_serial_run(run):
+        return f"scenario {run.metadata['scenario']}"
+    scenario = f" scenario {run.metadata['scenario']}" if "scenario" in run.metadata else ""
+    return f"{run.metadata['robot']}{scenario}"
+
+
 def write_replay(
     run_paths_or_runs: Sequence[Path | Run],
     out: Path,
     *,
     overwrite: bool = False,
     fps: float = DISPLAY_FPS,
-    robot: T3KR | None = None,
+    robot: T3KR | SerialRobot | None = None,
     camera: Camera | None = None,
 ) -> Path:
     """Write the replay of one run, or the comparison of several runs of one scenario.
+
+    The runs are of the T3KR, or of a serial arm of example-robot-data (their metadata
+    names it; see `robot_drawing`), drawn with its own meshes.
 
     Args:
         run_paths_or_runs: run files (`.npz` from `Run.save`) or `Run` objects. One run:
@@ -779,7 +992,8 @@ def write_replay(
         overwrite: replace `out` if it exists.
         fps: display rate of the animation [frames/s], > 0; the robot is keyed at this
             rate whatever the run's sample rate, which bounds the file size.
-        robot: the robot whose URDF is drawn; `T3KR()` if None.
+        robot: the robot whose URDF is drawn: a `T3KR` for T3KR runs (`T3KR()` if None),
+            a `SerialRobot` for a serial arm's (loaded by the name in the metadata if None).
         camera: the camera; `default_camera(runs)` if None.
 
     Returns:
@@ -788,8 +1002,10 @@ def write_replay(
     Raises:
         FileExistsError: `out` exists and `overwrite` is False.
         RunFileError: a run file is missing, unreadable, or lacks what a replay needs (the
-            message names the file and the missing keys).
-        ReplayError: no run, or runs of different scenarios to compare.
+            message names the file and the missing keys), or names a robot that cannot
+            be loaded.
+        ReplayError: no run, runs of different scenarios or robots to compare, or a
+            `robot` that is not the runs'.
         ParameterError: `fps` is not a finite positive number.
     """
     out = Path(out)
@@ -804,16 +1020,21 @@ def write_replay(
         raise ReplayError("write_replay needs at least one run")
     runs = [load_replay_run(source, f"run {i + 1}") for i, source in enumerate(run_paths_or_runs)]
     names = [str(s) if not isinstance(s, Run) else f"run {i + 1}" for i, s in enumerate(run_paths_or_runs)]
-    scenarios = [run.metadata["scenario"] for run in runs]
-    if len(set(map(str, scenarios))) > 1:
-        listing = ", ".join(f"{name} is scenario {s}" for name, s in zip(names, scenarios, strict=True))
-        raise ReplayError(f"a comparison overlays runs of one scenario: {listing}")
-    visual = RobotVisual(robot)
+    tasks = [_task(run) for run in runs]
+    if len(set(tasks)) > 1:
+        if not any(is_serial_run(run) for run in runs):
+            listing = ", ".join(f"{name} is {task}" for name, task in zip(names, tasks, strict=True))
+            raise ReplayError(f"a comparison overlays runs of one scenario: {listing}")
+        kinds = [task if is_serial_run(run) else f"T3KR {task}" for run, task in zip(runs, tasks, strict=True)]
+        listing = ", ".join(f"{name} is of {kind}" for name, kind in zip(names, kinds, strict=True))
+        raise ReplayError(f"a comparison overlays runs of one robot and scenario: {listing}")
+    visual = robot_drawing(runs, robot, names)
     camera = camera or default_camera(runs, visual)
     entries = _entries(runs)
     scene = _build(entries, fps, visual, camera)
-    title = f"T3KR scenario {scenarios[0]}: " + ", ".join(entry.label for entry in entries)
-    text = _page(scene, title, _legend(entries))
+    heading = _heading(runs[0], visual) if is_serial_run(runs[0]) else f"T3KR scenario {runs[0].metadata['scenario']}"
+    title = f"{heading}: " + ", ".join(entry.label for entry in entries)
+    text = _page(scene, title, _legend(entries, visual))
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".part")
     partial.write_text(text, encoding="utf-8")
