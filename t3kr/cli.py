@@ -114,11 +114,9 @@ def _run(args: argparse.Namespace) -> int:
         from t3kr.live import LiveViewer, watch
 
         with LiveViewer(reference=scenario.reference.pose, target=scenario.plan.task.target) as viewer:
-            print(
-                f"live view: open {viewer.url} in a browser; the run starts when it is open (Ctrl-C cancels)",
-                flush=True,
-            )
-            viewer.wait_for_browser()
+            print(f"live view: {viewer.url}", flush=True)
+            if sys.stdin.isatty():
+                input("open it in a browser, then press Enter to start the run (Ctrl-C cancels) ")
             controller = watch(scenario.controller(args.controller, **overrides), viewer)
             run = scenario.run(args.controller, seed=args.seed, controller=controller)
         print("live view stopped")

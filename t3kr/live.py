@@ -182,10 +182,9 @@ class LiveViewer:
         """The meshcat server process, or None before `start` or after `close`."""
         return None if self._visualizer is None else self._visualizer.window.server_proc
 
-    def wait_for_browser(self) -> None:
-        """Block until a browser has the viewer page open (meshcat's `wait`)."""
-        self._require()
-        self._visualizer.wait()
+    # No "wait for a browser": meshcat 0.3.2's `Visualizer.wait()` answers from a timer
+    # callback, after which its server (pyzmq >= 25) misses the next request and every later
+    # command times out. A browser that connects late gets the scene tree from the server.
 
     # --- drawing -----------------------------------------------------------------------
 
@@ -224,7 +223,7 @@ class LiveViewer:
             Whether this call drew.
 
         Raises:
-            LiveViewerError: the viewer is not started.
+            LiveViewerError: the viewer is not started, or its server stopped answering.
         """
         if self._last_time is not None and 0.0 <= t - self._last_time < 1.0 / self.fps - 1e-12:
             return False
@@ -238,9 +237,14 @@ class LiveViewer:
         self._last_time = float(t)
         visual = self._visual
         placements = visual.placements(np.asarray(q, dtype=float))
-        for name, moving, placement in zip(visual.names, visual.moving, placements, strict=True):
-            if moving:
-                self._visualizer[f"{ROOT}/robot/{name}"].set_transform(placement)
+        try:
+            for name, moving, placement in zip(visual.names, visual.moving, placements, strict=True):
+                if moving:
+                    self._visualizer[f"{ROOT}/robot/{name}"].set_transform(placement)
+        except zmq.ZMQError as error:
+            raise LiveViewerError(
+                f"the meshcat server stopped answering at t = {t:.3f} s ({error}); the live view is lost"
+            ) from error
         self.frames_drawn += 1
         return True
 

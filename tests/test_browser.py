@@ -177,3 +177,31 @@ def test_robot_moved_between_the_two_times(screenshots):
     assert count_near(plate_second, tcp_second, PLATE_RADIUS) >= MIN_PLATE_PIXELS
     changed = np.any(np.abs(first[:, :, :3] - second[:, :, :3]) > 0.1, axis=2)
     assert np.count_nonzero(changed) > 5000  # arms, forearms and plate all moved
+
+
+def test_live_view_streams_to_a_connected_browser(tmp_path):
+    """The live viewer keeps answering while a real browser has its page open."""
+    import time
+
+    from t3kr.live import LiveViewer
+    from t3kr.scenarios import Scenario
+
+    scenario = Scenario(1)
+    flags = [flag for flag in CHROMIUM_FLAGS if not flag.startswith(("--virtual-time", "--proxy", "--host-resolver"))]
+    with LiveViewer(reference=scenario.reference.pose, target=scenario.plan.task.target, realtime=False) as viewer:
+        browser = subprocess.Popen(
+            [chromium(), *flags, f"--user-data-dir={tmp_path / 'profile'}", "--remote-debugging-port=0", viewer.url],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        try:
+            time.sleep(4.0)  # the page loads and opens its websocket
+            assert browser.poll() is None
+            joints = scenario.reference.joints
+            for k in range(0, 600, 5):
+                viewer.update(joints.q[k], joints.t[k])
+            assert viewer.frames_drawn >= 15
+        finally:
+            browser.kill()
+            browser.wait()
+    assert not viewer.running
