@@ -89,7 +89,6 @@ def reproduce(
     overwrite: bool = False,
     progress: Callable | None = None,
     figures: bool = True,
-    after_run: Callable[[Run, Path], None] | None = None,
     gains: dict[str, dict] | None = None,
     replays: bool = True,
     identified_theta: np.ndarray | None = None,
@@ -106,7 +105,6 @@ def reproduce(
         overwrite: allow replacing the results of an earlier call in `out`.
         progress: a tqdm-like factory `progress(total=..., desc=...)`, or None.
         figures: write the figures.
-        after_run: called with each run and its saved path (e.g. to write a replay).
         gains: per display name, gain fields overriding the defaults (Table 2), as
             read by `load_gains`.
         replays: write an HTML replay of every run (`replays/`) and a comparison of the
@@ -130,13 +128,11 @@ def reproduce(
     runs_dir = out / "runs"
     started = time.perf_counter()
     results: dict = {"scenarios": {}, "conditions": conditions.as_dict(), "gain_overrides": gains or {}}
-    bar = progress(total=len(scenarios) * len(controllers) * seeds, desc="runs") if progress else None
     if identified_theta is not None:
         results["identified_theta"] = np.asarray(identified_theta, dtype=float).tolist()
     identified = [] if identified_theta is None else [name for name in ("FF-RISE", "FF-ST-SMC") if name in controllers]
-    if identified:
-        if bar is not None:
-            bar.total = len(scenarios) * (len(controllers) + len(identified)) * seeds
+    total = len(scenarios) * (len(controllers) + len(identified)) * seeds
+    bar = progress(total=total, desc="runs") if progress else None
     for number in scenarios:
         scenario = Scenario(number, conditions)
         per_controller: dict[str, dict] = {}
@@ -159,8 +155,6 @@ def reproduce(
                     write_replay(
                         [run], out / "replays" / f"{path.stem}.html", overwrite=overwrite, robot=scenario.robot
                     )
-                if after_run is not None:
-                    after_run(run, path)
                 indices.append(run.indices().as_dict())
                 if seed == 0:
                     shown[label] = run
