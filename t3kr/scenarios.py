@@ -32,6 +32,7 @@ from t3kr.trajectory.pick_and_throw import (
     sample_reference,
     scenario_task,
 )
+from t3kr.tuning import gains_dict
 
 PAPER_CONTROLLERS = ("IRC", "FF-RISE", "FF-ST-SMC")
 """The three controllers of the paper's Table 3, by their display names."""
@@ -165,8 +166,10 @@ class Scenario:
     def controller(self, name: str, **options) -> Controller:
         """A controller by name ("irc" or "IRC", …) with the scenario's model and `options`."""
         display = display_name(name)
-        options = {**CONTROLLER_OPTIONS.get(display, {}), **options}
-        return make_controller(CONTROLLER_KEYS[display], model=self.model, **options)
+        defaults = dict(CONTROLLER_OPTIONS.get(display, {}))
+        if "gains" in options:  # a full gain set replaces the display name's default gains
+            defaults = {key: value for key, value in defaults.items() if key == "estimator"}
+        return make_controller(CONTROLLER_KEYS[display], model=self.model, **{**defaults, **options})
 
     def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`."""
@@ -178,7 +181,9 @@ class Scenario:
             "controller": display_name(name),
             "seed": int(seed),
             "conditions": conditions.as_dict(),
-            "gains": _gains_dict(getattr(controller, "gains", None)),
+            "gains": gains_dict(controller.gains)
+            if dataclasses.is_dataclass(getattr(controller, "gains", None))
+            else {},
             "target": list(self.plan.task.target),
             "masses": list(self.plan.task.masses),
             "acceleration_g": self.plan.task.acceleration_g,
@@ -195,9 +200,3 @@ class Scenario:
             release_times=self.plan.release_times,
             metadata=metadata,
         )
-
-
-def _gains_dict(gains) -> dict:
-    if gains is None or not dataclasses.is_dataclass(gains):
-        return {}
-    return {f.name: np.asarray(getattr(gains, f.name)).tolist() for f in dataclasses.fields(gains)}
