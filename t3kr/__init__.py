@@ -4,6 +4,8 @@ Quick start:
     >>> import t3kr
     >>> robot = t3kr.T3KR()
     >>> q = robot.inverse_kinematics([0.0, 0.0, -0.9, 0.0])
+    >>> run = t3kr.Scenario(1).run("irc", seed=0)     # the paper's Scenario 1, 4.2 G
+    >>> run.indices().rmse_x_mm
 """
 
 from t3kr.codourey import CodoureyModel
@@ -19,10 +21,13 @@ from t3kr.errors import (
 from t3kr.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.plant import T3KRPlant
 from t3kr.robot import T3KR
+from t3kr.run import Run
+from t3kr.scenarios import Conditions, Scenario
 from t3kr.simulation import Saturation, Sensor, simulate
 
 __all__ = [
     "CodoureyModel",
+    "Conditions",
     "DivergenceError",
     "Drive",
     "Geometry",
@@ -30,8 +35,10 @@ __all__ = [
     "ModelFileError",
     "ParameterError",
     "RobotParameters",
+    "Run",
     "RunFileError",
     "Saturation",
+    "Scenario",
     "Sensor",
     "SingularityError",
     "T3KR",
