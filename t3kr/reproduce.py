@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from t3kr import plots
+from t3kr.errors import DivergenceError
 from t3kr.replay import write_replay
 from t3kr.run import Run, improvement
 from t3kr.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
@@ -70,8 +71,16 @@ def load_gains(path: Path) -> dict[str, dict]:
     return gains
 
 
-def summarize(indices: list[dict]) -> dict:
-    """Mean (and `<key>_std` over seeds) of each index; lists are averaged per element."""
+def summarize(indices: list[dict], divergences: list[str] = ()) -> dict:
+    """Mean (and `<key>_std` over seeds) of each index; lists are averaged per element.
+
+    A controller that diverged on any seed gets None for every index and, under
+    "diverged", the message of each diverged seed: its indices would not compare.
+    """
+    if divergences:
+        summary: dict = {key: None for name in SUMMARY_KEYS for key in (name, f"{name}_std")}
+        summary["diverged"] = list(divergences)
+        return summary
     summary = {}
     for key in SUMMARY_KEYS:
         values = np.array([entry[key] for entry in indices], dtype=float)
@@ -136,7 +145,7 @@ def reproduce(
     for number in scenarios:
         scenario = Scenario(number, conditions)
         per_controller: dict[str, dict] = {}
-        shown: dict[str, Run] = {}
+        shown: dict[str, Run] = {}  # the first run of each controller that did not diverge
         gains_used: dict[str, dict] = {}
         rows = [(name, name, scenario) for name in controllers]
         if identified:
@@ -146,22 +155,28 @@ def reproduce(
             )
             rows += [(f"{name} (identified)", name, with_identified) for name in identified]
         for label, name, runner in rows:
-            indices = []
+            indices, divergences = [], []
             stem = label.lower().replace(" (identified)", "-identified")
             for seed in range(seeds):
-                run = runner.run(name, seed=seed, **(gains or {}).get(name, {}))
+                try:
+                    run = runner.run(name, seed=seed, **(gains or {}).get(name, {}))
+                except DivergenceError as error:
+                    divergences.append(f"seed {seed}: {str(error).split(': q =')[0]}")
+                    if bar is not None:
+                        bar.update(1)
+                    continue
                 path = run.save(runs_dir / f"s{number}_{stem}_seed{seed}.npz", overwrite=overwrite)
                 if replays:
                     write_replay(
                         [run], out / "replays" / f"{path.stem}.html", overwrite=overwrite, robot=scenario.robot
                     )
                 indices.append(run.indices().as_dict())
-                if seed == 0:
+                if label not in shown:
                     shown[label] = run
                     gains_used[label] = run.metadata["gains"]
                 if bar is not None:
                     bar.update(1)
-            per_controller[label] = summarize(indices)
+            per_controller[label] = summarize(indices, divergences)
         results["scenarios"][str(number)] = per_controller
         if replays and len(shown) > 1:
             write_replay(
@@ -178,7 +193,7 @@ def reproduce(
             "release_speeds_m_s": [throw.speed for throw in scenario.plan.throws],
             "masses_kg": list(scenario.plan.task.masses),
         }
-        if figures:
+        if figures and shown:
             plots.plot_reference_path(scenario.reference, out / f"fig2_path_s{number}.png")
             title = f"Scenario {number} ({scenario.plan.task.acceleration_g:g} G)"
             plots.plot_cartesian_errors(shown, out / f"fig_errors_s{number}.png", f"{title}: Cartesian errors, seed 0")
@@ -204,7 +219,7 @@ def _improvements(scenarios: dict) -> dict:
                 "rmse_j_pct": improvement(row["rmse_j_deg"], rows["IRC"]["rmse_j_deg"]),
             }
             for name, row in rows.items()
-            if name != "IRC"
+            if name != "IRC" and "diverged" not in row and "diverged" not in rows["IRC"]
         }
     return table
 
@@ -212,7 +227,7 @@ def _improvements(scenarios: dict) -> dict:
 def _write_tables(results: dict, out: Path) -> None:
     conditions = results["conditions"]
     lines = [
-        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | peak torque [N·m] (joints 1–4) "
+        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | peak joint torque [N·m] (joints 1–4) "
         "| landing error [mm] (objects 1–3) |",
         "|---|---|---|---|---|---|",
     ]
@@ -220,6 +235,12 @@ def _write_tables(results: dict, out: Path) -> None:
     for number, controllers in results["scenarios"].items():
         acceleration = results["tasks"][number]["acceleration_g"]
         for name, row in controllers.items():
+            if "diverged" in row:
+                lines.append(
+                    f"| {number} ({acceleration:g} G) | {name} | diverged: {'; '.join(row['diverged'])} | | | |"
+                )
+                rows.append([number, acceleration, name] + [None] * 11)
+                continue
             peak = ", ".join(f"{v:.1f}" for v in row["peak_torque_nm"])
             landing = ", ".join(f"{v:.1f}" for v in row["landing_error_mm"])
             lines.append(

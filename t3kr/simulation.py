@@ -155,7 +155,11 @@ def simulate(
         # Integrate to the next sample, stopping at payload changes and releases inside it.
         start, end = time, (k + 1) * dt
         for instant in [c for c in change_times if start < c < end - 1e-12] + [end]:
-            plant.advance(tau, instant - start)
+            try:
+                plant.advance(tau, instant - start)
+            except DivergenceError as error:
+                name = getattr(controller, "name", "controller")
+                raise DivergenceError(f"{name} diverged at t = {start:.4f} s: {error}") from error
             apply_changes_at(instant)
             start = instant
     return Run(

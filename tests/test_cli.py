@@ -85,3 +85,22 @@ def test_identify_then_run_with_the_identified_model(tmp_path, capsys):
         == 0
     )
     assert "RMSE_x" in capsys.readouterr().out
+
+
+def test_a_diverging_controller_is_a_row_of_the_table_not_a_crash(tmp_path):
+    from t3kr.reproduce import reproduce
+    from t3kr.scenarios import Conditions
+
+    # With the torque limit enforced and no reducer, the 4.2 G task is infeasible.
+    results = reproduce(
+        tmp_path / "out",
+        seeds=1,
+        conditions=Conditions(saturation=True),
+        scenarios=(1,),
+        controllers=("IRC", "FF-RISE"),
+        replays=False,
+        figures=False,
+    )
+    row = results["scenarios"]["1"]["IRC"]
+    assert row["rmse_x_mm"] is None and "diverged at t =" in row["diverged"][0]
+    assert "diverged" in (tmp_path / "out" / "table.md").read_text()
