@@ -97,10 +97,6 @@ class Kinematics:
         """Forearm lower ends B_i [m], shape (4, 3), for pose X = [x, y, z, ψ]."""
         return pose[:3] + np.outer(self.signs, self.subplate_vector(pose[3])) + self.end_offsets
 
-    def elbows(self, q: np.ndarray) -> np.ndarray:
-        """Elbow positions E_i [m], shape (4, 3)."""
-        return self.actuator_positions + self.arm_vectors(q)
-
     def chain_point(self, pose: np.ndarray, q: np.ndarray) -> ChainPoint:
         """Arm, arm tangent and forearm vectors of the four chains."""
         arm = self.arm_vectors(q)
