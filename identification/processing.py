@@ -91,8 +91,25 @@ class ProcessingSettings:
                 )
 
 
+class StackedRows:
+    """W and y of the least squares from per-sample `regressor` (M, 4, 5) and `tau` (M, 4)."""
+
+    regressor: np.ndarray
+    tau: np.ndarray
+
+    @property
+    def observation(self) -> np.ndarray:
+        """W: the regressors stacked sample after sample, shape (4M, 5)."""
+        return self.regressor.reshape(-1, self.regressor.shape[2])
+
+    @property
+    def torque_vector(self) -> np.ndarray:
+        """y: the torques stacked the same way, shape (4M,)."""
+        return self.tau.reshape(-1)
+
+
 @dataclass(frozen=True, eq=False)
-class ProcessedData:
+class ProcessedData(StackedRows):
     """Filtered, differentiated, decimated data with their regressor, time-major.
 
     Attributes:
@@ -114,16 +131,6 @@ class ProcessedData:
     tau: np.ndarray
     payload: np.ndarray
     latency: float
-
-    @property
-    def observation(self) -> np.ndarray:
-        """W: the regressors stacked sample after sample, shape (4M, 5)."""
-        return self.regressor.reshape(-1, self.regressor.shape[2])
-
-    @property
-    def torque_vector(self) -> np.ndarray:
-        """y: the torques stacked the same way, shape (4M,)."""
-        return self.tau.reshape(-1)
 
 
 def regressor_along(model: CodoureyModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:

@@ -29,7 +29,7 @@ from t3kr.simulation import DEFAULT_NOISE_STD
 
 from .excitation import ExcitationLimits
 from .experiment import run_experiment
-from .processing import regressor_along
+from .processing import StackedRows, regressor_along
 
 
 def posture_grid(limits: ExcitationLimits | None = None, fraction: float = 0.8) -> np.ndarray:
@@ -51,7 +51,7 @@ def posture_grid(limits: ExcitationLimits | None = None, fraction: float = 0.8) 
 
 
 @dataclass(frozen=True, eq=False)
-class StaticData:
+class StaticData(StackedRows):
     """Averaged angles and torques at each posture.
 
     Attributes:
@@ -65,16 +65,6 @@ class StaticData:
     q: np.ndarray
     tau: np.ndarray
     regressor: np.ndarray
-
-    @property
-    def observation(self) -> np.ndarray:
-        """W, shape (4P, 5)."""
-        return self.regressor.reshape(-1, self.regressor.shape[2])
-
-    @property
-    def torque_vector(self) -> np.ndarray:
-        """y, shape (4P,)."""
-        return self.tau.reshape(-1)
 
 
 def static_experiment(
