@@ -2,6 +2,9 @@ import numpy as np
 import pytest
 
 import t3kr
+from t3kr.run import Run
+
+TARGET = [0.0, -1.1, -1.15]
 
 
 @pytest.fixture(scope="session")
@@ -16,3 +19,35 @@ def workspace_grid() -> np.ndarray:
     zs = np.linspace(-0.75, -1.1, 4)
     psis = (-0.3, 0.0, 0.3)
     return np.array([[x, y, z, psi] for x in xs for y in xs for z in zs for psi in psis])
+
+
+def _synthetic_replay_run(
+    robot: t3kr.T3KR,
+    duration: float = 1.0,
+    rate: float = 300.0,
+    controller: str = "IRC",
+    scenario: int = 1,
+    seed: int = 0,
+    offset: float = 1e-3,
+) -> Run:
+    """A move across the workspace with a throw at 0.6·duration; X_d = X + offset along x."""
+    t = np.arange(int(round(duration * rate)) + 1) / rate
+    s = 0.5 * (1.0 - np.cos(np.pi * t / duration))
+    start, end = np.array([-0.15, 0.15, -0.85, 0.0]), np.array([0.15, -0.15, -1.0, 0.1])
+    X = start + s[:, None] * (end - start)
+    q = np.array([robot.inverse_kinematics(pose) for pose in X])
+    zeros = np.zeros_like(q)
+    k = int(np.searchsorted(t, 0.6 * duration))
+    return Run(
+        t=t, q_d=q, qd_d=zeros, qdd_d=zeros, q=q, qd=zeros, q_meas=q, tau=zeros,
+        X_d=X + np.array([offset, 0.0, 0.0, 0.0]), X=X, Xd=zeros,
+        payload=np.where((t >= 0.2 * duration) & (t < t[k]), 0.1, 0.0),
+        release_times=t[k : k + 1], release_states=np.array([[*X[k], 0.0, -2.3, 1.6, 0.0]]),
+        metadata={"controller": controller, "scenario": scenario, "seed": seed, "target": TARGET, "masses": [0.1]},
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def synthetic_t3kr_run():
+    """Factory of short synthetic T3KR runs for replay tests: `synthetic_t3kr_run(robot, duration=...)`."""
+    return _synthetic_replay_run

@@ -27,7 +27,6 @@ import pytest
 
 import t3kr
 from t3kr.replay import RobotVisual, default_camera, write_replay
-from t3kr.run import Run
 
 pytestmark = pytest.mark.browser
 
@@ -71,24 +70,6 @@ def chromium() -> str:
     pytest.skip("headless Chromium is not installed (apt-get install chromium); with CI set this test fails instead")
 
 
-def synthetic_run(robot: t3kr.T3KR, duration: float = 1.0, rate: float = 300.0) -> Run:
-    """A 1 s move across the workspace with a throw at 0.6 s (true = reference + 1 mm)."""
-    t = np.arange(int(round(duration * rate)) + 1) / rate
-    s = 0.5 * (1.0 - np.cos(np.pi * t / duration))
-    start, end = np.array([-0.15, 0.15, -0.85, 0.0]), np.array([0.15, -0.15, -1.0, 0.1])
-    X = start + s[:, None] * (end - start)
-    q = np.array([robot.inverse_kinematics(pose) for pose in X])
-    zeros = np.zeros_like(q)
-    k = int(np.searchsorted(t, 0.6))
-    return Run(
-        t=t, q_d=q, qd_d=zeros, qdd_d=zeros, q=q, qd=zeros, q_meas=q, tau=zeros,
-        X_d=X + np.array([1e-3, 0.0, 0.0, 0.0]), X=X, Xd=zeros,
-        payload=np.where((t >= 0.2) & (t < t[k]), 0.1, 0.0),
-        release_times=t[k : k + 1], release_states=np.array([[*X[k], 0.0, -2.3, 1.6, 0.0]]),
-        metadata={"controller": "IRC", "scenario": 1, "seed": 0, "target": [0.0, -1.1, -1.15], "masses": [0.1]},
-    )  # fmt: skip
-
-
 def project(points: np.ndarray, camera) -> np.ndarray:
     """Pixel (column, row) of world points (M, 3) seen by meshcat's perspective camera."""
     forward = camera.target - camera.position
@@ -117,11 +98,11 @@ def count_near(mask: np.ndarray, pixel: np.ndarray, radius: float) -> int:
 
 
 @pytest.fixture(scope="module")
-def screenshots(tmp_path_factory) -> dict:
+def screenshots(tmp_path_factory, synthetic_t3kr_run) -> dict:
     browser = chromium()
     folder = tmp_path_factory.mktemp("browser")
     robot = t3kr.T3KR()
-    run = synthetic_run(robot)
+    run = synthetic_t3kr_run(robot)
     page = write_replay([run], folder / "replay.html")
     processes = []
     for i, time in enumerate(TIMES):

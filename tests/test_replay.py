@@ -21,7 +21,6 @@ import numpy as np
 import pytest
 import umsgpack
 
-import t3kr
 from t3kr.errors import ParameterError, RunFileError
 from t3kr.live import LiveViewer, LiveViewerError, watch
 from t3kr.replay import (
@@ -41,32 +40,6 @@ POSITION_TOL = 1e-9  # [m] keyed positions are computed, not approximated
 KEY_TOL = 1e-6  # [m] float32/float64 round trips of the msgpack encoding do not apply to keys
 MAX_REPLAY_BYTES = 20e6  # the issue's bound for a 3 s run
 TARGET = [0.0, -1.1, -1.15]
-
-
-def synthetic_run(
-    robot: t3kr.T3KR,
-    duration: float = 1.0,
-    rate: float = 300.0,
-    controller: str = "IRC",
-    scenario: int = 1,
-    seed: int = 0,
-    offset: float = 1e-3,
-) -> Run:
-    """A move across the workspace with a throw at 0.6·duration; X_d = X + offset along x."""
-    t = np.arange(int(round(duration * rate)) + 1) / rate
-    s = 0.5 * (1.0 - np.cos(np.pi * t / duration))
-    start, end = np.array([-0.15, 0.15, -0.85, 0.0]), np.array([0.15, -0.15, -1.0, 0.1])
-    X = start + s[:, None] * (end - start)
-    q = np.array([robot.inverse_kinematics(pose) for pose in X])
-    zeros = np.zeros_like(q)
-    k = int(np.searchsorted(t, 0.6 * duration))
-    return Run(
-        t=t, q_d=q, qd_d=zeros, qdd_d=zeros, q=q, qd=zeros, q_meas=q, tau=zeros,
-        X_d=X + np.array([offset, 0.0, 0.0, 0.0]), X=X, Xd=zeros,
-        payload=np.where((t >= 0.2 * duration) & (t < t[k]), 0.1, 0.0),
-        release_times=t[k : k + 1], release_states=np.array([[*X[k], 0.0, -2.3, 1.6, 0.0]]),
-        metadata={"controller": controller, "scenario": scenario, "seed": seed, "target": TARGET, "masses": [0.1]},
-    )  # fmt: skip
 
 
 def scene_commands(page: Path) -> list[dict]:
@@ -97,8 +70,8 @@ def material_color(obj: dict) -> int:
 
 
 @pytest.fixture(scope="module")
-def run(robot) -> Run:
-    return synthetic_run(robot)
+def run(robot, synthetic_t3kr_run) -> Run:
+    return synthetic_t3kr_run(robot)
 
 
 @pytest.fixture(scope="module")
@@ -195,8 +168,8 @@ def test_object_is_picked_carried_thrown_and_lands_on_the_target_plane(replay, r
 
 
 @pytest.mark.parametrize("rate", [250.0, 1000.0])
-def test_three_second_run_is_decimated_to_the_display_rate(tmp_path, robot, rate):
-    run = synthetic_run(robot, duration=3.0, rate=rate)
+def test_three_second_run_is_decimated_to_the_display_rate(tmp_path, robot, rate, synthetic_t3kr_run):
+    run = synthetic_t3kr_run(robot, duration=3.0, rate=rate)
     page = write_replay([run], tmp_path / "long.html", robot=robot)
     times, _ = track(clips_of(scene_commands(page))["/meshcat/t3kr/robot/tcp_0"], "position")
     assert len(times) <= 3.0 * DISPLAY_FPS + 2  # whatever the sample rate
@@ -215,9 +188,9 @@ def test_time_fragment_and_controls_are_in_the_page(replay):
 # --- comparison ------------------------------------------------------------------------------------
 
 
-def test_comparison_draws_one_solid_robot_and_a_legend_with_the_drawn_colours(tmp_path, robot):
+def test_comparison_draws_one_solid_robot_and_a_legend_with_the_drawn_colours(tmp_path, robot, synthetic_t3kr_run):
     runs = [
-        synthetic_run(robot, controller=name, offset=offset)
+        synthetic_t3kr_run(robot, controller=name, offset=offset)
         for name, offset in (("IRC", 1e-3), ("FF-RISE", 2e-3), ("FF-ST-SMC", 3e-3))
     ]
     page = write_replay(runs, tmp_path / "compare.html", robot=robot)
@@ -241,8 +214,8 @@ def test_comparison_draws_one_solid_robot_and_a_legend_with_the_drawn_colours(tm
             assert material_color(objects[f"/meshcat/t3kr/ghost_{i}/tcp_0"]) == color
 
 
-def test_same_controller_twice_gets_two_colours_and_labels(tmp_path, robot):
-    runs = [synthetic_run(robot, seed=0), synthetic_run(robot, seed=1)]
+def test_same_controller_twice_gets_two_colours_and_labels(tmp_path, robot, synthetic_t3kr_run):
+    runs = [synthetic_t3kr_run(robot, seed=0), synthetic_t3kr_run(robot, seed=1)]
     page = write_replay(runs, tmp_path / "seeds.html", robot=robot)
     objects = objects_at(scene_commands(page))
     assert material_color(objects["/meshcat/t3kr/tcp_path_0"]) != material_color(objects["/meshcat/t3kr/tcp_path_1"])
@@ -250,8 +223,8 @@ def test_same_controller_twice_gets_two_colours_and_labels(tmp_path, robot):
     assert "IRC (seed 0)" in text and "IRC (seed 1)" in text
 
 
-def test_comparison_of_different_scenarios_is_refused(tmp_path, robot):
-    runs = [synthetic_run(robot, scenario=1), synthetic_run(robot, scenario=2)]
+def test_comparison_of_different_scenarios_is_refused(tmp_path, robot, synthetic_t3kr_run):
+    runs = [synthetic_t3kr_run(robot, scenario=1), synthetic_t3kr_run(robot, scenario=2)]
     with pytest.raises(ReplayError, match="scenario 1.*scenario 2"):
         write_replay(runs, tmp_path / "mixed.html", robot=robot)
     assert not (tmp_path / "mixed.html").exists()

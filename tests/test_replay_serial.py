@@ -283,12 +283,14 @@ def test_a_comparison_embeds_the_meshes_once_and_its_ghosts_are_copies_made_by_t
     assert np.abs(ghost - solid).max() > 0.05  # the late run's ghost is elsewhere
 
 
-def test_runs_of_different_robots_are_not_compared_and_a_wrong_robot_is_refused(tmp_path, ur5, robot):
+def test_runs_of_different_robots_are_not_compared_and_a_wrong_robot_is_refused(
+    tmp_path, ur5, robot, synthetic_t3kr_run
+):
     ur5_run = synthetic_run(ur5, UR5_OFFSET, duration=0.2)
     panda_run = dataclasses.replace(ur5_run, metadata={**ur5_run.metadata, "robot": "panda"})
     with pytest.raises(ReplayError, match="one robot and scenario: run 1 is of ur5, run 2 is of panda"):
         write_replay([ur5_run, panda_run], tmp_path / "a.html")
-    t3kr_run = scene.synthetic_run(robot)
+    t3kr_run = synthetic_t3kr_run(robot)
     with pytest.raises(ReplayError, match="run 1 is of ur5, run 2 is of T3KR scenario 1"):
         write_replay([ur5_run, t3kr_run], tmp_path / "a.html")
     with pytest.raises(ReplayError, match="serial arm 'ur5', and the robot given is a T3KR"):

@@ -8,8 +8,9 @@ from t3kr.identification import IdentificationError, IdentificationSettings, ide
 from t3kr import CodoureyModel
 from t3kr.codourey import THETA_NAMES, THETA_UNITS
 
-SHORT = IdentificationSettings(periods=1, design_starts=4, design_iterations=10, static_hold=0.05,
-                               pinocchio_models=False)
+SHORT = IdentificationSettings(
+    periods=1, design_starts=4, design_iterations=10, static_hold=0.05, pinocchio_models=False
+)
 """A short run: one period of a quickly designed excitation, brief static holds."""
 
 

@@ -23,8 +23,10 @@ def test_noise_free_two_step_identification_gives_theta_back(exact_data, mapper)
     static_regressor = mapper(*_rest_states(mapper, still)).regressor
     static_torque = np.einsum("nij,j->ni", static_regressor, exact_data.theta)
     estimate = sequential_least_squares(
-        (static_regressor.reshape(-1, 5), static_torque.reshape(-1)), (exact_data.W, exact_data.y),
-        THETA_NAMES, ("k_arm", "m_g"),
+        (static_regressor.reshape(-1, 5), static_torque.reshape(-1)),
+        (exact_data.W, exact_data.y),
+        THETA_NAMES,
+        ("k_arm", "m_g"),
     )
     np.testing.assert_allclose(estimate.theta, exact_data.theta, rtol=EXACT_RTOL)
 

@@ -50,8 +50,10 @@ def test_seven_physical_parameters_reduce_to_five_base_parameters(params, exact_
         standard @ phi, base.reduced(standard) @ base.from_parameters(phi), rtol=1e-10, atol=1e-10
     )
     # I_act and I_arm act only together (through I_b), as do I_tcp and m_sub (through I_ψ).
-    together = [{STANDARD_NAMES[i] for i in (row, *base.dependent[np.abs(k) > 1e-9 * np.abs(k).max(initial=1.0)])}
-                for row, k in zip(base.independent, base.combination, strict=True)]
+    together = [
+        {STANDARD_NAMES[i] for i in (row, *base.dependent[np.abs(k) > 1e-9 * np.abs(k).max(initial=1.0)])}
+        for row, k in zip(base.independent, base.combination, strict=True)
+    ]
     assert {"I_act", "I_arm"} in together
     assert {"m_sub", "I_tcp"} in together
     assert len(base.expressions()) == 5

@@ -30,8 +30,11 @@ def test_identified_model_predicts_the_plant_better_than_the_nominal_one(params,
     static = static_experiment(params, nominal, posture_grid(), hold=0.1, rng=np.random.default_rng(1))
     data = process(measured, nominal)
     estimate = sequential_least_squares(
-        (static.observation, static.torque_vector), (data.observation, data.torque_vector),
-        THETA_NAMES, ("k_arm", "m_g"), scale=nominal.theta,
+        (static.observation, static.torque_vector),
+        (data.observation, data.torque_vector),
+        THETA_NAMES,
+        ("k_arm", "m_g"),
+        scale=nominal.theta,
     )
     # Gravity is exact in the Codourey model, so the static postures give it to 1e-3.
     np.testing.assert_allclose(estimate.theta[3:], codourey_theta(params)[3:], rtol=1e-3)
@@ -39,11 +42,14 @@ def test_identified_model_predicts_the_plant_better_than_the_nominal_one(params,
     # Validation on another trajectory: the pick-and-throw path of Scenario 1.
     task = sample_reference(T3KR(params), plan_pick_and_throw(scenario_task(1)), 1e-3)
     _, other = run_experiment(params, task.joints, cartesian_reference=task.pose, rng=np.random.default_rng(2))
-    validation = validate(other, {
-        "identified": CodoureyModel(params, theta=estimate.theta),
-        "nominal Codourey": nominal,
-        "nominal Pinocchio": T3KR(params.with_inertia_error(1.25)),
-    })
+    validation = validate(
+        other,
+        {
+            "identified": CodoureyModel(params, theta=estimate.theta),
+            "nominal Codourey": nominal,
+            "nominal Pinocchio": T3KR(params.with_inertia_error(1.25)),
+        },
+    )
     identified = validation.errors["identified"]
     for name in ("nominal Codourey", "nominal Pinocchio"):
         assert np.all(identified.rms < validation.errors[name].rms), (name, identified.rms, validation.errors[name].rms)

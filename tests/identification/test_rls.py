@@ -52,11 +52,19 @@ def test_payload_estimate_follows_picks_and_releases_on_exact_data(exact_data):
     n = motion.q.shape[0]
     dt = 0.005
     payload = np.where((np.arange(n) > n // 4) & (np.arange(n) < n // 2), 0.1, 0.0)
-    payload[3 * n // 4:] = 0.05
+    payload[3 * n // 4 :] = 0.05
     mass_column = motion.regressor[:, :, 1] + motion.regressor[:, :, 4]
     tau = np.einsum("nij,j->ni", motion.regressor, exact_data.theta) + payload[:, None] * mass_column
-    data = ProcessedData(t=dt * np.arange(n), q=motion.q, qd=motion.qd, qdd=motion.qdd,
-                         regressor=motion.regressor, tau=tau, payload=payload, latency=0.0)
+    data = ProcessedData(
+        t=dt * np.arange(n),
+        q=motion.q,
+        qd=motion.qd,
+        qdd=motion.qdd,
+        regressor=motion.regressor,
+        tau=tau,
+        payload=payload,
+        latency=0.0,
+    )
     track = estimate_payload(data, exact_data.theta, memory=0.02, model_error=0.0)
     for phase in track.settled_errors(settle=0.12):  # six memories
         assert phase["max_error_kg"] < 1e-3, phase
