@@ -33,7 +33,6 @@ import base64
 import copy
 import re
 import struct
-import warnings
 import xml.etree.ElementTree as ElementTree
 import zlib
 from collections.abc import Sequence
@@ -43,15 +42,10 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.errors import ModelFileError, ParameterError, RunFileError
-from t3kr.replay import _hex, _rgba_to_int, primitive_shape
+from t3kr.replay import _hex, _rgba_to_int, mg, primitive_shape  # t3kr.replay imports meshcat quietly
 from t3kr.run import Run
 from t3kr.serial_catalog import UnknownRobotError, example_robot_data_version
 from t3kr.serial_robot import SerialRobot, load_robot
-
-with warnings.catch_warnings():
-    # meshcat 0.3.2 imports zmq.eventloop.ioloop (for its server), deprecated since pyzmq 17.
-    warnings.filterwarnings("ignore", message="zmq.eventloop.ioloop is deprecated", category=DeprecationWarning)
-    import meshcat.geometry as mg
 
 __all__ = [
     "MESH_FORMATS",
