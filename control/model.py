@@ -86,7 +86,8 @@ def feedforward_torque(model: DynamicsModel, reference: JointReference) -> np.nd
     tau = np.empty_like(q)
     with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
         for k in range(q.shape[0]):
-            tau[k] = model.M(q[k]) @ qdd[k] + model.C(q[k], qd[k]) @ qd[k] + model.G(q[k])
+            # C first: a model that caches per state (T3KR) then has M and G at hand.
+            tau[k] = model.C(q[k], qd[k]) @ qd[k] + model.M(q[k]) @ qdd[k] + model.G(q[k])
     return _checked(tau, "feedforward torque")
 
 
