@@ -5,6 +5,9 @@ then ``step(k, q, qd) -> torque`` once per control period. The control laws
 are also available as pure functions of an explicit state (``rise_step``,
 ``st_smc_step``, ``pid_step``, ``mfc_input``, ...). Gains are frozen
 dataclasses whose defaults are the paper's Table 2 where it gives them.
+
+Layer: the lowest above `t3kr.errors`, its only import from this toolkit: the controllers
+know nothing of the T3KR, of trajectories or of experiments.
 """
 
 from .base import Controller, filtered_error

@@ -10,7 +10,7 @@ Pinocchio's `aba` integrated by RK4 at twice the control rate.
 
 Gain sets (`--gains`): "paper" is Table 2, as tuned for the T3KR's joints
 (≈ 1.4 kg·m²); "transferred" carries it over joint by joint by the ratio of joint
-inertias (`t3kr.serial_gains`: torque gains × m_i/m_T3KR, α × m_T3KR/m_i); the UR5's
+inertias (`t3kr.serial.gains`: torque gains × m_i/m_T3KR, α × m_T3KR/m_i); the UR5's
 m_i go from 1.9 kg·m² (shoulder) down to 0.02 kg·m² (last wrist joint). `--tune N`
 adds "tuned": the coordinate search of studies/tune_gains.py (the same budget of N runs
 for every controller, RMSE_x on noise seed 100, each gain ×f or ×1/f, f from 2 down by
@@ -34,8 +34,10 @@ import numpy as np
 from t3kr.control import JointReference, make_controller
 
 from t3kr.errors import DivergenceError
-from t3kr.run import Run, improvement
-from t3kr.scenarios import CONTROLLER_KEYS, PAPER_CONTROLLERS, display_name
+from t3kr.experiments.gain_search import coordinate_search
+from t3kr.experiments.run import Run, improvement
+from t3kr.experiments.scenarios import CONTROLLER_KEYS, PAPER_CONTROLLERS, display_name
+from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
 from t3kr.serial import (
     SerialDynamics,
     SerialPlant,
@@ -46,9 +48,7 @@ from t3kr.serial import (
     point_to_point_reference,
     scale_gains,
 )
-from t3kr.serial_gains import GAIN_CLASSES, PAPER_JOINT_INERTIA
-from t3kr.simulation import DEFAULT_NOISE_STD, Sensor, simulate
-from t3kr.tuning import coordinate_search
+from t3kr.serial.gains import GAIN_CLASSES, PAPER_JOINT_INERTIA
 
 UR_ARMS = ("ur3", "ur3_limited", "ur5", "ur5_limited", "ur10", "ur10_limited")
 """Arms with the UR5's joint layout, on which the waypoints below make sense."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from t3kr.scenarios import Scenario
+from t3kr.experiments.scenarios import Scenario
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ import numpy as np
 from t3kr.control import make_controller
 
 import t3kr
-from t3kr.simulation import Sensor, simulate
+from t3kr.experiments.simulation import Sensor, simulate
 from t3kr.trajectory.pick_and_throw import plan_pick_and_throw, sample_reference, scenario_task
 
 

@@ -1,6 +1,6 @@
 """Dynamic parameter identification of the T3KR.
 
-The Codourey model is linear in θ = (I_b, m_t, I_ψ, k_arm, m_g) (`t3kr.codourey`), so the
+The Codourey model is linear in θ = (I_b, m_t, I_ψ, k_arm, m_g) (`t3kr.model.codourey`), so the
 inverse dynamic identification model τ = Y(q, q̇, q̈) θ is solved by weighted least squares
 on filtered data, as in Gautier's IDIM-LS:
 
@@ -23,6 +23,9 @@ The plant has no friction, so no friction parameters are identified.
     >>> from t3kr.identification import identify
     >>> result = identify(Path("identified"))          # about 15 s
     >>> model = CodoureyModel(RobotParameters(), theta=result.theta)
+
+Layer: imports `t3kr.errors`, `t3kr.control`, `t3kr.model`, `t3kr.trajectory` and
+`t3kr.experiments` (it runs the plant in closed loop); `t3kr.jobs` and `t3kr.cli` use it.
 """
 
 from .base_parameters import BaseParameters, base_parameters, pivoted_qr

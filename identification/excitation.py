@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from t3kr.codourey import THETA_NAMES, CodoureyModel
 from t3kr.errors import ParameterError, T3KRError
-from t3kr.parameters import STANDARD_GRAVITY_G
+from t3kr.model.codourey import THETA_NAMES, CodoureyModel
+from t3kr.model.parameters import STANDARD_GRAVITY_G
 
 from .conditioning import DEFAULT_MAX_CONDITION, check_conditioning, condition_number
 from .fourier import FourierTrajectory, complete_coefficients

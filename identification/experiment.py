@@ -14,11 +14,11 @@ from collections.abc import Sequence
 import numpy as np
 from t3kr.control import Controller, JointReference, make_controller
 
-from t3kr.codourey import CodoureyModel
-from t3kr.parameters import RobotParameters
-from t3kr.plant import T3KRPlant
-from t3kr.run import Run
-from t3kr.simulation import DEFAULT_NOISE_STD, Sensor, simulate
+from t3kr.experiments.run import Run
+from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
+from t3kr.model.codourey import CodoureyModel
+from t3kr.model.parameters import RobotParameters
+from t3kr.model.plant import T3KRPlant
 
 from .fourier import FourierTrajectory
 from .joint_motion import CartesianToJoint

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
-from t3kr.plots import save_figure  # noqa: E402
+from t3kr.experiments.figures import save_figure  # noqa: E402
 
 from .payload import PayloadTrack  # noqa: E402
 from .validation import Validation  # noqa: E402

@@ -30,11 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from t3kr.codourey import THETA_NAMES, CodoureyModel, codourey_theta
 from t3kr.errors import ParameterError
-from t3kr.parameters import RobotParameters
-from t3kr.robot import T3KR
-from t3kr.simulation import DEFAULT_NOISE_STD
+from t3kr.experiments.simulation import DEFAULT_NOISE_STD
+from t3kr.model.codourey import THETA_NAMES, CodoureyModel, codourey_theta
+from t3kr.model.parameters import RobotParameters
+from t3kr.model.robot import T3KR
 from t3kr.trajectory.pick_and_throw import plan_pick_and_throw, sample_reference, scenario_task
 
 from .conditioning import condition_number

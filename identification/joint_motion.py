@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from t3kr.codourey import CodoureyModel
 from t3kr.errors import WorkspaceError
-from t3kr.kinematics import Kinematics
+from t3kr.model.codourey import CodoureyModel
+from t3kr.model.kinematics import Kinematics
 
 
 @dataclass(frozen=True, eq=False)

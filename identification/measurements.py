@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.run import Run
+from t3kr.experiments.run import Run
 
 from .errors import IdentificationError
 
@@ -66,7 +66,7 @@ def measurements_from_run(
     """The measured angles of a simulated run and its torques with optional sensor noise.
 
     Args:
-        run: a closed-loop run (`t3kr.simulation.simulate`).
+        run: a closed-loop run (`t3kr.experiments.simulation.simulate`).
         torque_noise_std: standard deviation of white noise added to each torque [N·m], >= 0.
         rng: generator of that noise (`default_rng(0)` if None).
     """

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.codourey import THETA_NAMES
+from t3kr.model.codourey import THETA_NAMES
 
 from .errors import IdentificationError
 from .processing import ProcessedData, ProcessingSettings

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.codourey import CodoureyModel
 from t3kr.errors import ParameterError
+from t3kr.model.codourey import CodoureyModel
 
 from .errors import IdentificationError
 from .filters import lowpass_taps, zero_phase

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from t3kr.codourey import THETA_NAMES, THETA_UNITS
+from t3kr.model.codourey import THETA_NAMES, THETA_UNITS
 
 from .result import IdentificationResult
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from t3kr.codourey import THETA_NAMES, THETA_UNITS, CodoureyModel
-from t3kr.parameters import RobotParameters
+from t3kr.model.codourey import THETA_NAMES, THETA_UNITS, CodoureyModel
+from t3kr.model.parameters import RobotParameters
 
 from .errors import IdentificationError
 from .excitation import ExcitationDesign

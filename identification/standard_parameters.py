@@ -1,6 +1,6 @@
 """The physical ("standard") parameters of the T3KR and how the Codourey θ groups them.
 
-The Codourey model is linear in θ = (I_b, m_t, I_ψ, k_arm, m_g) (`t3kr.codourey`), and θ
+The Codourey model is linear in θ = (I_b, m_t, I_ψ, k_arm, m_g) (`t3kr.model.codourey`), and θ
 is itself linear in the physical masses and inertias φ of the robot, θ = P φ:
 
 | θ | = | in terms of φ |
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from t3kr.parameters import RobotParameters
+from t3kr.model.parameters import RobotParameters
 
 STANDARD_NAMES = ("I_act", "I_arm", "m_arm", "m_f", "m_plate", "m_sub", "I_tcp")
 """Physical parameters φ: rotor inertia (motor side), rear arm inertia about its axis,

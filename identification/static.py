@@ -21,11 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from t3kr.control import Controller, JointReference
 
-from t3kr.codourey import CodoureyModel
 from t3kr.errors import ParameterError
-from t3kr.kinematics import Kinematics
-from t3kr.parameters import RobotParameters
-from t3kr.simulation import DEFAULT_NOISE_STD
+from t3kr.experiments.simulation import DEFAULT_NOISE_STD
+from t3kr.model.codourey import CodoureyModel
+from t3kr.model.kinematics import Kinematics
+from t3kr.model.parameters import RobotParameters
 
 from .excitation import ExcitationLimits
 from .experiment import run_experiment

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from t3kr.control import DynamicsModel
 
-from t3kr.codourey import CodoureyModel
+from t3kr.model.codourey import CodoureyModel
 
 from .errors import IdentificationError
 from .measurements import Measurements

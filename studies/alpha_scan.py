@@ -14,7 +14,7 @@ import numpy as np
 from t3kr.control import Algebraic, FiniteDifference
 
 from t3kr.errors import DivergenceError
-from t3kr.scenarios import Scenario
+from t3kr.experiments.scenarios import Scenario
 
 ALPHAS = (2.4, 1.6, 1.0, 0.8, 0.6, 0.5, 0.4)
 ESTIMATORS = {

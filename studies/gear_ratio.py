@@ -14,7 +14,7 @@ import argparse
 
 from tqdm import tqdm
 
-from t3kr.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
+from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from t3kr.identification import identify, load_theta
 
-from t3kr.scenarios import Conditions, Scenario
+from t3kr.experiments.scenarios import Conditions, Scenario
 
 MODELS = ("pinocchio", "codourey", "identified")
 

@@ -17,7 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from t3kr.errors import DivergenceError
-from t3kr.scenarios import Conditions, Scenario
+from t3kr.experiments.scenarios import Conditions, Scenario
 
 RATES = (1000.0, 2000.0, 5000.0, 10000.0)
 NOISES = (0.0, 1e-6, 1e-5, 1e-4)
@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
                         bar.update(1)
     print("\n".join(lines))
     print(
-        "\nOther conditions: the defaults of t3kr.scenarios.Conditions (inertia error ×1.25, "
+        "\nOther conditions: the defaults of t3kr.experiments.scenarios.Conditions (inertia error ×1.25, "
         "saturation off, gear ratio 1, Pinocchio feedforward model)."
     )
     return 0

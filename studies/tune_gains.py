@@ -25,8 +25,8 @@ import numpy as np
 from tqdm import tqdm
 
 from t3kr.errors import DivergenceError
-from t3kr.scenarios import Scenario
-from t3kr.tuning import coordinate_search, gains_dict
+from t3kr.experiments.gain_search import coordinate_search, gains_dict
+from t3kr.experiments.scenarios import Scenario
 
 CONTROLLERS = ("IRC", "FF-RISE", "FF-ST-SMC", "IRC-alg")
 

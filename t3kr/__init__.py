@@ -8,7 +8,6 @@ Quick start:
     >>> run.indices().rmse_x_mm
 """
 
-from t3kr.codourey import CodoureyModel
 from t3kr.errors import (
     DivergenceError,
     ModelFileError,
@@ -18,12 +17,13 @@ from t3kr.errors import (
     T3KRError,
     WorkspaceError,
 )
-from t3kr.parameters import Drive, Geometry, Inertias, RobotParameters
-from t3kr.plant import T3KRPlant
-from t3kr.robot import T3KR
-from t3kr.run import Run
-from t3kr.scenarios import Conditions, Scenario
-from t3kr.simulation import Saturation, Sensor, simulate
+from t3kr.experiments.run import Run
+from t3kr.experiments.scenarios import Conditions, Scenario
+from t3kr.experiments.simulation import Saturation, Sensor, simulate
+from t3kr.model.codourey import CodoureyModel
+from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
+from t3kr.model.plant import T3KRPlant
+from t3kr.model.robot import T3KR
 
 __all__ = [
     "CodoureyModel",

@@ -14,7 +14,7 @@ from t3kr.errors import T3KRError
 
 def _info(args: argparse.Namespace) -> int:
     import t3kr
-    from t3kr.codourey import CodoureyModel
+    from t3kr.model.codourey import CodoureyModel
 
     robot = t3kr.T3KR()
     model = robot.closed_loop.model
@@ -33,7 +33,7 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _add_noise(parser: argparse.ArgumentParser) -> None:
-    from t3kr.simulation import DEFAULT_NOISE_STD
+    from t3kr.experiments.simulation import DEFAULT_NOISE_STD
 
     parser.add_argument(
         "--noise",
@@ -78,7 +78,7 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
 
 
 def _conditions(args: argparse.Namespace, ff_model: str | None = None, identified_theta=None):
-    from t3kr.scenarios import Conditions
+    from t3kr.experiments.scenarios import Conditions
 
     return Conditions(
         control_rate=args.control_rate,
@@ -102,16 +102,16 @@ def _identified_theta(args: argparse.Namespace, out: Path):
 
 
 def _run(args: argparse.Namespace) -> int:
-    from t3kr.scenarios import Scenario
+    from t3kr.experiments.scenarios import Scenario
 
     theta = _identified_theta(args, Path(args.out)) if args.ff_model == "identified" else None
     scenario = Scenario(args.scenario, _conditions(args, identified_theta=theta))
-    from t3kr.reproduce import load_gains
-    from t3kr.scenarios import display_name
+    from t3kr.experiments.scenarios import display_name
+    from t3kr.jobs.reproduce import load_gains
 
     overrides = load_gains(args.gains).get(display_name(args.controller), {}) if args.gains else {}
     if args.live:
-        from t3kr.live import LiveViewer, watch
+        from t3kr.viewer.live import LiveViewer, watch
 
         with LiveViewer(reference=scenario.reference.pose, target=scenario.plan.task.target) as viewer:
             print(f"live view: {viewer.url}", flush=True)
@@ -138,9 +138,9 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from t3kr.experiments.scenarios import display_name
     from t3kr.identification import load_theta
-    from t3kr.reproduce import load_gains, reproduce
-    from t3kr.scenarios import display_name
+    from t3kr.jobs.reproduce import load_gains, reproduce
 
     identified_theta = load_theta(Path(args.identified)) if args.ff_model == "identified" and args.identified else None
     results = reproduce(
@@ -174,7 +174,7 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from t3kr.replay import write_replay
+    from t3kr.viewer.replay import write_replay
 
     path = write_replay([Path(p) for p in args.runs], Path(args.output), overwrite=args.overwrite, fps=args.fps)
     kind = "comparison" if len(args.runs) > 1 else "replay"

@@ -29,3 +29,7 @@ class DivergenceError(T3KRError, RuntimeError):
 
 class RunFileError(T3KRError, OSError):
     """A saved run file is missing, unreadable, or lacks required keys."""
+
+
+class ReplayError(T3KRError, ValueError):
+    """Runs that cannot be replayed together, or a broken meshcat installation."""

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import t3kr
-from t3kr.run import Run
+from t3kr.experiments.run import Run
 
 TARGET = [0.0, -1.1, -1.15]
 

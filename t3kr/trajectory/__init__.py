@@ -1,4 +1,8 @@
-"""Cartesian motion profiles and the pick-and-throw task."""
+"""Cartesian motion profiles and the pick-and-throw task.
+
+Layer: imports `t3kr.errors`, `t3kr.control` (the joint reference it samples) and
+`t3kr.model` (inverse kinematics); `t3kr.experiments` and above build on it.
+"""
 
 from t3kr.trajectory.ballistics import (
     GRAVITY,

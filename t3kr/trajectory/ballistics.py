@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from t3kr.errors import ParameterError
-from t3kr.parameters import GRAVITY
+from t3kr.model.parameters import GRAVITY
 from t3kr.trajectory.path import LinearSegment
 from t3kr.trajectory.scurve import MotionLimits, min_distance
 

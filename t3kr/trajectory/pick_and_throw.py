@@ -20,8 +20,8 @@ import numpy as np
 
 from t3kr.control import JointReference
 from t3kr.errors import ParameterError, T3KRError
-from t3kr.parameters import STANDARD_GRAVITY_G
-from t3kr.robot import T3KR
+from t3kr.model.parameters import STANDARD_GRAVITY_G
+from t3kr.model.robot import T3KR
 from t3kr.trajectory.ballistics import Throw, release_for_target
 from t3kr.trajectory.path import CartesianPath, Dwell, LinearSegment, PathEvent
 from t3kr.trajectory.scurve import MotionLimits

@@ -16,7 +16,7 @@ from t3kr.identification import (
 )
 
 from t3kr import CodoureyModel, RobotParameters
-from t3kr.codourey import codourey_theta
+from t3kr.model.codourey import codourey_theta
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,7 @@ from t3kr.control import make_controller
 from t3kr.identification import IdentificationError, IdentificationSettings, identify, load_theta
 
 from t3kr import CodoureyModel
-from t3kr.codourey import THETA_NAMES, THETA_UNITS
+from t3kr.model.codourey import THETA_NAMES, THETA_UNITS
 
 SHORT = IdentificationSettings(
     periods=1, design_starts=4, design_iterations=10, static_hold=0.05, pinocchio_models=False

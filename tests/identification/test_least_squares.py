@@ -7,7 +7,7 @@ from t3kr.identification import (
     weighted_least_squares,
 )
 
-from t3kr.codourey import THETA_NAMES
+from t3kr.model.codourey import THETA_NAMES
 
 EXACT_RTOL = 1e-8
 """The brief's bound for noise-free data from the Codourey model itself."""

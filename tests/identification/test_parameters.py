@@ -13,7 +13,7 @@ from t3kr.identification import (
 )
 
 from t3kr import Drive, RobotParameters
-from t3kr.codourey import THETA_NAMES, codourey_theta
+from t3kr.model.codourey import THETA_NAMES, codourey_theta
 
 VARIANTS = {
     "default": RobotParameters(),

@@ -16,7 +16,7 @@ from t3kr.identification import (
 )
 
 from t3kr import T3KR, CodoureyModel, RobotParameters
-from t3kr.codourey import THETA_NAMES, codourey_theta
+from t3kr.model.codourey import THETA_NAMES, codourey_theta
 from t3kr.trajectory.pick_and_throw import plan_pick_and_throw, sample_reference, scenario_task
 
 SPREAD_FACTOR = 2.0

@@ -1,0 +1,30 @@
+"""Closed-loop experiments: the simulator, run records and their indices, the paper's scenarios.
+
+One concept per module: `simulation` (`simulate`: a plant, a controller, a reference, a
+sensor → a `Run`), `run` (the `Run` record, its indices, saving and loading), `scenarios`
+(the paper's Scenarios 1 and 2 and their `Conditions`), `gain_search` (the equal-budget
+gain search) and `figures` (the paper's figures from runs).
+
+Layer: imports `t3kr.errors`, `t3kr.control`, `t3kr.model`, `t3kr.serial` and
+`t3kr.trajectory`; `t3kr.identification`, `t3kr.viewer`, `t3kr.jobs` and `t3kr.cli` build on it.
+"""
+
+from t3kr.experiments.gain_search import coordinate_search, gains_dict
+from t3kr.experiments.run import Indices, Run, improvement
+from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario, display_name
+from t3kr.experiments.simulation import Saturation, Sensor, simulate
+
+__all__ = [
+    "PAPER_CONTROLLERS",
+    "Conditions",
+    "Indices",
+    "Run",
+    "Saturation",
+    "Scenario",
+    "Sensor",
+    "coordinate_search",
+    "display_name",
+    "gains_dict",
+    "improvement",
+    "simulate",
+]

@@ -1,0 +1,88 @@
+"""Build the closed-loop Pinocchio model of the T3KR from its URDF and closure file."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from t3kr.errors import ModelFileError
+from t3kr.model.closed_loop import ClosedLoopModel
+from t3kr.model.parameters import RobotParameters
+from t3kr.model.urdf import (
+    DEFAULT_CLOSURES,
+    DEFAULT_URDF,
+    generate_closures,
+    generate_urdf,
+    parse_closures,
+    read_closures,
+    read_urdf,
+)
+
+PAYLOAD_JOINT = "psi"
+"""The payload sits at the origin of the TCP body, the child of this joint."""
+
+INERTIAL_JOINT_PREFIXES = ("actuator_", "elbow_")
+"""Joints whose bodies (rear arms, forearms) carry the model-only inertia scale."""
+
+
+def build_closed_loop_model(
+    params: RobotParameters,
+    urdf_path: Path | None = None,
+    closures_path: Path | None = None,
+) -> ClosedLoopModel:
+    """The T3KR tree with its closures, gravity, rotor inertia, payload and inertia scale.
+
+    Args:
+        params: parameters; when they shape the same URDF as the defaults and no path is
+            given, the committed `urdf/t3kr.urdf` and `urdf/t3kr_closures.yaml` are loaded.
+        urdf_path: a URDF file to load instead of generating one from `params`.
+        closures_path: the closure file that goes with `urdf_path`.
+
+    Raises:
+        ModelFileError: a missing or malformed file, or one Pinocchio cannot parse.
+    """
+    inertias = params.inertias
+    # Payload and inertia scale are applied to the built model, not written in the URDF.
+    urdf_params = dataclasses.replace(
+        params, inertias=dataclasses.replace(inertias, payload_mass=0.0, inertia_scale=1.0)
+    )
+    if urdf_path is None and generate_urdf(urdf_params) == generate_urdf(RobotParameters()):
+        urdf_path, closures_path = DEFAULT_URDF, DEFAULT_CLOSURES
+    if urdf_path is not None:
+        if closures_path is None:
+            raise ModelFileError(f"URDF {urdf_path} was given without its closure file")
+        text = read_urdf(urdf_path)
+        closures = read_closures(closures_path)
+        source = str(urdf_path)
+    else:
+        text = generate_urdf(urdf_params)
+        closures = parse_closures(generate_closures(urdf_params), "generated closures")
+        source = "generated T3KR URDF"
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as error:
+        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {error}") from error
+
+    model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
+    scale = inertias.inertia_scale
+    if scale != 1.0:
+        for joint_id in range(1, model.njoints):
+            if model.names[joint_id].startswith(INERTIAL_JOINT_PREFIXES):
+                body = model.inertias[joint_id]
+                model.inertias[joint_id] = pin.Inertia(scale * body.mass, body.lever, scale * body.inertia)
+    closed = ClosedLoopModel(model, closures, source)
+    model.armature[closed.actuated] = scale * params.reflected_actuator_inertia
+    if not model.existJointName(PAYLOAD_JOINT):
+        raise ModelFileError(f"{source} has no joint '{PAYLOAD_JOINT}' to carry the payload")
+    if inertias.payload_mass > 0.0:
+        set_payload(model, model.inertias[model.getJointId(PAYLOAD_JOINT)].copy(), inertias.payload_mass)
+    return closed
+
+
+def set_payload(model: pin.Model, bare_tcp_inertia: pin.Inertia, mass: float) -> None:
+    """Set the TCP body's inertia to `bare_tcp_inertia` plus a point mass `mass` [kg] at the TCP."""
+    joint_id = model.getJointId(PAYLOAD_JOINT)
+    model.inertias[joint_id] = bare_tcp_inertia + pin.Inertia(mass, np.zeros(3), np.zeros((3, 3)))

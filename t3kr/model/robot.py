@@ -1,0 +1,180 @@
+"""`T3KR`: the public face of the robot model (kinematics, reduced dynamics, energy)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from t3kr.errors import ParameterError
+from t3kr.model.assembly import AssembledState, Assembly
+from t3kr.model.build import build_closed_loop_model
+from t3kr.model.closed_loop import ReducedDynamics
+from t3kr.model.kinematics import Kinematics, _as_vector
+from t3kr.model.parameters import RobotParameters
+
+DYNAMICS_CACHE_SIZE = 50_000
+"""Configurations whose M, C, G a `T3KR` keeps (about 10 MB); cleared when full."""
+
+
+class T3KR:
+    """The T3KR robot: closed-form IK, Newton FK, J and J̇, and the closed-loop dynamics.
+
+    Dynamics come from the Pinocchio tree with its loop closures (the ground truth), or,
+    when `params.inertias.inertia_scale` is not 1, from a model whose inertias carry that
+    error while its weights stay true (the controllers' uncertain model). The instance
+    also satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G`).
+
+    Args:
+        params: robot parameters; the defaults (Table 1 and DESIGN §1.2) if None.
+
+    Example:
+        >>> robot = T3KR()
+        >>> q = robot.inverse_kinematics([0.0, 0.0, -0.9, 0.0])
+        >>> M, C, G = robot.dynamics(q, np.zeros(4))
+    """
+
+    def __init__(self, params: RobotParameters | None = None) -> None:
+        self.params = params or RobotParameters()
+        self.kinematics = Kinematics(self.params.geometry)
+        self.closed_loop = build_closed_loop_model(self.params)
+        self.assembly = Assembly(self.closed_loop.model, self.kinematics)
+        if self.params.inertias.inertia_scale != 1.0:
+            true_weights = dataclasses.replace(
+                self.params, inertias=dataclasses.replace(self.params.inertias, inertia_scale=1.0)
+            )
+            self._gravity_model = build_closed_loop_model(true_weights)
+        else:
+            self._gravity_model = self.closed_loop
+        self._last_pose = np.array([0.0, 0.0, -0.85, 0.0])
+        # (q bytes) -> (M, G, {qd bytes: C}): feedforward tables ask M, C, G at the same
+        # reference samples run after run.
+        self._cache: dict[bytes, tuple[np.ndarray, np.ndarray, dict[bytes, np.ndarray]]] = {}
+
+    def __repr__(self) -> str:
+        inertias = self.params.inertias
+        return (
+            f"T3KR(payload={inertias.payload_mass} kg, inertia_scale={inertias.inertia_scale}, "
+            f"gear_ratio={self.params.drive.gear_ratio}, lumped_forearms={inertias.lumped_forearms})"
+        )
+
+    # --- kinematics ----------------------------------------------------------------
+
+    def inverse_kinematics(self, pose) -> np.ndarray:
+        """Joint angles q [rad], shape (4,), of the pose X = [x, y, z, ψ] [m, m, m, rad].
+
+        Raises:
+            WorkspaceError: a chain cannot reach X (the message names the chain).
+            SingularityError: X is at or near a singularity (with the condition number).
+        """
+        pose = _as_vector(pose, "pose X")
+        q = self.kinematics.inverse(pose)
+        self.kinematics.check_regular(pose, q)
+        return q
+
+    def forward_kinematics(self, q, guess=None) -> np.ndarray:
+        """Pose X = [x, y, z, ψ] of the joint angles q [rad], by Newton.
+
+        Args:
+            q: joint angles [rad], shape (4,).
+            guess: a pose to start from; the last pose this object computed if None
+                (a warm start along a trajectory).
+        """
+        pose = self.kinematics.forward(q, self._last_pose if guess is None else guess)
+        self.kinematics.check_regular(pose, np.asarray(q, dtype=float))
+        self._last_pose = pose
+        return pose.copy()
+
+    def jacobian(self, q) -> np.ndarray:
+        """J(q), shape (4, 4), with Ẋ = J q̇."""
+        q = _as_vector(q, "joint angles q")
+        return self.kinematics.jacobian(self.forward_kinematics(q), q)
+
+    def jacobian_derivative(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """J and J̇ (4×4 each) at joint angles q [rad] moving with q̇ [rad/s]."""
+        q, qd = _as_vector(q, "joint angles q"), _as_vector(qd, "joint rates qd")
+        return self.kinematics.jacobian_derivative(self.forward_kinematics(q), q, qd)
+
+    def assemble(self, q, qd=None) -> AssembledState:
+        """Full state of the Pinocchio tree at actuated angles q and rates q̇."""
+        q = _as_vector(q, "joint angles q")
+        qd = np.zeros(4) if qd is None else _as_vector(qd, "joint rates qd")
+        pose = self.forward_kinematics(q)
+        return self.assembly.assemble(q, qd, pose)
+
+    # --- dynamics ------------------------------------------------------------------
+
+    def reduced_dynamics(self, q, qd) -> ReducedDynamics:
+        """M, C, G of the actuated joints: M q̈ + C q̇ + G = τ (shapes 4×4, 4×4, 4)."""
+        state = self.assemble(q, qd)
+        terms = self.closed_loop.reduced_dynamics(state.configuration, state.velocity[self.closed_loop.actuated])
+        if self._gravity_model is not self.closed_loop:
+            gravity = self._gravity_model.reduced_dynamics(state.configuration, np.zeros(4)).G
+            terms = ReducedDynamics(M=terms.M, C=terms.C, G=gravity)
+        return terms
+
+    def dynamics(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, G) at (q, q̇): M @ q̈ + C @ q̇ + G = τ [N·m at the joints]."""
+        q = _as_vector(q, "joint angles q")
+        qd = _as_vector(qd, "joint rates qd")
+        key, rate_key = q.tobytes(), qd.tobytes()
+        entry = self._cache.get(key)
+        if entry is None or rate_key not in entry[2]:
+            terms = self.reduced_dynamics(q, qd)
+            if entry is None:
+                if len(self._cache) >= DYNAMICS_CACHE_SIZE:
+                    self._cache.clear()
+                entry = (terms.M, terms.G, {})
+                self._cache[key] = entry
+            entry[2][rate_key] = terms.C
+        mass, gravity, coriolis = entry[0], entry[1], entry[2][rate_key]
+        return mass.copy(), coriolis.copy(), gravity.copy()
+
+    def M(self, q) -> np.ndarray:
+        """Joint-space inertia [kg·m²] at q, shape (4, 4)."""
+        entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
+        return entry[0].copy() if entry is not None else self.dynamics(q, np.zeros(4))[0]
+
+    def C(self, q, qd) -> np.ndarray:
+        """Coriolis and centrifugal matrix [kg·m²/s] at (q, q̇), shape (4, 4)."""
+        return self.dynamics(q, qd)[1]
+
+    def G(self, q) -> np.ndarray:
+        """Gravity torque [N·m] at q, shape (4,)."""
+        entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
+        return entry[1].copy() if entry is not None else self.dynamics(q, np.zeros(4))[2]
+
+    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+        """Joint accelerations q̈ [rad/s²] under joint torques τ [N·m] (`constraintDynamics`).
+
+        With a model-only inertia scale, this is the dynamics of that uncertain model.
+        """
+        tau = _as_vector(tau, "torques tau")
+        if self._gravity_model is not self.closed_loop:
+            mass, coriolis, gravity = self.dynamics(q, qd)
+            return np.linalg.solve(mass, tau - coriolis @ np.asarray(qd, dtype=float) - gravity)
+        state = self.assemble(q, qd)
+        full = self.closed_loop.constrained_acceleration(
+            state.configuration, state.velocity, self.closed_loop.actuated_torque(tau)
+        )
+        return full[self.closed_loop.actuated]
+
+    def energy(self, q, qd) -> tuple[float, float]:
+        """Kinetic and potential energy (T, V) [J]; V is zero with every body at z = 0."""
+        state = self.assemble(q, qd)
+        return (
+            self.closed_loop.kinetic_energy(state.configuration, state.velocity),
+            self._gravity_model.potential_energy(state.configuration),
+        )
+
+    # --- copies --------------------------------------------------------------------
+
+    def with_payload(self, mass: float) -> T3KR:
+        """A copy carrying `mass` [kg] at the TCP."""
+        if not (np.isfinite(mass) and mass >= 0):
+            raise ParameterError(f"payload mass must be >= 0 kg, got {mass!r}")
+        return T3KR(self.params.with_payload(mass))
+
+    def with_inertia_error(self, scale: float = 1.25) -> T3KR:
+        """A copy whose model inertias are off by `scale` (1.25: the paper's 25% error)."""
+        return T3KR(self.params.with_inertia_error(scale))

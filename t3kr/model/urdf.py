@@ -1,0 +1,377 @@
+"""The T3KR as an open-tree URDF plus a loop-closure file, generated from the parameters.
+
+The closure file follows the convention of Gepetto's example-parallel-robots
+(`robot.yaml`): `closed_loop` lists pairs of frames whose origins coincide on the
+assembled robot, `type` gives each pair's constraint ("3D" = point), `name_mot` the
+actuated joints. The committed `urdf/t3kr.urdf` and `urdf/t3kr_closures.yaml` are the
+output of `write_model_files()` for the default parameters; a test keeps them in sync.
+
+Tree (all joints one-dimensional, so the configuration space is Euclidean):
+
+    base_link ─ actuator_i ─ arm_i ─ elbow_i_a ─ forearm_i_cross ─ elbow_i_b ─ forearm_i
+              ─ tcp_x ─ tcp_y ─ tcp_z ─ psi ─ tcp                 (the TCP body, rotates by ψ)
+              ─ subplate_{plus,minus}_{x,y,z} ─ subplate_{plus,minus} (translate only)
+
+Closures: forearm_i_end ↔ subplate_<s_i>_chain_i (4 points), and
+subplate_plus ↔ tcp_subplate_plus, subplate_minus ↔ tcp_subplate_minus (2 points).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import yaml
+
+from t3kr.errors import ModelFileError
+from t3kr.model.kinematics import Kinematics
+from t3kr.model.parameters import RobotParameters
+
+URDF_DIRECTORY = Path(str(resources.files("t3kr.description")))
+"""Folder of the committed description files (`urdf/` in the repository)."""
+DEFAULT_URDF = URDF_DIRECTORY / "t3kr.urdf"
+DEFAULT_CLOSURES = URDF_DIRECTORY / "t3kr_closures.yaml"
+
+ACTUATED_JOINTS = tuple(f"actuator_{i}" for i in range(1, 5))
+POSE_JOINTS = ("tcp_x", "tcp_y", "tcp_z", "psi")
+TCP_FRAME = "tcp"
+SUBPLATE_NAMES = {1: "subplate_plus", -1: "subplate_minus"}
+
+ARM_RADIUS = 0.025
+BAR_RADIUS = 0.008
+COLORS = {
+    "base": (0.35, 0.37, 0.40, 1.0),
+    "arm": (0.90, 0.45, 0.10, 1.0),
+    "forearm": (0.75, 0.78, 0.82, 1.0),
+    "plate": (0.15, 0.35, 0.75, 1.0),
+    "tcp": (0.85, 0.15, 0.15, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class Closure:
+    """One loop closure: the origins of `frame_a` and `frame_b` coincide (type "3D")."""
+
+    frame_a: str
+    frame_b: str
+    kind: str = "3D"
+
+
+@dataclass(frozen=True)
+class ClosureSpec:
+    """Contents of a closure file: the closures and the actuated joints."""
+
+    closures: tuple[Closure, ...]
+    actuated_joints: tuple[str, ...]
+
+
+def _fmt(*values: float) -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
+class _UrdfWriter:
+    """Accumulates links and joints of one URDF document."""
+
+    def __init__(self, name: str) -> None:
+        self.root = ET.Element("robot", name=name)
+        for material, rgba in COLORS.items():
+            ET.SubElement(ET.SubElement(self.root, "material", name=material), "color", rgba=_fmt(*rgba))
+
+    def link(self, name: str, inertial: tuple | None = None, visuals: tuple = ()) -> None:
+        link = ET.SubElement(self.root, "link", name=name)
+        if inertial is not None:
+            mass, com, (ixx, iyy, izz) = inertial
+            element = ET.SubElement(link, "inertial")
+            ET.SubElement(element, "origin", xyz=_fmt(*com), rpy="0 0 0")
+            ET.SubElement(element, "mass", value=_fmt(mass))
+            ET.SubElement(element, "inertia", ixx=_fmt(ixx), ixy="0", ixz="0", iyy=_fmt(iyy), iyz="0", izz=_fmt(izz))
+        for shape, size, xyz, rpy, material in visuals:
+            visual = ET.SubElement(link, "visual")
+            ET.SubElement(visual, "origin", xyz=_fmt(*xyz), rpy=_fmt(*rpy))
+            geometry = ET.SubElement(visual, "geometry")
+            if shape == "cylinder":
+                ET.SubElement(geometry, "cylinder", radius=_fmt(size[0]), length=_fmt(size[1]))
+            elif shape == "box":
+                ET.SubElement(geometry, "box", size=_fmt(*size))
+            else:
+                ET.SubElement(geometry, "sphere", radius=_fmt(size[0]))
+            ET.SubElement(visual, "material", name=material)
+
+    def joint(
+        self,
+        name: str,
+        kind: str,
+        parent: str,
+        child: str,
+        xyz: tuple = (0.0, 0.0, 0.0),
+        rpy: tuple = (0.0, 0.0, 0.0),
+        axis: tuple | None = None,
+        limits: tuple | None = None,
+    ) -> None:
+        joint = ET.SubElement(self.root, "joint", name=name, type=kind)
+        ET.SubElement(joint, "parent", link=parent)
+        ET.SubElement(joint, "child", link=child)
+        ET.SubElement(joint, "origin", xyz=_fmt(*xyz), rpy=_fmt(*rpy))
+        if axis is not None:
+            ET.SubElement(joint, "axis", xyz=_fmt(*axis))
+        if limits is not None:
+            lower, upper, effort, velocity = limits
+            ET.SubElement(
+                joint, "limit", lower=_fmt(lower), upper=_fmt(upper), effort=_fmt(effort), velocity=_fmt(velocity)
+            )
+
+    def text(self) -> str:
+        ET.indent(self.root, space="  ")
+        header = '<?xml version="1.0"?>\n<!-- Generated by t3kr.model.urdf.generate_urdf(); do not edit by hand. -->\n'
+        return header + ET.tostring(self.root, encoding="unicode") + "\n"
+
+
+def _translation_chain(writer: _UrdfWriter, prefix: str, child: str) -> None:
+    """Three prismatic joints x, y, z from the base to `child` (massless links between)."""
+    parent = "base_link"
+    for axis_name, axis in zip("xyz", ((1, 0, 0), (0, 1, 0), (0, 0, 1)), strict=True):
+        link = child if axis_name == "z" else f"{prefix}_{axis_name}_link"
+        if axis_name != "z":
+            writer.link(link)
+        writer.joint(f"{prefix}_{axis_name}", "prismatic", parent, link, axis=axis, limits=(-2.0, 2.0, 1e4, 100.0))
+        parent = link
+
+
+def generate_urdf(params: RobotParameters | None = None) -> str:
+    """URDF text of the open tree of the T3KR for `params` (defaults if None).
+
+    Forearms are uniform bar pairs, or two point masses at their ends when
+    `params.inertias.lumped_forearms` is set. The actuator rotor inertia and the
+    model-only `inertia_scale` are not in the URDF: the Pinocchio loader applies them.
+    """
+    params = params or RobotParameters()
+    geometry, inertias = params.geometry, params.inertias
+    kinematics = Kinematics(geometry)
+    writer = _UrdfWriter("t3kr")
+    la, lf, width = geometry.arm_length, geometry.forearm_length, geometry.forearm_width
+    half = 0.5 * geometry.subplate_distance
+
+    writer.link(
+        "base_link",
+        visuals=(("cylinder", (geometry.base_radius + 0.06, 0.03), (0, 0, 0.05), (0, 0, 0), "base"),)
+        + tuple(
+            ("cylinder", (0.045, 0.09), tuple(kinematics.actuator_positions[i]), (0, 0, 0), "base") for i in range(4)
+        ),
+    )
+    arm_com = 0.5 * la
+    arm_inertia_com = inertias.arm_inertia - inertias.arm_mass * arm_com**2
+    if arm_inertia_com <= 0.0:
+        raise ModelFileError(
+            f"rear arm inertia {inertias.arm_inertia} kg·m² about the axis is below that of its "
+            f"mass at L_a/2 ({inertias.arm_mass * arm_com**2:.6f} kg·m²): not a physical body"
+        )
+    arm_axial = 0.5 * inertias.arm_mass * ARM_RADIUS**2
+    mf = inertias.forearm_mass
+    if inertias.lumped_forearms:
+        share = inertias.forearm_inertia_share
+        forearm_com = (0.0, 0.0, -(1.0 - share) * lf)
+        perpendicular = share * (1.0 - share) * mf * lf**2
+        forearm_inertia = (perpendicular, perpendicular, 0.0)
+    else:
+        forearm_com = (0.0, 0.0, -0.5 * lf)
+        bar = mf * lf**2 / 12.0
+        spread = mf * (0.5 * width) ** 2
+        forearm_inertia = (bar + spread, bar, spread)
+
+    for i in range(4):
+        n = i + 1
+        alpha = geometry.actuator_angles[i]
+        sign = geometry.subplate_signs[i]
+        writer.link(
+            f"arm_{n}",
+            inertial=(inertias.arm_mass, (arm_com, 0, 0), (arm_axial, arm_inertia_com, arm_inertia_com)),
+            visuals=(("cylinder", (ARM_RADIUS, la), (arm_com, 0, 0), (0, 0.5 * math.pi, 0), "arm"),),
+        )
+        writer.joint(
+            f"actuator_{n}",
+            "revolute",
+            "base_link",
+            f"arm_{n}",
+            xyz=tuple(kinematics.actuator_positions[i]),
+            rpy=(0, 0, alpha),
+            axis=(0, 1, 0),
+            limits=(-1.5, 1.5, params.drive.joint_torque_limit, 50.0),
+        )
+        writer.link(f"forearm_{n}_cross", visuals=(("sphere", (0.03,), (0, 0, 0), (0, 0, 0), "arm"),))
+        writer.joint(
+            f"elbow_{n}_a",
+            "revolute",
+            f"arm_{n}",
+            f"forearm_{n}_cross",
+            xyz=(la, 0, 0),
+            axis=(0, 1, 0),
+            limits=(-math.pi, math.pi, 0.0, 100.0),
+        )
+        writer.link(
+            f"forearm_{n}",
+            inertial=(mf, forearm_com, forearm_inertia),
+            visuals=tuple(
+                ("cylinder", (BAR_RADIUS, lf), (0, side * 0.5 * width, -0.5 * lf), (0, 0, 0), "forearm")
+                for side in (1, -1)
+            ),
+        )
+        writer.joint(
+            f"elbow_{n}_b",
+            "revolute",
+            f"forearm_{n}_cross",
+            f"forearm_{n}",
+            axis=(1, 0, 0),
+            limits=(-math.pi, math.pi, 0.0, 100.0),
+        )
+        writer.link(f"forearm_{n}_end")
+        writer.joint(f"forearm_{n}_end_joint", "fixed", f"forearm_{n}", f"forearm_{n}_end", xyz=(0, 0, -lf))
+        writer.link(f"{SUBPLATE_NAMES[sign]}_chain_{n}")
+        writer.joint(
+            f"{SUBPLATE_NAMES[sign]}_chain_{n}_joint",
+            "fixed",
+            SUBPLATE_NAMES[sign],
+            f"{SUBPLATE_NAMES[sign]}_chain_{n}",
+            xyz=tuple(kinematics.end_offsets[i]),
+        )
+
+    # TCP body: translations and the ψ revolute; carries the rest of the plate mass.
+    tcp_mass = inertias.tcp_mass
+    tcp_radius = math.sqrt(2.0 * inertias.tcp_inertia_z / tcp_mass)
+    writer.link("tcp_z_link")
+    _translation_chain(writer, "tcp", "tcp_z_link")
+    tcp_side = 0.5 * inertias.tcp_inertia_z + tcp_mass * 0.05**2 / 12.0
+    writer.link(
+        "tcp",
+        inertial=(tcp_mass, (0, 0, 0), (tcp_side, tcp_side, inertias.tcp_inertia_z)),
+        visuals=(
+            ("cylinder", (min(tcp_radius, 0.06), 0.05), (0, 0, 0), (0, 0, 0), "tcp"),
+            ("box", (geometry.subplate_distance, 0.02, 0.02), (0, 0, 0.03), (0, 0, 0), "tcp"),
+        ),
+    )
+    writer.joint("psi", "revolute", "tcp_z_link", "tcp", axis=(0, 0, 1), limits=(-math.pi, math.pi, 0, 100))
+    for sign, side in ((1, "plus"), (-1, "minus")):
+        writer.link(f"tcp_subplate_{side}")
+        writer.joint(f"tcp_subplate_{side}_joint", "fixed", "tcp", f"tcp_subplate_{side}", xyz=(sign * half, 0, 0))
+
+    plate_side = geometry.plate_offset * 1.6
+    subplate_inertia = inertias.subplate_mass * (plate_side**2) / 12.0
+    for name in SUBPLATE_NAMES.values():
+        writer.link(
+            name,
+            inertial=(inertias.subplate_mass, (0, 0, 0), (subplate_inertia, subplate_inertia, 2 * subplate_inertia)),
+            visuals=(("box", (plate_side * 0.9, plate_side * 1.7, 0.02), (0, 0, 0), (0, 0, 0), "plate"),),
+        )
+        _translation_chain(writer, name, name)
+    return writer.text()
+
+
+def generate_closures(params: RobotParameters | None = None) -> str:
+    """Closure file (YAML) matching `generate_urdf(params)`."""
+    params = params or RobotParameters()
+    pairs = [
+        [f"forearm_{i + 1}_end", f"{SUBPLATE_NAMES[s]}_chain_{i + 1}"]
+        for i, s in enumerate(params.geometry.subplate_signs)
+    ]
+    pairs += [["subplate_plus", "tcp_subplate_plus"], ["subplate_minus", "tcp_subplate_minus"]]
+    document = {
+        "name_mot": list(ACTUATED_JOINTS),
+        "closed_loop": pairs,
+        "type": ["3D"] * len(pairs),
+    }
+    header = (
+        "# Loop closures of t3kr.urdf (convention of example-parallel-robots' robot.yaml).\n"
+        "# Generated by t3kr.model.urdf.generate_closures(); do not edit by hand.\n"
+    )
+    return header + yaml.safe_dump(document, default_flow_style=None, sort_keys=False)
+
+
+def write_model_files(
+    directory: Path, params: RobotParameters | None = None, overwrite: bool = False
+) -> tuple[Path, Path]:
+    """Write `t3kr.urdf` and `t3kr_closures.yaml` into `directory`.
+
+    Raises:
+        FileExistsError: a file exists and `overwrite` is False.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    urdf_path, closures_path = directory / "t3kr.urdf", directory / "t3kr_closures.yaml"
+    for path in (urdf_path, closures_path):
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"{path} exists; pass overwrite=True to replace it")
+    urdf_path.write_text(generate_urdf(params))
+    closures_path.write_text(generate_closures(params))
+    return urdf_path, closures_path
+
+
+def read_urdf(path: Path) -> str:
+    """Text of a URDF file, checked to be well-formed XML with a <robot> root.
+
+    Raises:
+        ModelFileError: missing, unreadable or malformed file.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise ModelFileError(f"cannot read URDF file {path}: {error.strerror or error}") from error
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as error:
+        raise ModelFileError(f"URDF file {path} is not well-formed XML: {error}") from error
+    if root.tag != "robot":
+        raise ModelFileError(f"URDF file {path} has root <{root.tag}>, expected <robot>")
+    return text
+
+
+def read_closures(path: Path) -> ClosureSpec:
+    """Parse a closure file.
+
+    Raises:
+        ModelFileError: missing or unreadable file, invalid YAML, missing keys, or entries
+            of the wrong shape; the message names the file and the problem.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise ModelFileError(f"cannot read closure file {path}: {error.strerror or error}") from error
+    return parse_closures(text, f"closure file {path}")
+
+
+def parse_closures(text: str, source: str = "closure text") -> ClosureSpec:
+    """Parse the YAML text of a closure file; `source` names it in error messages.
+
+    Raises:
+        ModelFileError: invalid YAML, missing keys, or entries of the wrong shape.
+    """
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ModelFileError(f"{source} is not valid YAML: {error}") from error
+    if not isinstance(document, dict):
+        raise ModelFileError(f"{source} must hold a mapping, got {type(document).__name__}")
+    for key in ("closed_loop", "type", "name_mot"):
+        if key not in document:
+            raise ModelFileError(f"{source} lacks the key '{key}'")
+    pairs, kinds, motors = document["closed_loop"], document["type"], document["name_mot"]
+    if not isinstance(pairs, list) or not all(
+        isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p) for p in pairs
+    ):
+        raise ModelFileError(f"{source}: 'closed_loop' must be a list of [frame, frame] pairs")
+    if not isinstance(kinds, list) or len(kinds) != len(pairs):
+        raise ModelFileError(
+            f"{source}: 'type' must list one constraint type per closure ({len(pairs)}), got {kinds!r}"
+        )
+    unsupported = [k for k in kinds if k != "3D"]
+    if unsupported:
+        raise ModelFileError(f"{source}: unsupported constraint types {unsupported}, expected '3D'")
+    if not isinstance(motors, list) or not all(isinstance(m, str) for m in motors):
+        raise ModelFileError(f"{source}: 'name_mot' must be a list of joint names")
+    return ClosureSpec(
+        closures=tuple(Closure(a, b, k) for (a, b), k in zip(pairs, kinds, strict=True)),
+        actuated_joints=tuple(motors),
+    )

@@ -1,0 +1,106 @@
+import json
+
+import pytest
+
+from t3kr.cli import main
+
+
+@pytest.mark.slow
+def test_reproduce_json_has_the_documented_shape(tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main(["reproduce", "--out", str(out), "--seeds", "1", "--json"]) == 0
+    results = json.loads(capsys.readouterr().out)
+    for scenario in ("1", "2"):
+        for name in ("IRC", "FF-RISE", "FF-ST-SMC"):
+            row = results["scenarios"][scenario][name]
+            assert row["rmse_x_mm"] > 0 and row["rmse_j_deg"] > 0
+            assert len(row["peak_torque_nm"]) == 4
+            assert len(row["landing_error_mm"]) == 3
+    conditions = results["conditions"]
+    assert conditions["saturation"] is False
+    assert conditions["control_period_s"] == pytest.approx(1e-3)
+    assert conditions["inertia_error"] == 1.25
+    assert conditions["noise_std"] > 0
+    assert conditions["gains"]["IRC"]["alpha"] == 1.6
+    for name in (
+        "table.md",
+        "table.csv",
+        "results.json",
+        "fig2_path_s1.png",
+        "fig_errors_s2.png",
+        "fig_torques_s1.png",
+    ):
+        assert (out / name).is_file()
+    assert len(list((out / "runs").glob("*.npz"))) == 6
+    # A second call must not overwrite the results without --overwrite.
+    assert main(["reproduce", "--out", str(out), "--seeds", "1"]) == 2
+    assert "not empty" in capsys.readouterr().err
+
+
+def test_run_writes_a_run_file_and_reports_the_indices(tmp_path, capsys):
+    assert main(["run", "--scenario", "1", "--controller", "ff-rise", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "RMSE_x" in out and "saturation off" in out
+    run_file = tmp_path / "s1_ff-rise_seed0.npz"
+    assert run_file.is_file()
+    html = tmp_path / "replay.html"
+    assert main(["replay", str(run_file), "-o", str(html)]) == 0
+    assert html.stat().st_size > 100_000
+    assert main(["replay", str(run_file), "-o", str(html)]) == 2  # no silent overwrite
+    assert "exists" in capsys.readouterr().err
+
+
+def test_unknown_controller_is_a_clear_error(tmp_path, capsys):
+    assert main(["run", "--scenario", "1", "--controller", "lqr", "--out", str(tmp_path)]) == 2
+    assert "unknown controller 'lqr'" in capsys.readouterr().err
+
+
+def test_info_prints_the_model_summary(capsys):
+    assert main(["info"]) == 0
+    assert "point closures" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_identify_then_run_with_the_identified_model(tmp_path, capsys):
+    folder = tmp_path / "identified"
+    assert main(["identify", "--out", str(folder)]) == 0
+    assert "parameters.json" in capsys.readouterr().out
+    assert (folder / "parameters.json").is_file() and (folder / "validation.png").is_file()
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "1",
+                "--controller",
+                "ff-rise",
+                "--ff-model",
+                "identified",
+                "--identified",
+                str(folder),
+                "--out",
+                str(tmp_path / "runs"),
+            ]
+        )
+        == 0
+    )
+    assert "RMSE_x" in capsys.readouterr().out
+
+
+def test_a_diverging_controller_is_a_row_of_the_table_not_a_crash(tmp_path):
+    from t3kr.experiments.scenarios import Conditions
+    from t3kr.jobs.reproduce import reproduce
+
+    # With the torque limit enforced and no reducer, the 4.2 G task is infeasible.
+    results = reproduce(
+        tmp_path / "out",
+        seeds=1,
+        conditions=Conditions(saturation=True),
+        scenarios=(1,),
+        controllers=("IRC", "FF-RISE"),
+        replays=False,
+        figures=False,
+    )
+    row = results["scenarios"]["1"]["IRC"]
+    assert row["rmse_x_mm"] is None and "diverged at t =" in row["diverged"][0]
+    assert "diverged" in (tmp_path / "out" / "table.md").read_text()

@@ -1,0 +1,22 @@
+"""Each example runs on a shortened setting (one controller)."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("name", ["throw_at_4g", "throw_at_9g"])
+def test_example_runs(name, capsys):
+    assert load(name).main(["--controllers", "irc"]) == 0
+    out = capsys.readouterr().out
+    assert "| irc |" in out
