@@ -74,6 +74,12 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
         "the default ones",
     )
     parser.add_argument("--identified", help="folder written by `t3kr identify` (for --ff-model identified)")
+    parser.add_argument(
+        "--plant",
+        choices=("pinocchio", "mujoco"),
+        default="pinocchio",
+        help="engine of the simulated robot (default pinocchio); mujoco needs the extra: pip install -e '.[mujoco]'",
+    )
     parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
 
 
@@ -88,6 +94,7 @@ def _conditions(args: argparse.Namespace, ff_model: str | None = None, identifie
         gear_ratio=args.gear_ratio,
         ff_model=ff_model or args.ff_model,
         identified_theta=None if identified_theta is None else tuple(identified_theta),
+        plant=args.plant,
     )
 
 

@@ -274,7 +274,7 @@ def _write_tables(results: dict, out: Path) -> None:
             if results.get("identified_theta")
             else ""
         )
-        + f", gear ratio {conditions['gear_ratio']:g}, "
+        + f", gear ratio {conditions['gear_ratio']:g}, plant engine: {conditions.get('plant', 'pinocchio')}, "
         f"torque saturation {'ON' if conditions['saturation'] else 'OFF'} "
         f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Gains: "
         + (

@@ -60,6 +60,8 @@ CONTROLLER_OPTIONS = {"IRC-alg": {"estimator": Algebraic(window=ALGEBRAIC_WINDOW
 """Options that distinguish a display name from the plain `make_controller` one."""
 
 FF_MODELS = ("pinocchio", "codourey", "identified")
+PLANTS = ("pinocchio", "mujoco")
+"""Engines of the simulated robot: `T3KRPlant` (Pinocchio) or `t3kr.mujoco.MujocoPlant`."""
 
 
 def display_name(name: str) -> str:
@@ -87,6 +89,9 @@ class Conditions:
         plant_step: largest RK4 step of the plant [s]; a control period is split into
             as many equal steps as this needs.
         identified_theta: Codourey θ for ff_model = "identified".
+        plant: the engine of the simulated robot, "pinocchio" (`T3KRPlant`, RK4 of
+            `plant_step`) or "mujoco" (`t3kr.mujoco.MujocoPlant` at its default settings,
+            recorded in each run's conditions as "plant_settings"; needs the `mujoco` extra).
     """
 
     control_rate: float = 1000.0
@@ -97,6 +102,7 @@ class Conditions:
     ff_model: str = "pinocchio"
     plant_step: float = 5e-4
     identified_theta: tuple[float, ...] | None = None
+    plant: str = "pinocchio"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.control_rate) and self.control_rate > 0):
@@ -107,6 +113,8 @@ class Conditions:
             raise ParameterError("ff_model 'identified' needs identified_theta (run `t3kr identify`)")
         if not (math.isfinite(self.plant_step) and self.plant_step > 0):
             raise ParameterError(f"plant_step must be > 0 s, got {self.plant_step!r}")
+        if self.plant not in PLANTS:
+            raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
         Sensor(self.noise_std)
         Drive(gear_ratio=self.gear_ratio)
 
@@ -171,16 +179,33 @@ class Scenario:
             defaults = {key: value for key, value in defaults.items() if key == "estimator"}
         return make_controller(CONTROLLER_KEYS[display], model=self.model, **{**defaults, **options})
 
+    def make_plant(self):
+        """A fresh plant of the conditions' engine for this scenario's robot.
+
+        Raises:
+            ParameterError: plant "mujoco" without the `mujoco` package installed.
+        """
+        if self.conditions.plant == "mujoco":
+            try:
+                from t3kr.mujoco import MujocoPlant
+            except ImportError as error:
+                raise ParameterError(
+                    f"plant 'mujoco' needs the MuJoCo extra: pip install -e \".[mujoco]\" ({error})"
+                ) from error
+            return MujocoPlant(self.params)
+        return T3KRPlant(self.params, step=self.conditions.plant_step)
+
     def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`."""
         controller = controller or self.controller(name, **options)
         conditions = self.conditions
-        plant = T3KRPlant(self.params, step=conditions.plant_step)
+        plant = self.make_plant()
         metadata = {
             "scenario": self.number,
             "controller": display_name(name),
             "seed": int(seed),
-            "conditions": conditions.as_dict(),
+            "conditions": conditions.as_dict()
+            | ({"plant_settings": plant.settings} if hasattr(plant, "settings") else {}),
             "gains": gains_dict(controller.gains)
             if dataclasses.is_dataclass(getattr(controller, "gains", None))
             else {},
