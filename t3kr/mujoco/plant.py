@@ -23,6 +23,12 @@ from t3kr.mujoco.mjcf import DEFAULT_INTEGRATOR, DEFAULT_SOLIMP, DEFAULT_SOLREF,
 from t3kr.parameters import RobotParameters
 from t3kr.urdf import ACTUATED_JOINTS, POSE_JOINTS
 
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
 
 def full_inertia(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """MuJoCo's joint-space inertia (armature included) as a dense (nv, nv) array.
@@ -194,7 +200,12 @@ class MujocoPlant:
     # --- dynamics ------------------------------------------------------------------
 
     def acceleration(self, tau: np.ndarray) -> np.ndarray:
-        """Actuated joint accelerations q̈ [rad/s²] at the current state under torques τ."""
+        """Actuated joint accelerations q̈ [rad/s²] at the current state under torques τ (MuJoCo's qacc).
+
+        The closures are soft: at an instant q̈ departs from the hard-constraint one by
+        about 1e-4 relative (impedance 0.9999 is MuJoCo's largest); the stiff `solref`
+        pulls the resulting drift back, so trajectories agree far closer (see tests/mujoco).
+        """
         self._require_state()
         self.data.ctrl[:] = tau
         mujoco.mj_forward(self.model, self.data)
@@ -216,16 +227,40 @@ class MujocoPlant:
         model.opt.timestep = duration / steps
         data.ctrl[:] = tau
         before = (self.q, self.qd, self.pose)
-        warnings = int(data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        # On a bad state MuJoCo warns and resets itself to qpos0: count the warnings.
+        warnings = sum(int(data.warning[kind].number) for kind in _INSTABILITY_WARNINGS)
         mujoco.mj_step(model, data, nstep=steps)
         state = data.qpos @ data.qpos + data.qvel @ data.qvel
-        if not math.isfinite(state) or data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > warnings:
+        if not math.isfinite(state) or sum(int(data.warning[k].number) for k in _INSTABILITY_WARNINGS) > warnings:
             raise DivergenceError(
                 f"the MuJoCo plant diverged from q = {np.array2string(before[0], precision=6)} rad, "
                 f"q̇ = {np.array2string(before[1], precision=4)} rad/s, X = {np.array2string(before[2], precision=6)}"
             )
 
     # --- diagnostics ---------------------------------------------------------------
+
+    def reduced_dynamics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M_a and G_a of the actuated joints at rest at q, from MuJoCo's own terms.
+
+        The nullspace N of MuJoCo's closure Jacobian `efc_J` (SVD, shape (nv, 4)) spans
+        the motions of the closed mechanism; S = N N[act]⁻¹ maps actuated rates to the tree
+        (S[act] = I), so M_a = Sᵀ M S from `mj_fullM` and G_a = Sᵀ `qfrc_bias` at q̇ = 0.
+        Computed on a separate MjData: the plant's state is left as it is.
+
+        Args:
+            q: actuated joint angles [rad], shape (4,).
+
+        Returns:
+            (M_a [kg·m²], shape (4, 4); G_a [N·m], shape (4,)).
+        """
+        q = np.asarray(q, dtype=float)
+        state = self.assembly.assemble(q, np.zeros(4), self.kinematics.forward(q))
+        data = mujoco.MjData(self.model)
+        data.qpos[:] = state.configuration[self.from_pinocchio]
+        mujoco.mj_forward(self.model, data)
+        basis = np.linalg.svd(constraint_jacobian(self.model, data))[2][-self.n_actuators :].T
+        selection = basis @ np.linalg.inv(basis[self.actuated])
+        return selection.T @ full_inertia(self.model, data) @ selection, selection.T @ data.qfrc_bias
 
     def closure_residual(self) -> float:
         """Largest closure gap of the current state [m] (distance of each connect's two sites)."""
