@@ -37,12 +37,14 @@ INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 """Values of MuJoCo's `option/integrator` that `mjcf` accepts."""
 
 DEFAULT_INTEGRATOR = "RK4"
-DEFAULT_TIMESTEP = 1e-4
-"""MuJoCo step [s]: 10 steps per 1 ms control period (see `studies/mujoco_settings.py`)."""
-DEFAULT_SOLREF = (-1e8, -2e4)
-"""Direct (negative) solref: closure stiffness k [1/s²] and damping b [1/s], critically damped (b = 2√k)."""
+DEFAULT_TIMESTEP = 2e-4
+"""MuJoCo step [s]: 5 RK4 steps per 1 ms control period (`studies/mujoco_settings.py`: 4e-9 rad
+from the Pinocchio plant over the 0.2 s replay, closures within 1.3e-9 m, energy drift 1e-8)."""
+DEFAULT_SOLREF = (4e-4, 1.0)
+"""Closure time constant 2 × the step (MuJoCo's stiffest stable choice, k = 1/τ² = 6.25e6 1/s²),
+critically damped."""
 DEFAULT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
-"""Impedance d = 0.9999 everywhere, MuJoCo's stiffest: the residual softness R = (1 − d)/d · A."""
+"""Impedance d = 0.9999 everywhere, MuJoCo's largest: the residual softness R = (1 − d)/d · A."""
 
 _JOINT_TYPES = {"revolute": "hinge", "continuous": "hinge", "prismatic": "slide"}
 

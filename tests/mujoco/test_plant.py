@@ -51,7 +51,7 @@ def test_payload_is_attached_and_released(robot, central_pose):
     np.testing.assert_allclose(plant.acceleration(hold), bare, atol=1e-10)
     for _ in range(10):
         plant.advance(hold, 1e-3)
-    assert np.abs(plant.q - q0).max() < 1e-9  # the held robot stays put
+    assert np.abs(plant.q - q0).max() < 1e-8  # the held robot stays put (the soft closures sag by ~1e-9 rad)
     with pytest.raises(ParameterError, match="payload"):
         plant.set_payload(-1.0)
 
@@ -66,7 +66,7 @@ def test_bad_use_raises_named_errors(robot, central_pose, tmp_path, monkeypatch)
         plant.advance(np.array([np.nan, 0, 0, 0]), 1e-3)
     with pytest.raises(ParameterError, match="inertia_scale"):
         MujocoPlant(t3kr.RobotParameters().with_inertia_error(1.25))
-    unstable = MujocoPlant(step=1e-3)  # k·h² = 100: the stiff closures blow up, and it is said
+    unstable = MujocoPlant(step=1e-3, solref=(-1e8, -2e4))  # k·h² = 100: the closures blow up, and it is said
     unstable.reset(robot.inverse_kinematics(central_pose))
     with pytest.raises(DivergenceError, match="diverged from q = "):
         for _ in range(100):
