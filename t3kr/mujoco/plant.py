@@ -239,7 +239,7 @@ class MujocoPlant:
 
     # --- diagnostics ---------------------------------------------------------------
 
-    def reduced_dynamics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def reduced_mass_and_gravity(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """M_a and G_a of the actuated joints at rest at q, from MuJoCo's own terms.
 
         The nullspace N of MuJoCo's closure Jacobian `efc_J` (SVD, shape (nv, 4)) spans

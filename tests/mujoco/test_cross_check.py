@@ -15,7 +15,7 @@ def test_reduced_mass_and_gravity_match_pinocchio_at_50_poses(robot, workspace_p
     worst_mass = worst_gravity = 0.0
     for pose in workspace_poses:
         q = robot.inverse_kinematics(pose)
-        mass, gravity = plant.reduced_dynamics(q)
+        mass, gravity = plant.reduced_mass_and_gravity(q)
         expected_mass, _, expected_gravity = robot.dynamics(q, np.zeros(4))
         worst_mass = max(worst_mass, np.abs(mass - expected_mass).max() / np.abs(expected_mass).max())
         worst_gravity = max(worst_gravity, np.abs(gravity - expected_gravity).max() / np.abs(expected_gravity).max())
@@ -28,7 +28,7 @@ def test_reduced_mass_follows_the_payload(robot, central_pose):
     plant = MujocoPlant()
     plant.reset(q)
     plant.set_payload(0.15)
-    mass, gravity = plant.reduced_dynamics(q)
+    mass, gravity = plant.reduced_mass_and_gravity(q)
     expected_mass, _, expected_gravity = robot.with_payload(0.15).dynamics(q, np.zeros(4))
     np.testing.assert_allclose(mass, expected_mass, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(gravity, expected_gravity, rtol=1e-9)
