@@ -26,7 +26,7 @@ from .ff_rise import FfRiseController
 from .ipid import IpidController, IpidGains, PidState, pid_step
 from .irc import IrcController, IrcGains
 from .mfc import ModelFreeController, mfc_input
-from .model import DynamicsModel, check_model, feedforward_torque, gravity_torque
+from .model import DynamicsModel, TrajectoryDynamicsModel, check_model, feedforward_torque, gravity_torque
 from .pd import PdController, PdGains, pd_torque
 from .reference import JointReference
 from .rise import RiseGains, RiseState, rise_initial_state, rise_step
@@ -57,6 +57,7 @@ __all__ = [
     "RiseState",
     "StSmcGains",
     "StSmcState",
+    "TrajectoryDynamicsModel",
     "UltraLocalEstimator",
     "algebraic_weights",
     "check_model",

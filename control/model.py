@@ -32,6 +32,19 @@ class DynamicsModel(Protocol):
         ...
 
 
+@runtime_checkable
+class TrajectoryDynamicsModel(Protocol):
+    """A model that also gives the inverse dynamics at many states at once (optional).
+
+    `feedforward_torque` uses it when the model has it: one vectorised evaluation along
+    the reference instead of N calls of M, C and G.
+    """
+
+    def inverse_dynamics_along(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """τ = M(q)q̈ + C(q, q̇)q̇ + G(q) [N·m], shape (N, n), for q, q̇, q̈ of shape (N, n)."""
+        ...
+
+
 def check_model(model: object, q: np.ndarray, qd: np.ndarray) -> None:
     """Evaluate the model once and check the shapes of M, C and G.
 
@@ -69,7 +82,8 @@ def _checked(table: np.ndarray, what: str) -> np.ndarray:
 def feedforward_torque(model: DynamicsModel, reference: JointReference) -> np.ndarray:
     """Inverse-dynamics feedforward along the reference, computed once per trajectory.
 
-    τ_ff[k] = M(q_d[k]) q̈_d[k] + C(q_d[k], q̇_d[k]) q̇_d[k] + G(q_d[k]).
+    τ_ff[k] = M(q_d[k]) q̈_d[k] + C(q_d[k], q̇_d[k]) q̇_d[k] + G(q_d[k]), by the model's
+    `inverse_dynamics_along` if it has one (`TrajectoryDynamicsModel`), else sample by sample.
 
     Args:
         model: joint-space dynamics model.
@@ -83,6 +97,12 @@ def feedforward_torque(model: DynamicsModel, reference: JointReference) -> np.nd
     """
     q, qd, qdd = reference.q, reference.qd, reference.qdd
     check_model(model, q[0], qd[0])
+    if isinstance(model, TrajectoryDynamicsModel):
+        with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
+            tau = np.array(model.inverse_dynamics_along(q, qd, qdd), dtype=float)
+        if tau.shape != q.shape:
+            raise ParameterError(f"model.inverse_dynamics_along must have shape {q.shape}, got {tau.shape}")
+        return _checked(tau, "feedforward torque")
     tau = np.empty_like(q)
     with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
         for k in range(q.shape[0]):

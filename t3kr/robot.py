@@ -8,6 +8,7 @@ import numpy as np
 
 from t3kr.assembly import AssembledState, Assembly
 from t3kr.closed_loop import ReducedDynamics
+from t3kr.dynamics_along import TrajectoryDynamics
 from t3kr.errors import ParameterError
 from t3kr.kinematics import Kinematics, _as_vector
 from t3kr.model import build_closed_loop_model
@@ -15,6 +16,16 @@ from t3kr.parameters import RobotParameters
 
 DYNAMICS_CACHE_SIZE = 50_000
 """Configurations whose M, C, G a `T3KR` keeps (about 10 MB); cleared when full."""
+
+
+def _as_samples(value, name: str, n_samples: int | None = None) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 2 or array.shape[1] != 4 or (n_samples is not None and array.shape[0] != n_samples):
+        expected = f"({'N' if n_samples is None else n_samples}, 4)"
+        raise ParameterError(f"{name} must have shape {expected}, got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"{name} is not finite at sample k = {int(np.argwhere(~np.isfinite(array))[0, 0])}")
+    return array
 
 
 class T3KR:
@@ -47,6 +58,7 @@ class T3KR:
         else:
             self._gravity_model = self.closed_loop
         self._last_pose = np.array([0.0, 0.0, -0.85, 0.0])
+        self._along = TrajectoryDynamics(self.closed_loop, self.assembly, self._gravity_model)
         # (q bytes) -> (M, G, {qd bytes: C}): feedforward tables ask M, C, G at the same
         # reference samples run after run.
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray, dict[bytes, np.ndarray]]] = {}
@@ -105,7 +117,11 @@ class T3KR:
     # --- dynamics ------------------------------------------------------------------
 
     def reduced_dynamics(self, q, qd) -> ReducedDynamics:
-        """M, C, G of the actuated joints: M q̈ + C q̇ + G = τ (shapes 4×4, 4×4, 4)."""
+        """M, C, G of the actuated joints: M q̈ + C q̇ + G = τ (shapes 4×4, 4×4, 4).
+
+        The Pinocchio reference (closure Jacobians and their rates at one state), which
+        the tests hold `dynamics` and `dynamics_along` to.
+        """
         state = self.assemble(q, qd)
         terms = self.closed_loop.reduced_dynamics(state.configuration, state.velocity[self.closed_loop.actuated])
         if self._gravity_model is not self.closed_loop:
@@ -120,15 +136,50 @@ class T3KR:
         key, rate_key = q.tobytes(), qd.tobytes()
         entry = self._cache.get(key)
         if entry is None or rate_key not in entry[2]:
-            terms = self.reduced_dynamics(q, qd)
+            state = self._along.state(q[None], qd[None], self._last_pose[None])
+            self._last_pose = state.pose[0].copy()
+            mass, coriolis, gravity = self._along.matrices(state)
             if entry is None:
                 if len(self._cache) >= DYNAMICS_CACHE_SIZE:
                     self._cache.clear()
-                entry = (terms.M, terms.G, {})
+                entry = (mass[0], gravity[0], {})
                 self._cache[key] = entry
-            entry[2][rate_key] = terms.C
+            entry[2][rate_key] = coriolis[0]
         mass, gravity, coriolis = entry[0], entry[1], entry[2][rate_key]
         return mass.copy(), coriolis.copy(), gravity.copy()
+
+    def dynamics_along(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, G) at N states at once, vectorised over the samples.
+
+        Args:
+            q: joint angles [rad], shape (N, 4).
+            qd: joint rates [rad/s], shape (N, 4).
+
+        Returns:
+            M [kg·m²], shape (N, 4, 4); C [kg·m²/s], shape (N, 4, 4); G [N·m], shape (N, 4).
+
+        Raises:
+            ParameterError: q or qd is not a finite (N, 4) array.
+            WorkspaceError, SingularityError: a sample is not a regular assembly (named).
+        """
+        q, qd = _as_samples(q, "joint angles q"), _as_samples(qd, "joint rates qd", len(q))
+        return self._along.matrices(self._along.state(q, qd))
+
+    def inverse_dynamics_along(self, q, qd, qdd) -> np.ndarray:
+        """τ = M q̈ + C q̇ + G [N·m], shape (N, 4), at N states (one batched RNEA).
+
+        Args:
+            q: joint angles [rad], shape (N, 4).
+            qd: joint rates [rad/s], shape (N, 4).
+            qdd: joint accelerations [rad/s²], shape (N, 4).
+
+        Raises:
+            ParameterError: an input is not a finite (N, 4) array.
+            WorkspaceError, SingularityError: a sample is not a regular assembly (named).
+        """
+        q = _as_samples(q, "joint angles q")
+        qd, qdd = _as_samples(qd, "joint rates qd", len(q)), _as_samples(qdd, "joint accelerations qdd", len(q))
+        return self._along.inverse_dynamics(self._along.state(q, qd), qdd)
 
     def M(self, q) -> np.ndarray:
         """Joint-space inertia [kg·m²] at q, shape (4, 4)."""
