@@ -62,7 +62,9 @@ class TrajectoryState:
         serial = np.abs(self._b) / scale < SERIAL_MARGIN
         if np.any(serial):
             k, chain = np.argwhere(serial)[0]
-            raise SingularityError(f"sample k = {k}: chain {chain + 1} is at a serial singularity (arm and forearm aligned)")
+            raise SingularityError(
+                f"sample k = {k}: chain {chain + 1} is at a serial singularity (arm and forearm aligned)"
+            )
         regularity = np.abs(np.linalg.det(self._a)) / np.sqrt(np.prod((self._a * self._a).sum(axis=1), axis=1))
         if not np.all(regularity > MIN_REGULARITY):
             k = int(np.argmin(regularity))
@@ -170,7 +172,9 @@ class TrajectoryState:
         lx_d, ly_d, lz_d = rot_x - u * lz, ft_d, rot_z + u * lx
         elbow_b = ly_d / self._root
         elbow_a = (lz * lx_d - lx * lz_d) / self._den
-        sub = [xd[:, :, :2] + sign * half * psid * np.concatenate([-spsi, cpsi], axis=2) for sign in self._subplate_signs]
+        sub = [
+            xd[:, :, :2] + sign * half * psid * np.concatenate([-spsi, cpsi], axis=2) for sign in self._subplate_signs
+        ]
         parts = [u, elbow_b, elbow_a, xd] + [np.concatenate([s, xd[:, :, 2:3]], axis=2) for s in sub]
         velocity = np.concatenate(parts, axis=2)[:, :, self._order]
         return xd, fr_d, ft_d, fz_d, rot_x, rot_z, lx_d, ly_d, lz_d, velocity
@@ -208,7 +212,8 @@ class TrajectoryState:
         num = lz * lx_d - lx * lz_d
         elbow_a = (lz * lx_dd - lx * lz_dd) / den - 2.0 * num * (lx * lx_d + lz * lz_d) / (den * den)
         sub = [
-            xdd[:, :, :2] + sign * half * np.concatenate([-(cpsi * psid2 + spsi * psidd), cpsi * psidd - spsi * psid2], axis=2)
+            xdd[:, :, :2]
+            + sign * half * np.concatenate([-(cpsi * psid2 + spsi * psidd), cpsi * psidd - spsi * psid2], axis=2)
             for sign in self._subplate_signs
         ]
         parts = [np.zeros_like(u), elbow_b, elbow_a, xdd] + [np.concatenate([s, xdd[:, :, 2:3]], axis=2) for s in sub]
