@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,28 @@ INERTIAL_JOINT_PREFIXES = ("actuator_", "elbow_")
 """Joints whose bodies (rear arms, forearms) carry the model-only inertia scale."""
 
 
+@functools.lru_cache(maxsize=16)
+def _parsed_tree(urdf_params: RobotParameters, urdf_path: Path | None, closures_path: Path | None):
+    """The parsed tree, its closures and its source name (cached: every run builds a plant)."""
+    if urdf_path is None and generate_urdf(urdf_params) == generate_urdf(RobotParameters()):
+        urdf_path, closures_path = DEFAULT_URDF, DEFAULT_CLOSURES
+    if urdf_path is not None:
+        if closures_path is None:
+            raise ModelFileError(f"URDF {urdf_path} was given without its closure file")
+        text = read_urdf(urdf_path)
+        closures = read_closures(closures_path)
+        source = str(urdf_path)
+    else:
+        text = generate_urdf(urdf_params)
+        closures = parse_closures(generate_closures(urdf_params), "generated closures")
+        source = "generated T3KR URDF"
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as error:
+        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {error}") from error
+    return model, closures, source
+
+
 def build_closed_loop_model(
     params: RobotParameters,
     urdf_path: Path | None = None,
@@ -49,23 +72,10 @@ def build_closed_loop_model(
     urdf_params = dataclasses.replace(
         params, inertias=dataclasses.replace(inertias, payload_mass=0.0, inertia_scale=1.0)
     )
-    if urdf_path is None and generate_urdf(urdf_params) == generate_urdf(RobotParameters()):
-        urdf_path, closures_path = DEFAULT_URDF, DEFAULT_CLOSURES
-    if urdf_path is not None:
-        if closures_path is None:
-            raise ModelFileError(f"URDF {urdf_path} was given without its closure file")
-        text = read_urdf(urdf_path)
-        closures = read_closures(closures_path)
-        source = str(urdf_path)
-    else:
-        text = generate_urdf(urdf_params)
-        closures = parse_closures(generate_closures(urdf_params), "generated closures")
-        source = "generated T3KR URDF"
-    try:
-        model = pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as error:
-        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {error}") from error
-
+    # Files given by path are read each time (they may change); generated trees are cached.
+    parse = _parsed_tree if urdf_path is None else _parsed_tree.__wrapped__
+    tree, closures, source = parse(urdf_params, urdf_path, closures_path)
+    model = pin.Model(tree)  # a copy: the caller's payload and scale must not reach the cache
     model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
     scale = inertias.inertia_scale
     if scale != 1.0:

@@ -167,10 +167,10 @@ class T3KRPlant:
                 parallel singularity; the message gives the state before the failing step.
         """
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (4,) or not np.all(np.isfinite(tau)):
+        if tau.shape != (4,) or not np.isfinite(tau).all():
             raise DivergenceError(f"torque command must be 4 finite values [N·m], got {tau!r}")
         self._require_state()
-        steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
+        steps = max(1, math.ceil(duration / self.step_size - 1e-9))
         h = duration / steps
         half, sixth = 0.5 * h, h / 6.0
         self._tau_full[self._actuated] = tau
@@ -187,8 +187,10 @@ class T3KRPlant:
             a3 = dynamics(model, data, q + half * v2, v3, tau_full, constraints, datas, prox)
             v4 = v + h * a3
             a4 = dynamics(model, data, q + h * v3, v4, tau_full, constraints, datas, prox)
-            q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-            v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+            v23 = v2 + v3
+            q_next = q + sixth * (v + v23 + v23 + v4)
+            a23 = a2 + a3
+            v_next = v + sixth * (a1 + a23 + a23 + a4)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._steps_since_projection += 1

@@ -85,7 +85,9 @@ class Conditions:
             inertia error), "codourey" (the CasADi model with the same error) or
             "identified" (parameters from `t3kr.identification`, given as `identified_theta`).
         plant_step: largest RK4 step of the plant [s]; a control period is split into
-            as many equal steps as this needs.
+            as many equal steps as this needs. 1 ms (one step per period at 1 kHz): the
+            largest step whose trajectory is within 1e-10 rad of a 4× finer one in both
+            scenarios (`studies/plant_step.py`).
         identified_theta: Codourey θ for ff_model = "identified".
     """
 
@@ -95,7 +97,7 @@ class Conditions:
     saturation: bool = False
     gear_ratio: float = 1.0
     ff_model: str = "pinocchio"
-    plant_step: float = 5e-4
+    plant_step: float = 1e-3
     identified_theta: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
@@ -171,11 +173,16 @@ class Scenario:
             defaults = {key: value for key, value in defaults.items() if key == "estimator"}
         return make_controller(CONTROLLER_KEYS[display], model=self.model, **{**defaults, **options})
 
-    def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options) -> Run:
-        """Simulate one controller on this scenario with noise seed `seed`."""
+    def run(
+        self, name: str, seed: int = 0, controller: Controller | None = None, plant: T3KRPlant | None = None, **options
+    ) -> Run:
+        """Simulate one controller on this scenario with noise seed `seed`.
+
+        `plant` replaces the scenario's plant (a `T3KRPlant` at `conditions.plant_step`).
+        """
         controller = controller or self.controller(name, **options)
         conditions = self.conditions
-        plant = T3KRPlant(self.params, step=conditions.plant_step)
+        plant = plant or T3KRPlant(self.params, step=conditions.plant_step)
         metadata = {
             "scenario": self.number,
             "controller": display_name(name),

@@ -115,7 +115,6 @@ def simulate(
     limit = saturation.limit if saturation is not None else None
     schedule_index = 0
     release_index = 0
-    time = 0.0
 
     def apply_changes_at(instant: float) -> None:
         nonlocal schedule_index, release_index
@@ -127,10 +126,22 @@ def simulate(
             plant.set_payload(schedule[schedule_index][1])
             schedule_index += 1
 
+    def next_change() -> float:
+        pending = [t for t, _ in schedule[schedule_index : schedule_index + 1]]
+        return min(releases[release_index : release_index + 1] + pending, default=math.inf)
+
     apply_changes_at(0.0)
-    previous_measurement = reference.q[0] + noise[0]
+    # Periods with a payload change or a release inside: their split points, found once.
+    splits: dict[int, list[float]] = {}
+    for instant in change_times:
+        for k in range(math.floor(instant / dt) - 1, math.floor(instant / dt) + 2):
+            if 0 <= k < n_samples - 1 and k * dt < instant < (k + 1) * dt - 1e-12:
+                splits.setdefault(k, []).append(instant)
+    upcoming = next_change()
+    q_reference = reference.q
+    previous_measurement = q_reference[0] + noise[0]
+    step = controller.step
     for k in range(n_samples):
-        time = k * dt
         q_now, qd_now = plant.q, plant.qd
         q_true[k], qd_true[k] = q_now, qd_now
         pose[k], pose_rate[k] = plant.pose, plant.pose_rate
@@ -139,28 +150,32 @@ def simulate(
         q_meas[k] = measured
         measured_rate = (measured - previous_measurement) / dt
         previous_measurement = measured
-        tau = controller.step(k, measured, measured_rate)
+        tau = step(k, measured, measured_rate)
         if limit is not None:
             tau = np.clip(tau, -limit, limit)
         torque[k] = tau
-        error = np.abs(reference.q[k] - q_now).max()
-        if not (np.all(np.isfinite(tau)) and error < MAX_TRACKING_ERROR):
+        error = q_reference[k] - q_now
+        # One dot product checks that τ is finite (NaN/inf propagate; a finite |τ|² does not).
+        if not (math.isfinite(tau @ tau) and error.max() < MAX_TRACKING_ERROR and error.min() > -MAX_TRACKING_ERROR):
+            time = k * dt
             raise DivergenceError(
                 f"{getattr(controller, 'name', 'controller')} diverged at t = {time:.4f} s: "
                 f"q = {np.array2string(q_now, precision=5)} rad, q̇ = {np.array2string(qd_now, precision=3)} rad/s, "
-                f"τ = {np.array2string(tau, precision=2)} N·m, max |e| = {error:.3g} rad"
+                f"τ = {np.array2string(tau, precision=2)} N·m, max |e| = {np.abs(error).max():.3g} rad"
             )
         if k == n_samples - 1:
             break
         # Integrate to the next sample, stopping at payload changes and releases inside it.
-        start, end = time, (k + 1) * dt
-        for instant in [c for c in change_times if start < c < end - 1e-12] + [end]:
+        start, end = k * dt, (k + 1) * dt
+        for instant in (*splits[k], end) if k in splits else (end,):
             try:
                 plant.advance(tau, instant - start)
             except DivergenceError as error:
                 name = getattr(controller, "name", "controller")
                 raise DivergenceError(f"{name} diverged at t = {start:.4f} s: {error}") from error
-            apply_changes_at(instant)
+            if upcoming <= instant + 1e-12:
+                apply_changes_at(instant)
+                upcoming = next_change()
             start = instant
     return Run(
         t=reference.t.copy(),
