@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from t3kr.control import JointReference, feedforward_torque
 
 from t3kr import T3KR, ParameterError, RobotParameters
-from t3kr.control import JointReference, feedforward_torque
 
 RTOL = 1e-10
 """Relative agreement asked of the fast path (issue 11), on each matrix's largest entry."""
