@@ -77,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
 
     single_time = best_of(single_state, args.repeat) / len(range(0, n_samples, 20))
 
+    floor_time = min(floor_time, best_of(floor, args.repeat))  # again: the load of the machine drifts
     plant_run = scenario.run("IRC", seed=0)
     duration = float(plant_run.t[-1])
     step_ms = scenario.conditions.plant_step * 1e3
@@ -94,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{single_time * 1e6:.0f} µs for one state alone (`dynamics`)"
     )
     irc = dict(rows)["IRC"]
-    print(f"closed-loop real-time factor (IRC run, CPU time): {duration / irc:.1f}x; floor: {duration / floor_time:.1f}x")
+    print(f"closed-loop real-time factor, IRC run (CPU): {duration / irc:.1f}x; floor {duration / floor_time:.1f}x")
     return 0
 
 
