@@ -87,7 +87,9 @@ class Conditions:
             inertia error), "codourey" (the CasADi model with the same error) or
             "identified" (parameters from `t3kr.identification`, given as `identified_theta`).
         plant_step: largest RK4 step of the plant [s]; a control period is split into
-            as many equal steps as this needs.
+            as many equal steps as this needs. 1 ms (one step per period at 1 kHz): the
+            largest step whose trajectory is within 1e-10 rad of a 4× finer one in both
+            scenarios (`studies/plant_step.py`).
         identified_theta: Codourey θ for ff_model = "identified".
         plant: the engine of the simulated robot, "pinocchio" (`T3KRPlant`, RK4 of
             `plant_step`) or "mujoco" (`t3kr.mujoco.MujocoPlant` at its default settings,
@@ -100,7 +102,7 @@ class Conditions:
     saturation: bool = False
     gear_ratio: float = 1.0
     ff_model: str = "pinocchio"
-    plant_step: float = 5e-4
+    plant_step: float = 1e-3
     identified_theta: tuple[float, ...] | None = None
     plant: str = "pinocchio"
 
@@ -195,11 +197,16 @@ class Scenario:
             return MujocoPlant(self.params)
         return T3KRPlant(self.params, step=self.conditions.plant_step)
 
-    def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options) -> Run:
-        """Simulate one controller on this scenario with noise seed `seed`."""
+    def run(
+        self, name: str, seed: int = 0, controller: Controller | None = None, plant: T3KRPlant | None = None, **options
+    ) -> Run:
+        """Simulate one controller on this scenario with noise seed `seed`.
+
+        `plant` replaces the scenario's plant (`make_plant()`: the conditions' engine).
+        """
         controller = controller or self.controller(name, **options)
         conditions = self.conditions
-        plant = self.make_plant()
+        plant = plant or self.make_plant()
         metadata = {
             "scenario": self.number,
             "controller": display_name(name),
