@@ -1,0 +1,319 @@
+"""Any closed-loop robot: a URDF tree plus a closure file, in its actuated coordinates.
+
+`load_closed_loop(urdf, closures)` gives a `ClosedLoopRobot`:
+
+- **mobility** from the rank r of the closure Jacobian J (m × nv) at an assembled
+  configuration (the URDF's neutral one, assembled by Newton if it is not): the
+  mechanism has nv − r degrees of freedom, which must equal the number of actuated
+  joints. Redundant rows (m > r) are fine;
+- **assembly**: from actuated values q_a, the passive joints by Newton on the closures
+  with least-squares (SVD, minimum-norm) steps, from a guess (the last assembly, or the
+  neutral configuration): the assembly mode nearest that guess;
+- **nullspace**: with J = U Σ Vᵀ, the r independent rows J̃ = U_rᵀ J; v = S q̇_a with
+  S[act] = I, S[pas] = −J̃_p⁻¹ J̃_a (J̃_p is r × r, since r = nv − n_a);
+- **reduced dynamics** as for the T3KR (DESIGN §1.3): M_a = Sᵀ M S,
+  C_a = Sᵀ (C S + M Ṡ), Ṡ[pas] = −J̃_p⁻¹ U_rᵀ J̇ S, G_a = Sᵀ g.
+
+It satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G` of q_a).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from t3kr.errors import ModelFileError, SingularityError, WorkspaceError
+from t3kr.model.closed_loop import ReducedDynamics
+from t3kr.model.closures import read_closure_file
+from t3kr.model.loop_constraints import LoopConstraints
+from t3kr.model.urdf import ClosureSpec, read_urdf
+
+ASSEMBLY_TOLERANCE = 1e-12
+"""Largest closure residual of an assembly [m, rad]."""
+NEWTON_ITERATIONS = 50
+RANK_TOLERANCE = 1e-9
+"""A singular value of J below this times the largest is a redundant row."""
+MAX_CONDITION = 1e10
+"""cond(J̃_p) above which the actuated joints no longer determine the passive ones."""
+
+
+class ClosedLoopRobot:
+    """An open-tree `pin.Model` closed by point and frame closures, driven by its actuated joints.
+
+    Args:
+        model: the tree; every joint one-dimensional (nq = nv = 1: revolute, prismatic).
+        spec: closures and actuated joints (`t3kr.model.closures.read_closure_file`).
+        source: how messages name the robot (its URDF).
+        end_frame: the frame whose position a run records as X and that carries a payload
+            (default: the first frame of the first closure).
+        files: (URDF path, closure path) the robot was loaded from, for replays.
+
+    Attributes:
+        actuated: velocity indices of the actuated joints, shape (n_a,).
+        passive: velocity indices of the others, shape (nv − n_a,).
+        rank: r, the rank of the closure Jacobian; `mobility` = nv − r.
+        neutral: an assembled configuration (the URDF's neutral one, assembled), shape (nq,).
+
+    Raises:
+        ModelFileError: a joint is not one-dimensional, a closure frame or actuated joint is
+            not in the model, the neutral configuration cannot be assembled, the mobility
+            differs from the number of actuated joints, or the actuated joints do not
+            determine the others; each message says what was found.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        spec: ClosureSpec,
+        source: str = "model",
+        end_frame: str | None = None,
+        files: tuple[Path, Path] | None = None,
+    ) -> None:
+        wide = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq != 1 or model.joints[j].nv != 1]
+        if wide:
+            raise ModelFileError(f"{source}: joints {wide} are not one-dimensional (revolute or prismatic)")
+        self.model, self.spec, self.source, self.files = model, spec, source, files
+        self.data = model.createData()
+        self.constraints = LoopConstraints(model, spec, source)
+        unknown = [name for name in spec.actuated_joints if not model.existJointName(name)]
+        if unknown:
+            raise ModelFileError(
+                f"{source}: actuated joint(s) {unknown} are not in the model; its joints: {list(model.names)[1:]}"
+            )
+        self.joint_names = tuple(spec.actuated_joints)
+        self.actuated = np.array([model.joints[model.getJointId(n)].idx_v for n in self.joint_names], dtype=int)
+        self.passive = np.setdiff1d(np.arange(model.nv), self.actuated)
+        self.end_frame = end_frame or spec.closures[0].frame_a
+        if not model.existFrame(self.end_frame):
+            raise ModelFileError(f"{source}: end frame {self.end_frame!r} is not in the model")
+        neutral = self._newton(pin.neutral(model), np.arange(model.nv))
+        if neutral is None:
+            raise ModelFileError(
+                f"{source}: the closures cannot be met near the neutral configuration "
+                f"(residual {np.abs(self.constraints.residual(pin.neutral(model))).max():.3g})"
+            )
+        singular = np.linalg.svd(self.constraints.jacobian(neutral), compute_uv=False)
+        self.rank = int(np.sum(singular > RANK_TOLERANCE * max(1.0, singular[0])))
+        if self.mobility != self.n_actuated:
+            raise ModelFileError(
+                f"{source}: the closures leave {self.mobility} degree(s) of freedom (nv {model.nv} − rank "
+                f"{self.rank} of the {self.constraints.n_rows} closure rows), but {self.n_actuated} joints are "
+                f"actuated ({list(self.joint_names)}): they must be equal"
+            )
+        try:
+            self.nullspace(neutral)
+        except SingularityError as error:
+            raise ModelFileError(
+                f"{source}: the actuated joints {list(self.joint_names)} do not determine the others: {error}"
+            ) from error
+        self.neutral = neutral
+        self._last = neutral.copy()
+
+    @property
+    def n_actuated(self) -> int:
+        """n_a, the number of actuated joints."""
+        return int(self.actuated.size)
+
+    @property
+    def mobility(self) -> int:
+        """Degrees of freedom of the closed mechanism, nv − rank(J)."""
+        return int(self.model.nv - self.rank)
+
+    @property
+    def name(self) -> str:
+        """The robot's name (the URDF's)."""
+        return self.model.name
+
+    def metadata(self) -> dict:
+        """What a run of this robot stores so that a replay can load it again (JSON-ready)."""
+        urdf, closures = self.files if self.files else ("", "")
+        return {
+            "closed_loop": {"urdf": str(urdf), "closures": str(closures), "end_frame": self.end_frame},
+            "robot": self.name,
+            "joint_names": list(self.joint_names),
+        }
+
+    # --- assembly ------------------------------------------------------------------
+
+    def _newton(self, q: np.ndarray, free: np.ndarray) -> np.ndarray | None:
+        """Move the joints `free` of q onto the closures (least-squares steps); None if it fails."""
+        q = q.copy()
+        for _ in range(NEWTON_ITERATIONS):
+            residual = self.constraints.residual(q)
+            if np.abs(residual).max() <= ASSEMBLY_TOLERANCE:
+                return q
+            jacobian = self.constraints.jacobian(q)[:, free]
+            step = np.linalg.lstsq(jacobian, -residual, rcond=1e-10)[0]
+            q[free] += np.clip(step, -0.5, 0.5)
+            if not np.all(np.isfinite(q)):
+                return None
+        return q if np.abs(self.constraints.residual(q)).max() <= 1e2 * ASSEMBLY_TOLERANCE else None
+
+    def assemble(self, q_actuated, qd_actuated=None, guess: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Full configuration and velocity of the tree at actuated values and rates.
+
+        Args:
+            q_actuated: actuated joint positions [rad or m], shape (n_a,).
+            qd_actuated: their rates [rad/s or m/s], shape (n_a,); zero if None.
+            guess: a configuration, shape (nq,), to start Newton from (the assembly mode
+                nearest it is found); the last assembly if None.
+
+        Returns:
+            (q, v), shapes (nq,) and (nv,), on the closures to `ASSEMBLY_TOLERANCE`.
+
+        Raises:
+            WorkspaceError: Newton does not meet the closures (the message gives q_a).
+            SingularityError: the assembly is singular (the actuated joints do not
+                determine the passive rates).
+        """
+        q_actuated = self._vector(q_actuated, "actuated positions")
+        qd_actuated = np.zeros(self.n_actuated) if qd_actuated is None else self._vector(qd_actuated, "actuated rates")
+        start = (self._last if guess is None else np.asarray(guess, dtype=float)).copy()
+        start[self.actuated] = q_actuated
+        q = self._newton(start, self.passive)
+        if q is None:
+            raise WorkspaceError(
+                f"{self.source}: no assembly at actuated positions {np.array2string(q_actuated, precision=6)} "
+                f"near the guess (the closures cannot be met)"
+            )
+        velocity = self.nullspace(q) @ qd_actuated
+        self._last = q
+        return q, velocity
+
+    def _vector(self, value, label: str) -> np.ndarray:
+        value = np.asarray(value, dtype=float)
+        if value.shape != (self.n_actuated,) or not np.all(np.isfinite(value)):
+            raise WorkspaceError(f"{self.source}: {label} must be {self.n_actuated} finite values, got {value!r}")
+        return value
+
+    def _independent_rows(self, jacobian: np.ndarray) -> np.ndarray:
+        """U_rᵀ, shape (r, m): the r strongest left singular vectors of J."""
+        left = np.linalg.svd(jacobian)[0]
+        return left[:, : self.rank].T
+
+    def _nullspace(self, jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rows = self._independent_rows(jacobian)
+        reduced = rows @ jacobian
+        passive_block = reduced[:, self.passive]
+        condition = np.linalg.cond(passive_block)
+        if not condition < MAX_CONDITION:
+            raise SingularityError(
+                f"{self.source}: the passive joints are not determined by the actuated ones here "
+                f"(cond(J̃_p) = {condition:.3e})"
+            )
+        selection = np.zeros((self.model.nv, self.n_actuated))
+        selection[self.actuated, np.arange(self.n_actuated)] = 1.0
+        selection[self.passive] = -np.linalg.solve(passive_block, reduced[:, self.actuated])
+        return selection, rows, passive_block
+
+    def nullspace(self, q: np.ndarray) -> np.ndarray:
+        """S(q), shape (nv, n_a): v = S q̇_a on the closed mechanism (J S = 0).
+
+        Raises:
+            SingularityError: J̃_p is singular at q (cond above `MAX_CONDITION`).
+        """
+        return self._nullspace(self.constraints.jacobian(q))[0]
+
+    def closure_residual(self, q: np.ndarray) -> float:
+        """Largest closure gap at configuration q, shape (nq,) [m or rad]."""
+        return float(np.abs(self.constraints.residual(q)).max())
+
+    # --- kinematics ----------------------------------------------------------------
+
+    def frame_placement(self, q_actuated, frame: str | None = None, guess=None) -> pin.SE3:
+        """World placement of `frame` (the end frame if None) at actuated positions q_a."""
+        q, _ = self.assemble(q_actuated, guess=guess)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self._frame_id(frame)].copy()
+
+    def frame_jacobian(self, q_actuated, frame: str | None = None, guess=None) -> np.ndarray:
+        """Actuated-to-frame Jacobian, shape (6, n_a): [v; ω] of `frame` (world axes) = J q̇_a."""
+        q, _ = self.assemble(q_actuated, guess=guess)
+        selection = self.nullspace(q)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        frame_jacobian = pin.getFrameJacobian(
+            self.model, self.data, self._frame_id(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return frame_jacobian @ selection
+
+    def _frame_id(self, frame: str | None) -> int:
+        name = frame or self.end_frame
+        if not self.model.existFrame(name):
+            raise WorkspaceError(f"{self.source}: no frame {name!r} in the model")
+        return self.model.getFrameId(name)
+
+    # --- dynamics ------------------------------------------------------------------
+
+    def reduced_dynamics(self, q: np.ndarray, qd_actuated: np.ndarray) -> ReducedDynamics:
+        """M_a, C_a, G_a (n_a × n_a, n_a × n_a, n_a) at the assembled configuration q, shape (nq,)."""
+        model, data = self.model, self.data
+        selection, rows, passive_block = self._nullspace(self.constraints.jacobian(q))
+        v = selection @ np.asarray(qd_actuated, dtype=float)
+        rate = rows @ self.constraints.jacobian_rate(q, v) @ selection
+        selection_rate = np.zeros_like(selection)
+        selection_rate[self.passive] = -np.linalg.solve(passive_block, rate)
+        mass = pin.crba(model, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        coriolis = pin.computeCoriolisMatrix(model, data, q, v)
+        gravity = pin.computeGeneralizedGravity(model, data, q)
+        return ReducedDynamics(
+            M=selection.T @ mass @ selection,
+            C=selection.T @ (coriolis @ selection + mass @ selection_rate),
+            G=selection.T @ gravity,
+        )
+
+    def dynamics(self, q_actuated, qd_actuated) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, G) at (q_a, q̇_a): M q̈_a + C q̇_a + G = τ [N·m or N at the actuated joints]."""
+        q, _ = self.assemble(q_actuated)
+        terms = self.reduced_dynamics(q, qd_actuated)
+        return terms.M, terms.C, terms.G
+
+    def M(self, q) -> np.ndarray:
+        """Actuated-joint inertia at q_a, shape (n_a, n_a)."""
+        return self.dynamics(q, np.zeros(self.n_actuated))[0]
+
+    def C(self, q, qd) -> np.ndarray:
+        """Coriolis and centrifugal matrix at (q_a, q̇_a), shape (n_a, n_a)."""
+        return self.dynamics(q, qd)[1]
+
+    def G(self, q) -> np.ndarray:
+        """Gravity torque at q_a, shape (n_a,)."""
+        return self.dynamics(q, np.zeros(self.n_actuated))[2]
+
+    def forward_dynamics(self, q_actuated, qd_actuated, tau) -> np.ndarray:
+        """q̈_a under actuator efforts τ, shape (n_a,), by `pin.constraintDynamics` on the tree."""
+        q, v = self.assemble(q_actuated, qd_actuated)
+        full = np.zeros(self.model.nv)
+        full[self.actuated] = tau
+        return self.constraints.acceleration(q, v, full)[self.actuated]
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+        """Kinetic and potential energy (T, V) [J] of the tree at (q, v)."""
+        kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        return kinetic, float(pin.computePotentialEnergy(self.model, self.data, q))
+
+
+def load_closed_loop(urdf_path, closures_path, end_frame: str | None = None) -> ClosedLoopRobot:
+    """A closed-loop robot from a URDF (one-dimensional joints) and its closure file.
+
+    Args:
+        urdf_path: the open tree; mesh paths relative to its folder or `package://`.
+        closures_path: the closures (`t3kr.model.closures`), with 3D and 6D types.
+        end_frame: the frame a run records and a payload sits on (default: the first
+            frame of the first closure).
+
+    Raises:
+        ModelFileError: see `ClosedLoopRobot`; also an unreadable file or one Pinocchio
+            cannot parse.
+    """
+    urdf_path, closures_path = Path(urdf_path), Path(closures_path)
+    read_urdf(urdf_path)  # a readable, well-formed URDF, or a ModelFileError naming it
+    spec = read_closure_file(closures_path)
+    try:
+        model = pin.buildModelFromUrdf(str(urdf_path))
+    except (RuntimeError, ValueError) as error:
+        raise ModelFileError(f"Pinocchio cannot build a model from {urdf_path}: {error}") from error
+    return ClosedLoopRobot(model, spec, str(urdf_path), end_frame, (urdf_path.resolve(), closures_path.resolve()))
