@@ -21,11 +21,15 @@ from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
+from t3kr.model.loop_plant import ClosedLoopPlant
+from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
 
 __all__ = [
+    "ClosedLoopPlant",
+    "ClosedLoopRobot",
     "CodoureyModel",
     "Conditions",
     "DivergenceError",
@@ -45,5 +49,6 @@ __all__ = [
     "T3KRError",
     "T3KRPlant",
     "WorkspaceError",
+    "load_closed_loop",
     "simulate",
 ]

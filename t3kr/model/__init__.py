@@ -8,6 +8,11 @@ dynamics, the only module that calls Pinocchio's constraint API), `build` (that 
 given parameters: rotor inertia, payload, inertia error), `plant` (the ground-truth plant),
 `codourey` (the Codourey virtual-work model in CasADi) and `robot` (the `T3KR` facade).
 
+Any closed-loop robot (URDF + closure file): `closures` (the closure file, 3D and 6D),
+`loop_constraints` (their Pinocchio constraint calls), `mechanism` (`ClosedLoopRobot`:
+mobility, assembly, nullspace, reduced dynamics), `loop_plant` (`ClosedLoopPlant`) and
+`example_robots` (the five-bar and the Delta of `urdf/examples/`).
+
 Layer: imports `t3kr.errors` only (and `t3kr.control`'s protocols if it needs them); it
 knows nothing of trajectories, experiments or the viewer.
 """
@@ -17,6 +22,8 @@ from t3kr.model.build import build_closed_loop_model
 from t3kr.model.closed_loop import ClosedLoopModel, ReducedDynamics
 from t3kr.model.codourey import CodoureyModel
 from t3kr.model.kinematics import Kinematics
+from t3kr.model.loop_plant import ClosedLoopPlant
+from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
@@ -27,6 +34,8 @@ __all__ = [
     "AssembledState",
     "Assembly",
     "ClosedLoopModel",
+    "ClosedLoopPlant",
+    "ClosedLoopRobot",
     "CodoureyModel",
     "Drive",
     "Geometry",
@@ -38,5 +47,6 @@ __all__ = [
     "build_closed_loop_model",
     "generate_closures",
     "generate_urdf",
+    "load_closed_loop",
     "write_model_files",
 ]

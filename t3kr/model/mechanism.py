@@ -110,6 +110,7 @@ class ClosedLoopRobot:
             ) from error
         self.neutral = neutral
         self._last = neutral.copy()
+        self._cached: tuple[tuple[bytes, bytes], ReducedDynamics] | None = None
 
     @property
     def n_actuated(self) -> int:
@@ -228,6 +229,20 @@ class ClosedLoopRobot:
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self._frame_id(frame)].copy()
 
+    def poses(self, q_actuated: np.ndarray, frame: str | None = None) -> np.ndarray:
+        """X = [x, y, z, ψ] of `frame` [m, rad] along actuated values, shape (N, n_a) → (N, 4).
+
+        ψ is the frame's rotation about the world z-axis; the assemblies are warm-started
+        one from the next, from the neutral configuration.
+        """
+        poses, guess = [], self.neutral
+        for row in np.atleast_2d(q_actuated):
+            placement = self.frame_placement(row, frame, guess=guess)
+            guess = self._last
+            rotation = placement.rotation
+            poses.append([*placement.translation, np.arctan2(rotation[1, 0], rotation[0, 0])])
+        return np.array(poses)
+
     def frame_jacobian(self, q_actuated, frame: str | None = None, guess=None) -> np.ndarray:
         """Actuated-to-frame Jacobian, shape (6, n_a): [v; ω] of `frame` (world axes) = J q̇_a."""
         q, _ = self.assemble(q_actuated, guess=guess)
@@ -267,13 +282,24 @@ class ClosedLoopRobot:
 
     def dynamics(self, q_actuated, qd_actuated) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, G) at (q_a, q̇_a): M q̈_a + C q̇_a + G = τ [N·m or N at the actuated joints]."""
-        q, _ = self.assemble(q_actuated)
-        terms = self.reduced_dynamics(q, qd_actuated)
-        return terms.M, terms.C, terms.G
+        key = (np.asarray(q_actuated, dtype=float).tobytes(), np.asarray(qd_actuated, dtype=float).tobytes())
+        if self._cached is None or self._cached[0] != key:
+            q, _ = self.assemble(q_actuated)
+            terms = self.reduced_dynamics(q, qd_actuated)
+            self._cached = (key, terms)
+        terms = self._cached[1]
+        return terms.M.copy(), terms.C.copy(), terms.G.copy()
+
+    def _at(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Dynamics at q_a, reusing the last evaluation if it was at q_a (M and G do not depend on q̇_a)."""
+        if self._cached is not None and self._cached[0][0] == np.asarray(q, dtype=float).tobytes():
+            terms = self._cached[1]
+            return terms.M.copy(), terms.C.copy(), terms.G.copy()
+        return self.dynamics(q, np.zeros(self.n_actuated))
 
     def M(self, q) -> np.ndarray:
         """Actuated-joint inertia at q_a, shape (n_a, n_a)."""
-        return self.dynamics(q, np.zeros(self.n_actuated))[0]
+        return self._at(q)[0]
 
     def C(self, q, qd) -> np.ndarray:
         """Coriolis and centrifugal matrix at (q_a, q̇_a), shape (n_a, n_a)."""
@@ -281,7 +307,7 @@ class ClosedLoopRobot:
 
     def G(self, q) -> np.ndarray:
         """Gravity torque at q_a, shape (n_a,)."""
-        return self.dynamics(q, np.zeros(self.n_actuated))[2]
+        return self._at(q)[2]
 
     def forward_dynamics(self, q_actuated, qd_actuated, tau) -> np.ndarray:
         """q̈_a under actuator efforts τ, shape (n_a,), by `pin.constraintDynamics` on the tree."""

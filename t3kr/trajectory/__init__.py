@@ -13,6 +13,7 @@ from t3kr.trajectory.ballistics import (
     landing_point,
     release_for_target,
 )
+from t3kr.trajectory.joint_moves import rest_to_rest_moves
 from t3kr.trajectory.path import CartesianPath, Dwell, LinearSegment, PathEvent, Segment
 from t3kr.trajectory.scurve import MotionLimits, SCurve, min_distance
 
@@ -32,4 +33,5 @@ __all__ = [
     "landing_point",
     "min_distance",
     "release_for_target",
+    "rest_to_rest_moves",
 ]

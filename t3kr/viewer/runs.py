@@ -9,8 +9,10 @@ import numpy as np
 
 from t3kr.errors import ReplayError, RunFileError
 from t3kr.experiments.run import Run
+from t3kr.model.mechanism import ClosedLoopRobot
 from t3kr.model.robot import T3KR
 from t3kr.serial.robot import SerialRobot
+from t3kr.viewer.closed_loop_drawing import ClosedLoopVisual, closed_loop_robot_of, is_closed_loop_run
 from t3kr.viewer.drawing import T3KR_JOINTS, RobotDrawing, RobotVisual
 from t3kr.viewer.serial_drawing import SerialRobotVisual, serial_robot_of
 
@@ -96,14 +98,16 @@ def load_replay_run(source: Path | Run, name: str | None = None) -> Run:
     return check_replay_run(Run.load(path, required=REPLAY_KEYS), str(path))
 
 def robot_drawing(
-    runs: Sequence[Run], robot: T3KR | SerialRobot | None = None, names: Sequence[str] | None = None
+    runs: Sequence[Run], robot: T3KR | SerialRobot | ClosedLoopRobot | None = None, names: Sequence[str] | None = None
 ) -> RobotDrawing:
     """The drawing of the robot that `runs` (of one robot) are of, picked from their metadata.
 
     T3KR runs: `RobotVisual(robot)`. Runs of a serial arm (`is_serial_run`: metadata
     "robot", as `SerialRobot.metadata()` writes it): its own meshes,
     `t3kr.viewer.serial_drawing.SerialRobotVisual`, of `robot` if given, else of the arm of
-    example-robot-data that the metadata names. `names` name the runs in messages.
+    example-robot-data that the metadata names. Runs of a generic closed-loop robot
+    (metadata "closed_loop", `ClosedLoopRobot.metadata()`): its URDF's visuals,
+    `t3kr.viewer.closed_loop_drawing.ClosedLoopVisual`. `names` name the runs in messages.
 
     Raises:
         ReplayError: `robot` is not the robot of the runs.
@@ -114,6 +118,10 @@ def robot_drawing(
         if isinstance(robot, SerialRobot):
             raise ReplayError(f"the runs are of the T3KR, and the robot given is the serial arm {robot.name!r}")
         return RobotVisual(robot)
+    if is_closed_loop_run(runs[0]):
+        if robot is not None and not isinstance(robot, ClosedLoopRobot):
+            raise ReplayError(f"the runs are of the closed-loop robot {runs[0].metadata['robot']!r}, not {robot!r}")
+        return ClosedLoopVisual(closed_loop_robot_of(runs, robot, names))
     name = runs[0].metadata["robot"]
     if isinstance(robot, T3KR):
         raise ReplayError(f"the runs are of the serial arm {name!r}, and the robot given is a T3KR")

@@ -20,3 +20,24 @@ def test_example_runs(name, capsys):
     assert load(name).main(["--controllers", "irc"]) == 0
     out = capsys.readouterr().out
     assert "| irc |" in out
+
+
+@pytest.mark.parametrize(("name", "options"), [("five_bar", ["--closure", "6d"]), ("delta3", [])])
+def test_closed_loop_examples_run_and_write_a_replay(name, options, tmp_path, capsys):
+    replay = tmp_path / f"{name}.html"
+    argv = [
+        *options,
+        "--controllers",
+        "FF-RISE",
+        "--move-time",
+        "0.1",
+        "--replay",
+        str(replay),
+        "--save",
+        str(tmp_path),
+    ]
+    assert load(name).main(argv) == 0
+    out = capsys.readouterr().out
+    assert "| FF-RISE |" in out and "energy drift" in out
+    assert replay.stat().st_size > 10_000
+    assert list(tmp_path.glob("*.npz"))

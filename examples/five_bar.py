@@ -1,0 +1,91 @@
+"""A planar five-bar linkage, a closed-loop robot built from its URDF and closure file.
+
+The five-bar of `urdf/examples/` (two cranks driven by `motor_1`, `motor_2`, two distal
+links joined at the tip, in a vertical plane) is loaded with `t3kr.load_closed_loop`,
+closed either by a point (`--closure 3d`: 3 rows, rank 2) or by a frame weld with the tip
+joint kept in the tree (`--closure 6d`: 6 rows, rank 3). The script prints
+
+- the passive check: 1 s with zero torques from a moving start, the energy drift
+  max |ΔE| / T(0) and the largest closure residual of `t3kr.ClosedLoopPlant`;
+- each controller on rest-to-rest quintic moves through three waypoints (control at
+  1 kHz, encoder noise σ = 1e-6 rad, the paper's gains carried over by joint inertia,
+  the feedforward controllers on the exact reduced model): RMSE_J, RMSE_x of the tip,
+  peak torque, and the closure residual at the end;
+
+and writes a replay of every run (`--replay`, an HTML file; `t3kr replay RUN.npz` draws
+saved runs the same way).
+
+Run: python examples/five_bar.py [--closure 3d|6d] [--controllers IRC FF-RISE] [--replay five_bar.html]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+import t3kr
+from t3kr.errors import DivergenceError
+from t3kr.experiments.closed_loop_task import passive_check, run_controller
+from t3kr.model.example_robots import example_path
+from t3kr.trajectory import rest_to_rest_moves
+from t3kr.viewer.replay import write_replay
+
+FILES = {"3d": ("five_bar.urdf", "five_bar_3d.yaml"), "6d": ("five_bar_6d.urdf", "five_bar_6d.yaml")}
+WAYPOINTS = np.array([[0.0, 0.0], [0.35, -0.15], [-0.2, 0.3], [0.0, 0.0]])
+"""Crank angles from the neutral configuration [rad] [ours]: home, two poses, home."""
+PLANT_STEP = 2.5e-4
+"""RK4 step [s]: the light five-bar swings fast; 1 ms gives an energy drift of ~1e-5 of T(0)."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the example; returns the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--closure", choices=list(FILES), default="3d", help="point (3d) or weld (6d) closure")
+    parser.add_argument(
+        "--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC", "iPID"],
+        choices=["IRC", "FF-RISE", "FF-ST-SMC", "iPID", "CT", "PD"], help="controllers (display names)",
+    )  # fmt: skip
+    parser.add_argument("--move-time", type=float, default=0.6, help="duration of each move [s] (default 0.6)")
+    parser.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
+    parser.add_argument("--replay", type=Path, default=Path("five_bar.html"), help="HTML replay to write")
+    parser.add_argument("--save", type=Path, default=None, metavar="DIR", help="also write each run (.npz) here")
+    args = parser.parse_args(argv)
+
+    urdf, closures = (example_path(name) for name in FILES[args.closure])
+    robot = t3kr.load_closed_loop(urdf, closures, end_frame="tip_1")
+    print(
+        f"{robot.name}: nv = {robot.model.nv}, {robot.constraints.n_rows} closure rows of rank {robot.rank}, "
+        f"mobility {robot.mobility}, actuated {list(robot.joint_names)}"
+    )
+    figures = passive_check(robot, step=PLANT_STEP)
+    print(
+        f"passive {figures.duration:g} s (RK4 step {figures.step:g} s): T(0) = {figures.kinetic_energy:.4g} J, "
+        f"energy drift max|ΔE|/T(0) = {figures.energy_drift:.2e}, closure residual ≤ {figures.closure_residual:.2e} m"
+    )
+    reference = rest_to_rest_moves(WAYPOINTS, args.move_time, 1.0 / args.rate, dwell=0.1)
+    runs = []
+    print("| controller | RMSE_J [deg] | RMSE_x [mm] | peak abs τ [N·m] | closure residual at end [m] |")
+    print("|---|---|---|---|---|")
+    for name in args.controllers:
+        try:
+            run, residual = run_controller(robot, name, reference, PLANT_STEP, metadata={"scenario": args.closure})
+        except DivergenceError as error:
+            print(f"| {name} | diverged: {str(error)[:80]} | | | |")
+            continue
+        indices = run.indices()
+        peak = ", ".join(f"{v:.2f}" for v in indices.peak_torque_nm)
+        print(f"| {name} | {indices.rmse_j_deg:.5f} | {indices.rmse_x_mm:.4f} | {peak} | {residual:.1e} |")
+        runs.append(run)
+        if args.save is not None:
+            run.save(args.save / f"five_bar_{args.closure}_{name}.npz", overwrite=True)
+    if not runs:
+        return 1
+    path = write_replay(runs, args.replay, overwrite=True)
+    print(f"replay: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

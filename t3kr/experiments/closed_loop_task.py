@@ -1,0 +1,119 @@
+"""Controllers and checks on any closed-loop robot (`t3kr.model.mechanism.ClosedLoopRobot`).
+
+- `passive_check`: the plant left to itself under gravity (zero efforts) from a moving
+  start; its energy drift and closure residual are the integrator's figures of merit;
+- `run_controller`: one controller of `t3kr.control` on the robot's `ClosedLoopPlant`
+  along a joint-space reference, with encoder noise as in the T3KR scenarios. The
+  feedforward controllers use the robot's own reduced dynamics (an exact model) unless
+  another model is given; the gains are the paper's, carried over joint by joint by the
+  ratio of joint inertias (`t3kr.serial.gains.scale_gains`), since the paper's were
+  tuned for the T3KR's ≈ 1.4 kg·m² joints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from t3kr.control import DynamicsModel, JointReference, make_controller
+from t3kr.experiments.run import Run
+from t3kr.experiments.scenarios import CONTROLLER_KEYS, display_name
+from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
+from t3kr.model.loop_plant import ClosedLoopPlant
+from t3kr.model.mechanism import ClosedLoopRobot
+from t3kr.serial.gains import joint_inertias, scale_gains
+
+
+@dataclass(frozen=True)
+class PassiveFigures:
+    """Energy and closure figures of a passive motion.
+
+    Attributes:
+        kinetic_energy: T at the start [J].
+        energy_drift: max |E(t) − E(0)| / T(0) over the motion (E = T + V), dimensionless.
+        closure_residual: largest closure gap over the motion [m or rad].
+        duration: length of the motion [s].
+        step: the plant's RK4 step [s].
+    """
+
+    kinetic_energy: float
+    energy_drift: float
+    closure_residual: float
+    duration: float
+    step: float
+
+
+def passive_check(
+    robot: ClosedLoopRobot, step: float, duration: float = 1.0, offset: float = 0.2, rate: float = 1.0
+) -> PassiveFigures:
+    """Let the plant move with zero efforts from q_a = neutral + offset, q̇_a = rate (every joint).
+
+    Args:
+        robot: the robot.
+        step: RK4 step [s].
+        duration: length of the motion [s].
+        offset: start offset of every actuated joint from the neutral configuration [rad or m].
+        rate: start rate of every actuated joint [rad/s or m/s].
+    """
+    plant = ClosedLoopPlant(robot, step=step)
+    plant.reset(robot.neutral[robot.actuated] + offset, np.full(robot.n_actuated, rate))
+    kinetic, potential = plant.energy()
+    drift = residual = 0.0
+    samples = max(1, int(round(duration / 0.01)))
+    for _ in range(samples):
+        plant.advance(np.zeros(robot.n_actuated), duration / samples)
+        T, V = plant.energy()
+        drift = max(drift, abs(T + V - kinetic - potential))
+        residual = max(residual, plant.closure_residual())
+    return PassiveFigures(kinetic, drift / kinetic, residual, duration, step)
+
+
+def transferred_gains(robot: ClosedLoopRobot, key: str, reference: JointReference):
+    """The paper's gains of controller `key` carried over to the robot's joint inertias along `reference`."""
+    every = max(1, reference.q.shape[0] // 20)
+    return scale_gains(key, joint_inertias(robot, reference.q[::every]))
+
+
+def run_controller(
+    robot: ClosedLoopRobot,
+    name: str,
+    reference: JointReference,
+    plant_step: float,
+    seed: int = 0,
+    noise_std: float = DEFAULT_NOISE_STD,
+    model: DynamicsModel | None = None,
+    gains=None,
+    metadata: dict | None = None,
+) -> tuple[Run, float]:
+    """One closed-loop run; returns it and the plant's closure residual at the end [m or rad].
+
+    Args:
+        robot: the robot (its plant is made here).
+        name: a controller name ("irc", "FF-RISE", ...).
+        reference: the joint reference at the control period.
+        plant_step: the plant's RK4 step [s].
+        seed: noise seed.
+        noise_std: encoder noise [rad or m].
+        model: the controllers' dynamics model (the robot itself if None).
+        gains: the controller's gains (`transferred_gains` if None).
+        metadata: more metadata for the run (the robot's and the controller's are added).
+
+    Raises:
+        DivergenceError: the run diverged.
+    """
+    display = display_name(name)
+    key = CONTROLLER_KEYS[display]
+    gains = transferred_gains(robot, key, reference) if gains is None else gains
+    controller = make_controller(key, model=model or robot, gains=gains)
+    plant = ClosedLoopPlant(robot, step=plant_step)
+    run = simulate(
+        plant,
+        controller,
+        reference,
+        sensor=Sensor(noise_std),
+        rng=np.random.default_rng(seed),
+        cartesian_reference=robot.poses(reference.q),
+        metadata={**robot.metadata(), "controller": display, "seed": int(seed), **(metadata or {})},
+    )
+    return run, plant.closure_residual()
