@@ -35,6 +35,7 @@ class PassiveFigures:
         closure_residual: largest closure gap over the motion [m or rad].
         duration: length of the motion [s].
         step: the plant's RK4 step [s].
+        max_condition: largest cond(J̃_p) over the motion (how near it came to a singularity).
     """
 
     kinetic_energy: float
@@ -42,6 +43,7 @@ class PassiveFigures:
     closure_residual: float
     duration: float
     step: float
+    max_condition: float
 
 
 def passive_check(
@@ -59,14 +61,15 @@ def passive_check(
     plant = ClosedLoopPlant(robot, step=step)
     plant.reset(robot.neutral[robot.actuated] + offset, np.full(robot.n_actuated, rate))
     kinetic, potential = plant.energy()
-    drift = residual = 0.0
+    drift = residual = condition = 0.0
     samples = max(1, int(round(duration / 0.01)))
     for _ in range(samples):
         plant.advance(np.zeros(robot.n_actuated), duration / samples)
         T, V = plant.energy()
         drift = max(drift, abs(T + V - kinetic - potential))
         residual = max(residual, plant.closure_residual())
-    return PassiveFigures(kinetic, drift / kinetic, residual, duration, step)
+        condition = max(condition, robot.passive_condition(plant.configuration))
+    return PassiveFigures(kinetic, drift / kinetic, residual, duration, step, condition)
 
 
 def transferred_gains(robot: ClosedLoopRobot, key: str, reference: JointReference):

@@ -217,6 +217,11 @@ class ClosedLoopRobot:
         """
         return self._nullspace(self.constraints.jacobian(q))[0]
 
+    def passive_condition(self, q: np.ndarray) -> float:
+        """cond(J̃_p) at q, shape (nq,): 1 far from, ∞ at a singularity of the actuated coordinates."""
+        reduced = self._independent_rows(jacobian := self.constraints.jacobian(q)) @ jacobian
+        return float(np.linalg.cond(reduced[:, self.passive]))
+
     def closure_residual(self, q: np.ndarray) -> float:
         """Largest closure gap at configuration q, shape (nq,) [m or rad]."""
         return float(np.abs(self.constraints.residual(q)).max())
