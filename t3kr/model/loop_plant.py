@@ -1,6 +1,7 @@
 """The plant of any closed-loop robot: its tree under the closures, integrated in time.
 
-Same scheme as the T3KR plant (`t3kr.model.plant`): the state is the full tree (q, v);
+Same scheme as the T3KR plant (`t3kr.model.plant`), and the same RK4 step
+(`t3kr.model.integration.rk4_step`): the state is the full tree (q, v);
 each step of length h is one classical RK4 step of v̇ = constraintDynamics(q, v, τ)
 with the actuator efforts held, and every `projection_interval` steps the state is
 projected back onto the closed mechanism: the actuated positions and rates are kept,
@@ -18,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.errors import DivergenceError, ParameterError, T3KRError
+from t3kr.model.integration import rk4_step
 from t3kr.model.mechanism import ClosedLoopRobot
 
 
@@ -161,21 +163,15 @@ class ClosedLoopPlant:
         self._state()
         steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         h = duration / steps
-        half, sixth = 0.5 * h, h / 6.0
         actuated = self.robot.actuated
         self._tau_full[actuated] = tau
         dynamics, tau_full = self.robot.constraints.acceleration, self._tau_full
+
+        def acceleration(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+            return dynamics(q, v, tau_full)
+
         for _ in range(steps):
-            q, v = self._configuration, self._velocity
-            a1 = dynamics(q, v, tau_full)
-            v2 = v + half * a1
-            a2 = dynamics(q + half * v, v2, tau_full)
-            v3 = v + half * a2
-            a3 = dynamics(q + half * v2, v3, tau_full)
-            v4 = v + h * a3
-            a4 = dynamics(q + h * v3, v4, tau_full)
-            q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-            v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+            q_next, v_next = rk4_step(acceleration, self._configuration, self._velocity, h)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._since_projection += 1

@@ -28,6 +28,7 @@ import pinocchio as pin
 from t3kr.errors import DivergenceError, ParameterError, T3KRError
 from t3kr.model.assembly import Assembly
 from t3kr.model.build import PAYLOAD_JOINT, build_closed_loop_model, set_payload
+from t3kr.model.integration import rk4_step
 from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 
@@ -172,23 +173,16 @@ class T3KRPlant:
         self._require_state()
         steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         h = duration / steps
-        half, sixth = 0.5 * h, h / 6.0
         self._tau_full[self._actuated] = tau
         model, data = self.closed_loop.model, self.closed_loop.data
         constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
         prox, tau_full, actuated = self.closed_loop.proximal, self._tau_full, self._actuated
-        dynamics = pin.constraintDynamics
+
+        def acceleration(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+            return pin.constraintDynamics(model, data, q, v, tau_full, constraints, datas, prox)
+
         for _ in range(steps):
-            q, v = self._configuration, self._velocity
-            a1 = dynamics(model, data, q, v, tau_full, constraints, datas, prox)
-            v2 = v + half * a1
-            a2 = dynamics(model, data, q + half * v, v2, tau_full, constraints, datas, prox)
-            v3 = v + half * a2
-            a3 = dynamics(model, data, q + half * v2, v3, tau_full, constraints, datas, prox)
-            v4 = v + h * a3
-            a4 = dynamics(model, data, q + h * v3, v4, tau_full, constraints, datas, prox)
-            q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-            v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+            q_next, v_next = rk4_step(acceleration, self._configuration, self._velocity, h)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._steps_since_projection += 1
