@@ -1,4 +1,5 @@
 """The paper's controllers on a UR5 from example-robot-data, under the T3KR's conditions.
+======================================================================================
 
 The controllers of `t3kr.control` and the simulator run unchanged on an open-chain arm
 (`t3kr.serial`): a pick-and-place of three rest-to-rest quintic moves, home → A → B →
@@ -245,7 +246,7 @@ def print_gains(gain_sets: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the example; returns the exit status."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0])
     parser.add_argument("--robot", choices=UR_ARMS, default="ur5", help="arm of example-robot-data (default ur5)")
     parser.add_argument(
         "--controllers",

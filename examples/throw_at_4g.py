@@ -1,4 +1,5 @@
 """Scenario 1 (4.2 G): robustness to payload changes, with the high-level API.
+===========================================================================
 
 Runs the paper's three controllers on the pick-and-throw task with three objects of
 50, 100 and 150 g (unknown to the controllers, whose model also has a 25% inertia
@@ -15,7 +16,7 @@ from t3kr.experiments.scenarios import Scenario
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0])
     parser.add_argument("--controllers", nargs="+", default=["irc", "ff-rise", "ff-st-smc"])
     parser.add_argument("--seed", type=int, default=0, help="measurement-noise seed")
     args = parser.parse_args(argv)

@@ -1,4 +1,5 @@
 """Scenario 2 (9 G): robustness to speed, with the lower-level API.
+================================================================
 
 Builds the task, the plant, the uncertain model and the controllers by hand, runs them,
 and compares the peak torques with the actuator limit (28.9 N·m): the gear ratio N that
@@ -20,7 +21,7 @@ from t3kr.trajectory.pick_and_throw import plan_pick_and_throw, sample_reference
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0])
     parser.add_argument("--controllers", nargs="+", default=["irc", "ff-rise", "ff-st-smc"])
     parser.add_argument("--seed", type=int, default=0, help="measurement-noise seed")
     args = parser.parse_args(argv)

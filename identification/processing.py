@@ -104,7 +104,7 @@ class StackedRows:
 
     @property
     def torque_vector(self) -> np.ndarray:
-        """y: the torques stacked the same way, shape (4M,)."""
+        """The torques y, stacked the same way, shape (4M,)."""
         return self.tau.reshape(-1)
 
 

@@ -8,6 +8,9 @@ Quick start:
     >>> run.indices().rmse_x_mm
 """
 
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _distribution_version
+
 from t3kr.errors import (
     DivergenceError,
     ModelFileError,
@@ -24,6 +27,12 @@ from t3kr.model.codourey import CodoureyModel
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
+
+try:
+    __version__: str = _distribution_version("t3kr")
+    """The installed distribution's version; it is written once, in pyproject.toml."""
+except PackageNotFoundError:  # a source tree on sys.path that was never installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "CodoureyModel",

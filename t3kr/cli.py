@@ -184,7 +184,10 @@ def _replay(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the `t3kr` command."""
+    from t3kr import __version__
+
     parser = argparse.ArgumentParser(prog="t3kr", description="T3KR control research toolkit")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="print the model summary and a kinematics/dynamics check")

@@ -104,3 +104,15 @@ def test_a_diverging_controller_is_a_row_of_the_table_not_a_crash(tmp_path):
     row = results["scenarios"]["1"]["IRC"]
     assert row["rmse_x_mm"] is None and "diverged at t =" in row["diverged"][0]
     assert "diverged" in (tmp_path / "out" / "table.md").read_text()
+
+
+def test_version_is_the_installed_distributions(capsys):
+    from importlib.metadata import version
+
+    import t3kr
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.strip() == f"t3kr {version('t3kr')}"
+    assert t3kr.__version__ == version("t3kr")

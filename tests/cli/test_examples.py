@@ -20,3 +20,10 @@ def test_example_runs(name, capsys):
     assert load(name).main(["--controllers", "irc"]) == 0
     out = capsys.readouterr().out
     assert "| irc |" in out
+
+
+def test_plot_example_writes_its_figure(tmp_path, capsys):
+    out = tmp_path / "errors.png"
+    assert load("plot_tracking_errors").main(["--controllers", "irc", "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert "IRC: RMSE_x" in capsys.readouterr().out
