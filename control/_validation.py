@@ -59,13 +59,14 @@ class Gains:
 
     _positive: ClassVar[tuple[str, ...]] = ()
     _nonnegative: ClassVar[tuple[str, ...]] = ()
+    __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]  # set by @dataclass on each subclass
 
     __hash__ = None  # type: ignore[assignment]  # array fields: unhashable, like ndarray
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
         sizes: dict[str, int] = {}
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+        for f in dataclasses.fields(self):
             if f.name not in self._positive and f.name not in self._nonnegative:
                 raise TypeError(f"{owner}.{f.name} has no validation rule")
             value = coerce_gain(owner, f.name, getattr(self, f.name),
@@ -81,7 +82,7 @@ class Gains:
             return NotImplemented
         return all(
             np.array_equal(getattr(self, f.name), getattr(other, f.name))
-            for f in dataclasses.fields(self)  # type: ignore[arg-type]
+            for f in dataclasses.fields(self)
         )
 
     def check_joints(self, n: int) -> None:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import ClassVar, Protocol, runtime_checkable
+from typing import ClassVar, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -11,6 +11,9 @@ from t3kr.errors import ParameterError, T3KRError
 from ._validation import Gains, GainValue
 from .model import DynamicsModel, feedforward_torque
 from .reference import JointReference
+
+GainsT = TypeVar("GainsT", bound=Gains)
+"""The gain set of a controller class."""
 
 
 @runtime_checkable
@@ -61,7 +64,7 @@ def filtered_error(lam: GainValue, e1: np.ndarray, e1_dot: np.ndarray) -> np.nda
     return e1_dot + lam * e1
 
 
-class _TrackingBase:
+class _TrackingBase(Generic[GainsT]):
     """Internal base of the thin controller objects: reference bookkeeping and errors.
 
     Subclasses set ``name``, keep their gain set in ``self.gains`` and implement
@@ -69,7 +72,7 @@ class _TrackingBase:
     """
 
     name: ClassVar[str] = ""
-    gains: Gains
+    gains: GainsT
 
     def __init__(self) -> None:
         self._reference: JointReference | None = None
@@ -129,7 +132,7 @@ class _TrackingBase:
                                  f"(0 <= k < {self._n_samples})")
 
 
-class _FeedforwardTracking(_TrackingBase):
+class _FeedforwardTracking(_TrackingBase[GainsT]):
     """Internal base of "model feedforward along the reference + feedback" controllers.
 
     ``reset`` computes τ_ff = M(q_d)q̈_d + C(q_d, q̇_d)q̇_d + G(q_d) once, then calls

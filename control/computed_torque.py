@@ -53,7 +53,7 @@ def computed_torque(model: DynamicsModel, gains: ComputedTorqueGains, q: np.ndar
     return model.M(q) @ v + model.C(q, qd) @ qd + model.G(q)
 
 
-class ComputedTorqueController(_TrackingBase):
+class ComputedTorqueController(_TrackingBase[ComputedTorqueGains]):
     """τ = M(q)(q̈_d + Kd ė1 + Kp e1) + C(q, q̇)q̇ + G(q), the model evaluated every step.
 
     Its cost per step is dominated by the three model evaluations.

@@ -10,7 +10,7 @@ from .reference import JointReference
 from .rise import RiseGains, RiseState, rise_initial_state, rise_step
 
 
-class FfRiseController(_FeedforwardTracking):
+class FfRiseController(_FeedforwardTracking[RiseGains]):
     """Γ = M(q_d)q̈_d + C(q_d, q̇_d)q̇_d + G(q_d) + RISE(e2), RISE in N·m.
 
     The feedforward is computed once per trajectory in ``reset``; ``step`` adds

@@ -66,7 +66,7 @@ def pid_step(gains: IpidGains, state: PidState, e1: np.ndarray, e1_dot: np.ndarr
     return u, PidState(state.integral + dt * e1)
 
 
-class IpidController(ModelFreeController):
+class IpidController(ModelFreeController[IpidGains]):
     """U = (−F̂ + q̈_d + Kp e1 + Ki∫e1 + Kd ė1)/α.
 
     Args:

@@ -36,7 +36,7 @@ class IrcGains(RiseGains):
     _positive: ClassVar[tuple[str, ...]] = (*RiseGains._positive, "alpha")
 
 
-class IrcController(ModelFreeController):
+class IrcController(ModelFreeController[IrcGains]):
     """Γ = −F̂/α + (q̈_d + Γ_RISE)/α (paper eq. 8), Γ_RISE from :func:`rise_step`.
 
     Args:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import GainValue
-from .base import _TrackingBase
+from .base import GainsT, _TrackingBase
 from .estimators import EstimatorSpec, UltraLocalEstimator, as_estimator_spec
 from .reference import JointReference
 
@@ -26,7 +26,7 @@ def mfc_input(alpha: GainValue, f_hat: np.ndarray, qdd_d: np.ndarray,
     return (qdd_d + u_c - f_hat) / alpha
 
 
-class ModelFreeController(_TrackingBase):
+class ModelFreeController(_TrackingBase[GainsT]):
     """Base of the "intelligent" controllers: F̂ from an estimator, then eq. 3.
 
     At each sample: F̂(k) from the measured q (and the inputs already applied;

@@ -37,7 +37,7 @@ def pd_torque(gains: PdGains, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:
     return gains.Kp * e1 + gains.Kd * e1_dot
 
 
-class PdController(_TrackingBase):
+class PdController(_TrackingBase[PdGains]):
     """τ = Kp e1 + Kd ė1 (+ G(q_d) if a model is given).
 
     Args:

@@ -71,7 +71,7 @@ def st_smc_step(gains: StSmcGains, state: StSmcState, s: np.ndarray,
     return u, StSmcState(state.integral + (dt * gains.K3) * sgn)
 
 
-class FfStSmcController(_FeedforwardTracking):
+class FfStSmcController(_FeedforwardTracking[StSmcGains]):
     """Γ = M(q_d)q̈_d + C(q_d, q̇_d)q̇_d + G(q_d) + K1 s + K2|s|^½ sgn(s) + ∫K3 sgn(s).
 
     The feedforward is computed once per trajectory in ``reset``.

@@ -136,7 +136,7 @@ def base_parameters(
     idle = norms <= ZERO_COLUMN_TOLERANCE * norms.max()
     if np.any(idle):
         raise IdentificationError(
-            f"parameters {[names[i] for i in np.flatnonzero(idle)]} never act on these data "
+            f"parameters {[names[int(i)] for i in np.flatnonzero(idle)]} never act on these data "
             "(zero columns, up to round-off)"
         )
     scaled = matrix / norms

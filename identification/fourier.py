@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -127,7 +128,7 @@ class FourierTrajectory:
         factors = np.asarray(factors, dtype=float).reshape(4, 1, 1)
         return FourierTrajectory(self.mean, self.coefficients * factors, self.period)
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready description."""
         return {
             "mean": self.mean.tolist(),

@@ -27,6 +27,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -108,7 +109,7 @@ class IdentificationSettings:
         if self.scenario not in (1, 2):
             raise ParameterError(f"IdentificationSettings.scenario must be 1 or 2, got {self.scenario!r}")
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready description."""
         out = {}
         for name in self.__dataclass_fields__:
@@ -136,7 +137,7 @@ def run_identification(
     noise_std: float = DEFAULT_NOISE_STD,
     params: RobotParameters | None = None,
     settings: IdentificationSettings | None = None,
-    progress: Callable | None = None,
+    progress: Callable[..., Any] | None = None,
 ) -> IdentificationResult:
     """Steps 1–5 of the module docstring, without writing anything.
 
@@ -166,7 +167,7 @@ def run_identification(
     )
     step()
     reference, pose = excitation_reference(design.trajectory, nominal, dt, settings.periods)
-    experiment = dict(noise_std=noise_std, torque_noise_std=settings.torque_noise_std,
+    experiment: dict[str, Any] = dict(noise_std=noise_std, torque_noise_std=settings.torque_noise_std,
                       plant_step=settings.plant_step)
     _, measured = run_experiment(params, reference, cartesian_reference=pose, rng=streams[0], **experiment)
     step()
@@ -185,7 +186,7 @@ def run_identification(
     plan = plan_pick_and_throw(scenario_task(settings.scenario))
     task = sample_reference(robot, plan, dt)
     _, empty = run_experiment(params, task.joints, cartesian_reference=task.pose, rng=streams[2], **experiment)
-    models: dict = {
+    models: dict[str, Any] = {
         "identified": CodoureyModel(params, theta=estimate.theta),
         "nominal Codourey (25% off)": nominal,
     }
@@ -256,7 +257,7 @@ def identify(
     seed: int = 0,
     noise_std: float = DEFAULT_NOISE_STD,
     overwrite: bool = False,
-    progress: Callable | None = None,
+    progress: Callable[..., Any] | None = None,
     params: RobotParameters | None = None,
     settings: IdentificationSettings | None = None,
 ) -> IdentificationResult:

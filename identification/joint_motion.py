@@ -62,7 +62,7 @@ class CartesianToJoint:
         joint_rate = ca.SX.sym("qd", 4)
         ez = np.array([0.0, 0.0, 1.0])
 
-        def forearm_ends(x):
+        def forearm_ends(x: ca.SX) -> list[ca.SX]:
             v = ca.vertcat(half * ca.cos(x[3]), half * ca.sin(x[3]), 0)
             return [x[:3] + kin.signs[i] * v + kin.end_offsets[i] for i in range(4)]
 
@@ -76,7 +76,7 @@ class CartesianToJoint:
             angles.append(-ca.atan2(w[2], w_radial) - ca.acos(ratio))
         q = ca.vertcat(*angles)
 
-        def velocity_matrices(x, joints):
+        def velocity_matrices(x: ca.SX, joints: ca.SX) -> tuple[ca.SX, ca.SX]:
             v0 = ca.vertcat(-half * ca.sin(x[3]), half * ca.cos(x[3]), 0)
             rows, b_diagonal = [], []
             for i, end in enumerate(forearm_ends(x)):

@@ -24,6 +24,7 @@ this shows how much of the estimate's error is the model's.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -70,7 +71,7 @@ class PayloadTrack:
         """The estimate minus the true payload [kg], sample by sample (the latency is not an error)."""
         return self.estimate - self.true
 
-    def settled_errors(self, settle: float) -> list[dict]:
+    def settled_errors(self, settle: float) -> list[dict[str, Any]]:
         """Per phase of constant payload: the true mass, and the estimate's mean, RMS and worst error.
 
         Only the samples at least `settle` [s] after the phase began are counted.

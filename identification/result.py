@@ -6,6 +6,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,7 @@ class IdentificationResult:
     payload: PayloadTrack
     payload_repeated: PayloadTrack
     params: RobotParameters
-    conditions: dict
+    conditions: dict[str, Any]
     files: dict[str, Path] = field(default_factory=dict)
     timing_s: float = math.nan
 
@@ -69,7 +70,7 @@ class IdentificationResult:
         """The identified Codourey model (on `params`' geometry, the identified robot's if None)."""
         return CodoureyModel(params or self.params, theta=self.theta)
 
-    def parameters_dict(self) -> dict:
+    def parameters_dict(self) -> dict[str, Any]:
         """Content of parameters.json."""
         rows = [
             {

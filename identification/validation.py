@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from t3kr.control import DynamicsModel
@@ -47,7 +48,7 @@ class TorqueError:
         """RMS error over all joints [N·m]."""
         return float(np.sqrt(np.mean(self.rms**2)))
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no time series)."""
         return {
             "rms_nm": self.rms.tolist(),
@@ -71,7 +72,7 @@ class Validation:
     measured: np.ndarray
     errors: dict[str, TorqueError]
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready summary: the RMS measured torque and each model's errors."""
         return {
             "rms_torque_nm": np.sqrt(np.mean(self.measured**2, axis=0)).tolist(),
