@@ -80,7 +80,7 @@ class CodoureyModel:
         half = 0.5 * geometry.subplate_distance
         la, lf = geometry.arm_length, geometry.forearm_length
 
-        def chain_vectors(pose_expr, q_expr):
+        def chain_vectors(pose_expr: ca.SX, q_expr: ca.SX) -> tuple[list[ca.SX], list[ca.SX], ca.SX]:
             v = ca.vertcat(half * ca.cos(pose_expr[3]), half * ca.sin(pose_expr[3]), 0)
             v0 = ca.vertcat(-half * ca.sin(pose_expr[3]), half * ca.cos(pose_expr[3]), 0)
             forearms, tangents = [], []
@@ -91,7 +91,7 @@ class CodoureyModel:
                 tangents.append(ca.cross(ca.DM(axes[i]), arm))
             return forearms, tangents, v0
 
-        def velocity_matrices(pose_expr, q_expr):
+        def velocity_matrices(pose_expr: ca.SX, q_expr: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
             forearms, tangents, v0 = chain_vectors(pose_expr, q_expr)
             a_rows = [ca.horzcat(f.T, kin.signs[i] * ca.dot(f, v0)) for i, f in enumerate(forearms)]
             b_diag = ca.vertcat(*[ca.dot(t, f) for t, f in zip(tangents, forearms, strict=True)])
@@ -121,7 +121,9 @@ class CodoureyModel:
 
         fk = self.forward_kinematics_fn(q)
 
-        def closed(name, inputs, names, expressions, out_names):
+        def closed(
+            name: str, inputs: list[ca.SX], names: list[str], expressions: list[ca.SX], out_names: list[str]
+        ) -> ca.Function:
             # Functions of q alone: the pose input is replaced by the unrolled FK.
             inner = ca.Function(name + "_X", [pose, *inputs], expressions)
             return ca.Function(name, inputs, [inner(fk, *inputs)], names, out_names)
@@ -148,23 +150,23 @@ class CodoureyModel:
 
     # --- numpy interface -----------------------------------------------------------
 
-    def M(self, q) -> np.ndarray:
+    def M(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia [kg·m²], shape (4, 4)."""
         return np.asarray(self.mass_fn(q))
 
-    def C(self, q, qd) -> np.ndarray:
+    def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Coriolis matrix [kg·m²/s], shape (4, 4)."""
         return np.asarray(self.coriolis_fn(q, qd))
 
-    def G(self, q) -> np.ndarray:
+    def G(self, q: np.ndarray) -> np.ndarray:
         """Gravity torque [N·m], shape (4,)."""
         return np.asarray(self.gravity_fn(q)).ravel()
 
-    def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """τ = M q̈ + C q̇ + G [N·m], shape (4,)."""
         return np.asarray(self.inverse_dynamics_fn(q, qd, qdd)).ravel()
 
-    def regressor(self, q, qd, qdd) -> np.ndarray:
+    def regressor(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Y(q, q̇, q̈), shape (4, 5), with τ = Y θ."""
         return np.asarray(self.regressor_fn(q, qd, qdd))
 

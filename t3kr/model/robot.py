@@ -60,7 +60,7 @@ class T3KR:
 
     # --- kinematics ----------------------------------------------------------------
 
-    def inverse_kinematics(self, pose) -> np.ndarray:
+    def inverse_kinematics(self, pose: np.ndarray) -> np.ndarray:
         """Joint angles q [rad], shape (4,), of the pose X = [x, y, z, ψ] [m, m, m, rad].
 
         Raises:
@@ -72,7 +72,7 @@ class T3KR:
         self.kinematics.check_regular(pose, q)
         return q
 
-    def forward_kinematics(self, q, guess=None) -> np.ndarray:
+    def forward_kinematics(self, q: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         """Pose X = [x, y, z, ψ] of the joint angles q [rad], by Newton.
 
         Args:
@@ -85,17 +85,17 @@ class T3KR:
         self._last_pose = pose
         return pose.copy()
 
-    def jacobian(self, q) -> np.ndarray:
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
         """J(q), shape (4, 4), with Ẋ = J q̇."""
         q = _as_vector(q, "joint angles q")
         return self.kinematics.jacobian(self.forward_kinematics(q), q)
 
-    def jacobian_derivative(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
+    def jacobian_derivative(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J and J̇ (4×4 each) at joint angles q [rad] moving with q̇ [rad/s]."""
         q, qd = _as_vector(q, "joint angles q"), _as_vector(qd, "joint rates qd")
         return self.kinematics.jacobian_derivative(self.forward_kinematics(q), q, qd)
 
-    def assemble(self, q, qd=None) -> AssembledState:
+    def assemble(self, q: np.ndarray, qd: np.ndarray | None = None) -> AssembledState:
         """Full state of the Pinocchio tree at actuated angles q and rates q̇."""
         q = _as_vector(q, "joint angles q")
         qd = np.zeros(4) if qd is None else _as_vector(qd, "joint rates qd")
@@ -104,7 +104,7 @@ class T3KR:
 
     # --- dynamics ------------------------------------------------------------------
 
-    def reduced_dynamics(self, q, qd) -> ReducedDynamics:
+    def reduced_dynamics(self, q: np.ndarray, qd: np.ndarray) -> ReducedDynamics:
         """M, C, G of the actuated joints: M q̈ + C q̇ + G = τ (shapes 4×4, 4×4, 4)."""
         state = self.assemble(q, qd)
         terms = self.closed_loop.reduced_dynamics(state.configuration, state.velocity[self.closed_loop.actuated])
@@ -113,7 +113,7 @@ class T3KR:
             terms = ReducedDynamics(M=terms.M, C=terms.C, G=gravity)
         return terms
 
-    def dynamics(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def dynamics(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, G) at (q, q̇): M @ q̈ + C @ q̇ + G = τ [N·m at the joints]."""
         q = _as_vector(q, "joint angles q")
         qd = _as_vector(qd, "joint rates qd")
@@ -130,21 +130,21 @@ class T3KR:
         mass, gravity, coriolis = entry[0], entry[1], entry[2][rate_key]
         return mass.copy(), coriolis.copy(), gravity.copy()
 
-    def M(self, q) -> np.ndarray:
+    def M(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia [kg·m²] at q, shape (4, 4)."""
         entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
         return entry[0].copy() if entry is not None else self.dynamics(q, np.zeros(4))[0]
 
-    def C(self, q, qd) -> np.ndarray:
+    def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Coriolis and centrifugal matrix [kg·m²/s] at (q, q̇), shape (4, 4)."""
         return self.dynamics(q, qd)[1]
 
-    def G(self, q) -> np.ndarray:
+    def G(self, q: np.ndarray) -> np.ndarray:
         """Gravity torque [N·m] at q, shape (4,)."""
         entry = self._cache.get(np.asarray(q, dtype=float).tobytes())
         return entry[1].copy() if entry is not None else self.dynamics(q, np.zeros(4))[2]
 
-    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Joint accelerations q̈ [rad/s²] under joint torques τ [N·m] (`constraintDynamics`).
 
         With a model-only inertia scale, this is the dynamics of that uncertain model.
@@ -159,7 +159,7 @@ class T3KR:
         )
         return full[self.closed_loop.actuated]
 
-    def energy(self, q, qd) -> tuple[float, float]:
+    def energy(self, q: np.ndarray, qd: np.ndarray) -> tuple[float, float]:
         """Kinetic and potential energy (T, V) [J]; V is zero with every body at z = 0."""
         state = self.assemble(q, qd)
         return (
