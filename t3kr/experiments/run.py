@@ -23,6 +23,7 @@ import json
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -75,7 +76,7 @@ class Indices:
     energy_work: float
     landing_error_mm: list[float]
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """The indices as a JSON-ready dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
@@ -112,7 +113,7 @@ class Run:
     payload: np.ndarray
     release_times: np.ndarray
     release_states: np.ndarray
-    metadata: dict
+    metadata: dict[str, Any]
 
     def __post_init__(self) -> None:
         for key in ARRAY_KEYS:
@@ -178,7 +179,9 @@ class Run:
                 metadata = json.loads(str(archive["metadata"]))
             except json.JSONDecodeError as error:
                 raise RunFileError(f"run file {path}: metadata is not valid JSON ({error})") from error
-            values = {key: np.array(archive[key]) if key in archive.files else None for key in ARRAY_KEYS}
+            values: dict[str, Any] = {
+                key: np.array(archive[key]) if key in archive.files else None for key in ARRAY_KEYS
+            }
         for key, value in values.items():
             if value is None:
                 values[key] = np.zeros((0,))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +116,7 @@ class Conditions:
         """Control period [s]."""
         return 1.0 / self.control_rate
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready description, with derived values spelled out."""
         values = dataclasses.asdict(self)
         values["control_period_s"] = self.control_period
@@ -150,7 +151,7 @@ class Scenario:
         self.reference: SampledReference = sample_reference(self.robot, self.plan, self.conditions.control_period)
         self.model = self._feedforward_model()
 
-    def _feedforward_model(self):
+    def _feedforward_model(self) -> T3KR | CodoureyModel:
         uncertain = self.params.with_inertia_error(self.conditions.inertia_error)
         if self.conditions.ff_model == "pinocchio":
             return T3KR(uncertain)
@@ -163,7 +164,7 @@ class Scenario:
         """Joint torque limit [N·m]."""
         return self.params.drive.joint_torque_limit
 
-    def controller(self, name: str, **options) -> Controller:
+    def controller(self, name: str, **options: Any) -> Controller:
         """A controller by name ("irc" or "IRC", …) with the scenario's model and `options`."""
         display = display_name(name)
         defaults = dict(CONTROLLER_OPTIONS.get(display, {}))
@@ -171,7 +172,7 @@ class Scenario:
             defaults = {key: value for key, value in defaults.items() if key == "estimator"}
         return make_controller(CONTROLLER_KEYS[display], model=self.model, **{**defaults, **options})
 
-    def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options) -> Run:
+    def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options: Any) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`."""
         controller = controller or self.controller(name, **options)
         conditions = self.conditions
@@ -181,9 +182,7 @@ class Scenario:
             "controller": display_name(name),
             "seed": int(seed),
             "conditions": conditions.as_dict(),
-            "gains": gains_dict(controller.gains)
-            if dataclasses.is_dataclass(getattr(controller, "gains", None))
-            else {},
+            "gains": gains_dict(gains) if dataclasses.is_dataclass(gains := getattr(controller, "gains", None)) else {},
             "target": list(self.plan.task.target),
             "masses": list(self.plan.task.masses),
             "acceleration_g": self.plan.task.acceleration_g,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -60,7 +61,7 @@ class Saturation:
 
 
 def simulate(
-    plant,
+    plant: Any,  # any object with the T3KRPlant interface
     controller: Controller,
     reference: JointReference,
     *,
@@ -69,8 +70,8 @@ def simulate(
     payload_schedule: Sequence[tuple[float, float]] = (),
     saturation: Saturation | None = None,
     cartesian_reference: np.ndarray | None = None,
-    release_times: Sequence[float] = (),
-    metadata: dict | None = None,
+    release_times: Sequence[float] | np.ndarray = (),
+    metadata: dict[str, Any] | None = None,
 ) -> Run:
     """Run `controller` on `plant` along `reference` and record everything.
 
