@@ -94,7 +94,7 @@ class Gains:
         Raises:
             ParameterError: a per-joint field has a length other than n.
         """
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+        for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray) and value.shape != (n,):
                 raise ParameterError(f"{type(self).__name__}.{f.name} has shape {value.shape}, "
