@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -125,7 +126,7 @@ class Conditions:
         """Control period [s]."""
         return 1.0 / self.control_rate
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-ready description, with derived values spelled out."""
         values = dataclasses.asdict(self)
         values["control_period_s"] = self.control_period
@@ -160,7 +161,7 @@ class Scenario:
         self.reference: SampledReference = sample_reference(self.robot, self.plan, self.conditions.control_period)
         self.model = self._feedforward_model()
 
-    def _feedforward_model(self):
+    def _feedforward_model(self) -> T3KR | CodoureyModel:
         uncertain = self.params.with_inertia_error(self.conditions.inertia_error)
         if self.conditions.ff_model == "pinocchio":
             return T3KR(uncertain)
@@ -173,7 +174,7 @@ class Scenario:
         """Joint torque limit [N·m]."""
         return self.params.drive.joint_torque_limit
 
-    def controller(self, name: str, **options) -> Controller:
+    def controller(self, name: str, **options: Any) -> Controller:
         """A controller by name ("irc" or "IRC", …) with the scenario's model and `options`."""
         display = display_name(name)
         defaults = dict(CONTROLLER_OPTIONS.get(display, {}))
@@ -198,7 +199,12 @@ class Scenario:
         return T3KRPlant(self.params, step=self.conditions.plant_step)
 
     def run(
-        self, name: str, seed: int = 0, controller: Controller | None = None, plant: T3KRPlant | None = None, **options
+        self,
+        name: str,
+        seed: int = 0,
+        controller: Controller | None = None,
+        plant: T3KRPlant | None = None,
+        **options: Any,
     ) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`.
 
@@ -213,9 +219,7 @@ class Scenario:
             "seed": int(seed),
             "conditions": conditions.as_dict()
             | ({"plant_settings": plant.settings} if hasattr(plant, "settings") else {}),
-            "gains": gains_dict(controller.gains)
-            if dataclasses.is_dataclass(getattr(controller, "gains", None))
-            else {},
+            "gains": gains_dict(gains) if dataclasses.is_dataclass(gains := getattr(controller, "gains", None)) else {},
             "target": list(self.plan.task.target),
             "masses": list(self.plan.task.masses),
             "acceleration_g": self.plan.task.acceleration_g,
