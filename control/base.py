@@ -47,6 +47,30 @@ class Controller(Protocol):
         ...
 
 
+def shifted_reference(reference: JointReference, offset: float) -> JointReference:
+    """The reference at t_k + offset·dt, interpolated between rows k and k + 1.
+
+    q_d by cubic Hermite from (q_d, q̇_d) at both rows, q̇_d its derivative, q̈_d linear;
+    the last row (no successor) is kept.
+
+    Args:
+        reference: desired motion, N samples of n joints.
+        offset: fraction of the period in [0, 1].
+
+    Returns:
+        A JointReference on the same times t (row k describes t_k + offset·dt).
+    """
+    s, h = offset, reference.dt
+    q0, q1 = reference.q[:-1], reference.q[1:]
+    v0, v1 = reference.qd[:-1] * h, reference.qd[1:] * h
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+    q = np.vstack([h00 * q0 + h10 * v0 + h01 * q1 + h11 * v1, reference.q[-1:]])
+    qd = np.vstack([(d00 * q0 + d10 * v0 + d01 * q1 + d11 * v1) / h, reference.qd[-1:]])
+    qdd = np.vstack([(1 - s) * reference.qdd[:-1] + s * reference.qdd[1:], reference.qdd[-1:]])
+    return JointReference(t=reference.t, q=q, qd=qd, qdd=qdd)
+
+
 def filtered_error(lam: GainValue, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:
     """Combined tracking error e2 = ė1 + λ e1 (paper eq. 6), also the sliding surface s.
 
@@ -135,13 +159,24 @@ class _FeedforwardTracking(_TrackingBase):
     ``reset`` computes τ_ff = M(q_d)q̈_d + C(q_d, q̇_d)q̇_d + G(q_d) once, then calls
     ``_reset_feedback(reference)``; subclasses add their feedback to ``_feedforward[k]``.
 
+    The torque of sample k is held over [t_k, t_k + dt]: evaluated at t_k (offset 0, the
+    paper's form) it lags the motion by half a period on average; ``feedforward_offset``
+    = 0.5 evaluates it at mid-period, on the reference interpolated between rows k and
+    k + 1 (cubic Hermite in q_d from q_d and q̇_d, linear in q̈_d: exact on cubic segments).
+
     Args:
         model: dynamics model for the feedforward (the controller's, possibly wrong, copy).
+        feedforward_offset: where in the period the feedforward is evaluated, as a
+            fraction of dt in [0, 1] (0: at the sample).
     """
 
-    def __init__(self, model: DynamicsModel) -> None:
+    def __init__(self, model: DynamicsModel, feedforward_offset: float = 0.0) -> None:
         super().__init__()
+        if not (isinstance(feedforward_offset, (int, float)) and 0.0 <= feedforward_offset <= 1.0):
+            raise ParameterError(f"feedforward_offset must be a fraction of the period in [0, 1], "
+                                 f"got {feedforward_offset!r}")
         self.model = model
+        self.feedforward_offset = float(feedforward_offset)
 
     @property
     def feedforward(self) -> np.ndarray:
@@ -149,7 +184,9 @@ class _FeedforwardTracking(_TrackingBase):
         return self._feedforward
 
     def _on_reset(self, reference: JointReference) -> None:
-        self._feedforward = feedforward_torque(self.model, reference)
+        along = reference if self.feedforward_offset == 0.0 else shifted_reference(
+            reference, self.feedforward_offset)
+        self._feedforward = feedforward_torque(self.model, along)
         self._reset_feedback(reference)
 
     def _reset_feedback(self, reference: JointReference) -> None:

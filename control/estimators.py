@@ -38,6 +38,7 @@ import numpy as np
 
 from t3kr.errors import ParameterError
 
+from ._ring import _Ring
 from ._validation import GainValue
 
 MIN_WINDOW = 3
@@ -292,35 +293,6 @@ def as_estimator_spec(estimator: EstimatorSpec | str) -> EstimatorSpec:
                          f"or a FiniteDifference / Algebraic instance")
 
 
-class _Ring:
-    """Last ``size`` rows of a signal, each stored twice so any tail is one contiguous view."""
-
-    def __init__(self, size: int, n: int) -> None:
-        self._size = size
-        self._buf = np.zeros((2 * size, n))
-        self._pos = size - 1
-        self.count = 0
-
-    def clear(self) -> None:
-        self._buf[:] = 0.0
-        self._pos = self._size - 1
-        self.count = 0
-
-    def push(self, row: np.ndarray) -> None:
-        p = self._pos + 1
-        if p == self._size:
-            p = 0
-        self._buf[p] = row
-        self._buf[p + self._size] = row
-        self._pos = p
-        self.count += 1
-
-    def tail(self, c: int) -> np.ndarray:
-        """View of the last c rows, oldest first (c <= size)."""
-        end = self._pos + self._size + 1
-        return self._buf[end - c:end]
-
-
 class UltraLocalEstimator:
     """Running F estimator: ring buffers of y and U and precomputed FIR weights.
 
@@ -396,3 +368,11 @@ class UltraLocalEstimator:
     def record_input(self, u: np.ndarray) -> None:
         """Store the input U(k) [N·m], shape (n,), held from sample k to k + 1."""
         self._u.push(u)
+
+    def correct_last_input(self, u: np.ndarray) -> None:
+        """Replace the last recorded input by the one the plant actually received [N·m], shape (n,).
+
+        After saturation, a computation delay or an actuator lag the input held over the
+        last period is not the computed U(k): the estimate of F must subtract the applied one.
+        """
+        self._u.replace_last(u)

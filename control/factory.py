@@ -30,8 +30,8 @@ class _Entry:
 
 _REGISTRY: dict[str, _Entry] = {
     "irc": _Entry(IrcController, IrcGains, "unused", ("estimator",)),
-    "ff-rise": _Entry(FfRiseController, RiseGains, "required"),
-    "ff-st-smc": _Entry(FfStSmcController, StSmcGains, "required"),
+    "ff-rise": _Entry(FfRiseController, RiseGains, "required", ("feedforward_offset",)),
+    "ff-st-smc": _Entry(FfStSmcController, StSmcGains, "required", ("feedforward_offset",)),
     "ipid": _Entry(IpidController, IpidGains, "unused", ("estimator",)),
     "pd": _Entry(PdController, PdGains, "optional"),
     "computed-torque": _Entry(ComputedTorqueController, ComputedTorqueGains, "required"),
@@ -47,7 +47,8 @@ def make_controller(name: str, model: DynamicsModel | None = None, **options: An
     Options are ``gains=`` (a gain set of the controller's class), any field of
     that gain set (it overrides the default or the given ``gains``, e.g.
     ``make_controller("irc", Ks=30.0)``), and, for "irc" and "ipid",
-    ``estimator=`` (a FiniteDifference / Algebraic instance or its name).
+    ``estimator=`` (a FiniteDifference / Algebraic instance or its name); for
+    "ff-rise" and "ff-st-smc", ``feedforward_offset=`` (0 at the sample, 0.5 mid-period).
 
     Args:
         name: one of "irc", "ff-rise", "ff-st-smc", "ipid", "pd", "computed-torque".

@@ -19,12 +19,15 @@ class FfRiseController(_FeedforwardTracking):
     Args:
         model: dynamics model for the feedforward (the controller's, possibly wrong, copy).
         gains: RISE gains, torque units ((Ks + 1) in N·m·s/rad); default Table 2.
+        feedforward_offset: where in the period the feedforward is evaluated (fraction of
+            dt; 0 at the sample, 0.5 mid-period), see :class:`~t3kr.control.base._FeedforwardTracking`.
     """
 
     name = "ff-rise"
 
-    def __init__(self, model: DynamicsModel, gains: RiseGains | None = None) -> None:
-        super().__init__(model)
+    def __init__(self, model: DynamicsModel, gains: RiseGains | None = None,
+                 feedforward_offset: float = 0.0) -> None:
+        super().__init__(model, feedforward_offset)
         self.gains = RiseGains() if gains is None else gains
         self._state: RiseState | None = None
 

@@ -63,3 +63,12 @@ class ModelFreeController(_TrackingBase):
         u = mfc_input(alpha, f_hat, self._qdd_d[k], self._feedback(e1, e1_dot))
         est.record_input(u)  # type: ignore[union-attr]
         return u
+
+    def observe_applied(self, tau: np.ndarray) -> None:
+        """Learn the torque the plant actually received over the last period [N·m], shape (n,).
+
+        The simulator calls this after each ``step`` (after saturation, delay and lag), so
+        that F̂(k + 1) subtracts the applied input, not the computed one (eq. 2 assumes
+        they are equal). Without this call the computed U(k) is used.
+        """
+        self._f_estimator.correct_last_input(np.asarray(tau, dtype=float))  # type: ignore[union-attr]

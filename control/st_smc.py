@@ -79,12 +79,15 @@ class FfStSmcController(_FeedforwardTracking):
     Args:
         model: dynamics model for the feedforward.
         gains: super-twisting gains; default Table 2.
+        feedforward_offset: where in the period the feedforward is evaluated (fraction of
+            dt; 0 at the sample, 0.5 mid-period), see :class:`~t3kr.control.base._FeedforwardTracking`.
     """
 
     name = "ff-st-smc"
 
-    def __init__(self, model: DynamicsModel, gains: StSmcGains | None = None) -> None:
-        super().__init__(model)
+    def __init__(self, model: DynamicsModel, gains: StSmcGains | None = None,
+                 feedforward_offset: float = 0.0) -> None:
+        super().__init__(model, feedforward_offset)
         self.gains = StSmcGains() if gains is None else gains
 
     def _reset_feedback(self, reference: JointReference) -> None:

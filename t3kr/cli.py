@@ -38,8 +38,8 @@ def _add_noise(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--noise",
         type=float,
-        default=DEFAULT_NOISE_STD,
-        help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})",
+        default=None,
+        help=f"joint-angle noise std [rad] (default: the preset's, {DEFAULT_NOISE_STD:g} in the paper preset)",
     )
 
 
@@ -51,20 +51,81 @@ def _progress(**kwargs):
 
 
 def _add_conditions(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--control-rate", type=float, default=1000.0, help="controller rate [Hz] (default 1000)")
+    parser.add_argument(
+        "--preset",
+        choices=("paper", "realistic"),
+        default="paper",
+        help="plant and drive conditions: 'paper' (default: Table 1's direct drive, no friction, ideal drives) or "
+        "'realistic' (friction, a 12:1 reducer with the limit enforced, 20-bit encoders, 1-period delay, 1 kHz "
+        "current loop); the options below override single values of the preset",
+    )
+    parser.add_argument("--control-rate", type=float, default=None, help="controller rate [Hz] (paper: 1000)")
     _add_noise(parser)
     parser.add_argument(
         "--inertia-error",
         type=float,
-        default=1.25,
-        help="factor on the controllers' model inertias (default 1.25, the paper's 25%%)",
+        default=None,
+        help="factor on the controllers' model inertias (paper: 1.25, the paper's 25%%)",
     )
     parser.add_argument(
         "--saturation",
-        action="store_true",
-        help="clip torques at 28.9 N·m × gear ratio (default: off, reported in every table)",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="clip torques at 28.9 N·m × gear ratio (paper: off; realistic: on; reported in every table)",
     )
-    parser.add_argument("--gear-ratio", type=float, default=1.0, help="reducer ratio N (default 1: Table 1 as written)")
+    parser.add_argument("--gear-ratio", type=float, default=None, help="reducer ratio N (paper: 1, Table 1 as written)")
+    effects = parser.add_argument_group("plant effects (all off in the paper preset)")
+    for flag, kind, text in (
+        ("--friction-coulomb", float, "Coulomb friction at each actuated joint [N·m]"),
+        ("--friction-viscous", float, "viscous friction at each actuated joint [N·m·s/rad]"),
+        ("--friction-stribeck", float, "Stribeck excess of static over Coulomb friction [N·m]"),
+        ("--friction-smoothing", float, "v_ε of the smoothed sign tanh(q̇/v_ε) [rad/s] (default 0.01)"),
+        ("--passive-viscous", float, "viscous friction at each passive elbow joint [N·m·s/rad]"),
+        ("--gear-efficiency", float, "reducer efficiency η in (0, 1]: mesh loss (1 − η)|τ|"),
+        ("--encoder-bits", int, "motor encoder resolution [bits per motor turn] (quantisation)"),
+        ("--delay-periods", int, "computation delay [whole control periods]"),
+        ("--current-bandwidth", float, "current-loop bandwidth [Hz] (first-order torque lag)"),
+        ("--disturbance-start", float, "start of the plate disturbance [s] (default 0.3)"),
+        ("--disturbance-duration", float, "duration of the plate disturbance [s] (default 0.2)"),
+    ):
+        effects.add_argument(flag, type=kind, default=None, help=text)
+    effects.add_argument(
+        "--disturbance-force",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("FX", "FY", "FZ"),
+        help="force on the plate [N] over the disturbance window",
+    )
+    effects.add_argument(
+        "--payloads",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="KG",
+        help="mass of each of the three objects [kg] (default 0.05 0.1 0.15; heavy: 0.5 1 2)",
+    )
+    fairness = parser.add_argument_group("discretisation and fairness")
+    fairness.add_argument(
+        "--estimator-term",
+        choices=("previous", "held"),
+        default=None,
+        help="IRC's F estimator input term: 'previous' (αU(k−1), eq. 2 as written, default) or 'held' (exact "
+        "under the zero-order hold)",
+    )
+    fairness.add_argument(
+        "--estimator-input",
+        choices=("applied", "commanded"),
+        default=None,
+        help="torque the F estimator subtracts: 'applied' (after saturation, delay and lag; default) or "
+        "'commanded' (the uncorrected form)",
+    )
+    fairness.add_argument(
+        "--feedforward-offset",
+        type=float,
+        default=None,
+        help="where in the period the baselines evaluate their feedforward, fraction of dt (0 default; 0.5 mid-period)",
+    )
     parser.add_argument(
         "--ff-model",
         choices=("pinocchio", "codourey", "identified"),
@@ -77,17 +138,45 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
 
 
-def _conditions(args: argparse.Namespace, ff_model: str | None = None, identified_theta=None):
-    from t3kr.experiments.scenarios import Conditions
+_CONDITION_OPTIONS = {
+    "control_rate": "control_rate",
+    "noise": "noise_std",
+    "inertia_error": "inertia_error",
+    "saturation": "saturation",
+    "gear_ratio": "gear_ratio",
+    "friction_coulomb": "friction_coulomb",
+    "friction_viscous": "friction_viscous",
+    "friction_stribeck": "friction_stribeck",
+    "friction_smoothing": "friction_smoothing",
+    "passive_viscous": "passive_viscous",
+    "gear_efficiency": "gear_efficiency",
+    "encoder_bits": "encoder_bits",
+    "delay_periods": "delay_periods",
+    "current_bandwidth": "current_bandwidth_hz",
+    "disturbance_force": "disturbance_force",
+    "disturbance_start": "disturbance_start",
+    "disturbance_duration": "disturbance_duration",
+    "payloads": "payload_masses",
+    "estimator_term": "estimator_input_term",
+    "estimator_input": "estimator_input",
+    "feedforward_offset": "feedforward_offset",
+}
+"""CLI option (argparse dest) → Conditions field; an option left out keeps the preset's value."""
 
-    return Conditions(
-        control_rate=args.control_rate,
-        noise_std=args.noise,
-        inertia_error=args.inertia_error,
-        saturation=args.saturation,
-        gear_ratio=args.gear_ratio,
+
+def _conditions(args: argparse.Namespace, ff_model: str | None = None, identified_theta=None):
+    from t3kr.experiments.presets import preset_conditions
+
+    overrides = {
+        field: tuple(value) if isinstance(value, list) else value
+        for dest, field in _CONDITION_OPTIONS.items()
+        if (value := getattr(args, dest, None)) is not None
+    }
+    return preset_conditions(
+        args.preset,
         ff_model=ff_model or args.ff_model,
         identified_theta=None if identified_theta is None else tuple(identified_theta),
+        **overrides,
     )
 
 
@@ -98,7 +187,8 @@ def _identified_theta(args: argparse.Namespace, out: Path):
     if args.identified:
         return load_theta(Path(args.identified))
     print(f"identifying the robot's parameters into {out / 'identification'} ...", file=sys.stderr)
-    return identify(out / "identification", seed=0, noise_std=args.noise, overwrite=args.overwrite).theta
+    noise = _conditions(args, ff_model="pinocchio").noise_std
+    return identify(out / "identification", seed=0, noise_std=noise, overwrite=args.overwrite).theta
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -131,7 +221,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"  RMSE_x = {indices.rmse_x_mm:.4f} mm, RMSE_J = {indices.rmse_j_deg:.5f} deg")
     print(
         f"  peak |τ| = {np.round(indices.peak_torque_nm, 1)} N·m (limit {scenario.torque_limit:g} N·m, "
-        f"saturation {'on' if args.saturation else 'off'})"
+        f"saturation {'on' if scenario.conditions.saturation else 'off'})"
     )
     print(f"  landing errors = {np.round(indices.landing_error_mm, 2)} mm")
     return 0
@@ -163,10 +253,15 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
+    from t3kr.experiments.simulation import DEFAULT_NOISE_STD
     from t3kr.identification import identify
 
     result = identify(
-        Path(args.out), seed=args.seed, noise_std=args.noise, overwrite=args.overwrite, progress=_progress
+        Path(args.out),
+        seed=args.seed,
+        noise_std=DEFAULT_NOISE_STD if args.noise is None else args.noise,
+        overwrite=args.overwrite,
+        progress=_progress,
     )
     print((Path(args.out) / "report.md").read_text())
     print(f"identified parameters in {Path(args.out) / 'parameters.json'} ({result.timing_s:.1f} s)")

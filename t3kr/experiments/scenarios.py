@@ -5,8 +5,12 @@
     >>> run.indices().rmse_x_mm
 
 Conditions (all reported with every result): control rate, measurement noise, the
-controllers' 25% inertia error, torque saturation (off by default), gear ratio, and which
-model the feedforward controllers get.
+controllers' 25% inertia error, torque saturation (off by default), gear ratio, which
+model the feedforward controllers get, the plant effects the models do not know (joint
+friction, gearbox losses, encoder resolution, drive delay and lag, a disturbance on the
+plate, heavy payloads; all off in the paper preset) and the discretisation choices that
+change the comparison (the estimator's input term, where the feedforward is evaluated,
+whether the estimator is told the applied torque). Presets: `t3kr.experiments.presets`.
 """
 
 from __future__ import annotations
@@ -17,12 +21,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.control import Algebraic, Controller, make_controller
+from t3kr.control import Algebraic, Controller, FiniteDifference, make_controller
 from t3kr.errors import ParameterError
+from t3kr.experiments.actuator import Actuator
+from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.gain_search import gains_dict
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
+from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import Drive, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
@@ -87,6 +94,29 @@ class Conditions:
         plant_step: largest RK4 step of the plant [s]; a control period is split into
             as many equal steps as this needs.
         identified_theta: Codourey θ for ff_model = "identified".
+        preset: name of the preset these conditions came from ("paper", "realistic" or
+            "custom"), reported with the results.
+        friction_coulomb: F_c, Coulomb friction at each actuated joint [N·m] (`JointFriction`).
+        friction_viscous: b, viscous friction at each actuated joint [N·m·s/rad].
+        friction_stribeck: F_s, static-over-Coulomb excess [N·m] (decay velocity 0.1 rad/s).
+        friction_smoothing: v_ε of the smoothed sign tanh(q̇/v_ε) [rad/s].
+        passive_viscous: viscous friction at each passive elbow joint [N·m·s/rad].
+        gear_efficiency: η of the reducer, mesh loss (1 − η)|τ| [-], in (0, 1].
+        encoder_bits: resolution b of the motor encoders [bits per motor turn], or None for
+            no quantisation; the joint reading is quantised to 2π/(2^b N).
+        delay_periods: computation delay, whole control periods (`Actuator`).
+        current_bandwidth_hz: current-loop bandwidth f_c [Hz] (first-order lag), None: none.
+        disturbance_force: (F_x, F_y, F_z) on the plate [N] (`Disturbance`); all zero: none.
+        disturbance_start: start of the disturbance [s].
+        disturbance_duration: its duration [s].
+        payload_masses: mass of each thrown object [kg], or None for the task's (50, 100, 150 g).
+        estimator_input: "applied" (the F estimator subtracts the torque the plant received:
+            after saturation, delay and lag) or "commanded" (its own computed U, the
+            uncorrected form, for comparison).
+        estimator_input_term: IRC's finite-difference estimator: "previous" (αU(k−1), eq. 2
+            as written) or "held" (exact under the zero-order hold).
+        feedforward_offset: where in the period FF-RISE and FF-ST-SMC evaluate their
+            feedforward, fraction of the period (0: at t_k, the paper's; 0.5: mid-period).
     """
 
     control_rate: float = 1000.0
@@ -97,6 +127,23 @@ class Conditions:
     ff_model: str = "pinocchio"
     plant_step: float = 5e-4
     identified_theta: tuple[float, ...] | None = None
+    preset: str = "paper"
+    friction_coulomb: float = 0.0
+    friction_viscous: float = 0.0
+    friction_stribeck: float = 0.0
+    friction_smoothing: float = 0.01
+    passive_viscous: float = 0.0
+    gear_efficiency: float = 1.0
+    encoder_bits: int | None = None
+    delay_periods: int = 0
+    current_bandwidth_hz: float | None = None
+    disturbance_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    disturbance_start: float = 0.3
+    disturbance_duration: float = 0.2
+    payload_masses: tuple[float, ...] | None = None
+    estimator_input: str = "applied"
+    estimator_input_term: str = "previous"
+    feedforward_offset: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.control_rate) and self.control_rate > 0):
@@ -107,8 +154,50 @@ class Conditions:
             raise ParameterError("ff_model 'identified' needs identified_theta (run `t3kr identify`)")
         if not (math.isfinite(self.plant_step) and self.plant_step > 0):
             raise ParameterError(f"plant_step must be > 0 s, got {self.plant_step!r}")
-        Sensor(self.noise_std)
+        if self.encoder_bits is not None and (
+            isinstance(self.encoder_bits, bool)
+            or not isinstance(self.encoder_bits, int)
+            or not 1 <= self.encoder_bits <= 40
+        ):
+            raise ParameterError(f"encoder_bits must be an integer in 1..40 or None, got {self.encoder_bits!r}")
+        if self.estimator_input not in ("applied", "commanded"):
+            raise ParameterError(f"estimator_input must be 'applied' or 'commanded', got {self.estimator_input!r}")
+        FiniteDifference(self.estimator_input_term)
+        if self.payload_masses is not None and any(not (math.isfinite(m) and m >= 0) for m in self.payload_masses):
+            raise ParameterError(f"payload_masses must be >= 0 kg, got {self.payload_masses!r}")
+        if not (isinstance(self.feedforward_offset, (int, float)) and 0 <= self.feedforward_offset <= 1):
+            raise ParameterError(f"feedforward_offset must be in [0, 1] periods, got {self.feedforward_offset!r}")
+        self.sensor()
+        self.friction()
+        self.actuator()
+        self.disturbances()
         Drive(gear_ratio=self.gear_ratio)
+
+    def sensor(self) -> Sensor:
+        """The encoders: white noise, and the quantum 2π/(2^b N) at the joint if b is given."""
+        quantum = 0.0 if self.encoder_bits is None else 2 * math.pi / (2**self.encoder_bits * self.gear_ratio)
+        return Sensor(self.noise_std, quantum)
+
+    def friction(self) -> JointFriction:
+        """The plant's joint friction (all zero in the paper preset)."""
+        return JointFriction(
+            coulomb=self.friction_coulomb,
+            viscous=self.friction_viscous,
+            stribeck=self.friction_stribeck,
+            smoothing_velocity=self.friction_smoothing,
+            efficiency=self.gear_efficiency,
+            passive_viscous=self.passive_viscous,
+        )
+
+    def actuator(self) -> Actuator:
+        """The drive: computation delay and current-loop lag."""
+        return Actuator(delay_periods=self.delay_periods, bandwidth_hz=self.current_bandwidth_hz)
+
+    def disturbances(self) -> tuple[Disturbance, ...]:
+        """The disturbance on the plate, if its force is not zero."""
+        if not any(self.disturbance_force):
+            return ()
+        return (Disturbance(self.disturbance_start, self.disturbance_duration, tuple(self.disturbance_force)),)
 
     @property
     def control_period(self) -> float:
@@ -121,6 +210,8 @@ class Conditions:
         values["control_period_s"] = self.control_period
         values["torque_limit_nm"] = Drive(gear_ratio=self.gear_ratio).joint_torque_limit
         values["saturation"] = bool(self.saturation)
+        values["encoder_quantum_rad"] = self.sensor().quantum
+        values["current_time_constant_s"] = self.actuator().time_constant
         return values
 
 
@@ -146,7 +237,10 @@ class Scenario:
             base, drive=dataclasses.replace(base.drive, gear_ratio=self.conditions.gear_ratio)
         )
         self.robot = T3KR(self.params)
-        self.plan: PickAndThrowPlan = plan_pick_and_throw(scenario_task(number))
+        task = scenario_task(number)
+        if self.conditions.payload_masses is not None:
+            task = dataclasses.replace(task, masses=tuple(float(m) for m in self.conditions.payload_masses))
+        self.plan: PickAndThrowPlan = plan_pick_and_throw(task)
         self.reference: SampledReference = sample_reference(self.robot, self.plan, self.conditions.control_period)
         self.model = self._feedforward_model()
 
@@ -169,13 +263,22 @@ class Scenario:
         defaults = dict(CONTROLLER_OPTIONS.get(display, {}))
         if "gains" in options:  # a full gain set replaces the display name's default gains
             defaults = {key: value for key, value in defaults.items() if key == "estimator"}
+        key = CONTROLLER_KEYS[display]
+        if (
+            key in ("irc", "ipid")
+            and "estimator" not in defaults
+            and self.conditions.estimator_input_term != "previous"
+        ):
+            defaults["estimator"] = FiniteDifference(self.conditions.estimator_input_term)
+        if key in ("ff-rise", "ff-st-smc") and self.conditions.feedforward_offset:
+            defaults["feedforward_offset"] = self.conditions.feedforward_offset
         return make_controller(CONTROLLER_KEYS[display], model=self.model, **{**defaults, **options})
 
     def run(self, name: str, seed: int = 0, controller: Controller | None = None, **options) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`."""
         controller = controller or self.controller(name, **options)
         conditions = self.conditions
-        plant = T3KRPlant(self.params, step=conditions.plant_step)
+        plant = T3KRPlant(self.params, step=conditions.plant_step, friction=conditions.friction())
         metadata = {
             "scenario": self.number,
             "controller": display_name(name),
@@ -192,11 +295,14 @@ class Scenario:
             plant,
             controller,
             self.reference.joints,
-            sensor=Sensor(conditions.noise_std),
+            sensor=conditions.sensor(),
             rng=np.random.default_rng(seed),
             payload_schedule=self.plan.payload_schedule(),
             saturation=Saturation(self.torque_limit) if conditions.saturation else None,
             cartesian_reference=self.reference.pose,
             release_times=self.plan.release_times,
             metadata=metadata,
+            actuator=conditions.actuator(),
+            disturbances=conditions.disturbances(),
+            estimator_input=conditions.estimator_input,
         )

@@ -1,9 +1,14 @@
 """Closed-loop simulation: a controller, a sensor and the ground-truth plant.
 
 Per control period k (period dt): the sensor reads the plant's joint angles with white
-noise, the measured velocity is the backward difference of the measured angles (the same
-for every controller), the controller computes a torque, optional saturation clips it,
-and the plant integrates with the torque held for one period. Payload changes (grasp,
+noise (and quantises them if it has a resolution), the measured velocity is the backward
+difference of the measured angles (the same for every controller), the controller computes
+a torque, optional saturation clips it, the drive (`Actuator`: delay, current-loop lag)
+turns it into the torque the plant receives, and the plant integrates. The controller is
+told the torque the plant received over the period (its mean), if it asks for it
+(`observe_applied`): the ultra-local estimator then subtracts the input actually applied,
+after saturation, delay and lag. External disturbances set a wrench on the plate over
+their windows. Payload changes (grasp,
 release) happen at their exact times inside a period: the plant's integration is split
 there. A run that leaves the valid state stops with a `DivergenceError` giving the time
 and the state.
@@ -19,6 +24,8 @@ import numpy as np
 
 from t3kr.control import Controller, JointReference
 from t3kr.errors import DivergenceError, ParameterError
+from t3kr.experiments.actuator import Actuator, DriveState
+from t3kr.experiments.disturbance import Disturbance, wrench_at
 from t3kr.experiments.run import Run
 
 DEFAULT_NOISE_STD = 1e-6
@@ -31,17 +38,29 @@ MAX_TRACKING_ERROR = 0.5
 
 @dataclass(frozen=True)
 class Sensor:
-    """Joint encoders with white noise.
+    """Joint encoders with white noise and an optional resolution.
 
     Attributes:
         noise_std: standard deviation of the noise on each measured angle [rad], >= 0.
+        quantum: resolution of the measured angle at the joint [rad], >= 0 (0: none); the
+            reading is rounded to the nearest multiple, after the noise. An encoder of b bits
+            per motor turn behind an N:1 reducer has quantum 2π/(2^b N).
     """
 
     noise_std: float = DEFAULT_NOISE_STD
+    quantum: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ParameterError(f"Sensor.noise_std must be >= 0 rad, got {self.noise_std!r}")
+        if not (math.isfinite(self.quantum) and self.quantum >= 0):
+            raise ParameterError(f"Sensor.quantum must be >= 0 rad, got {self.quantum!r}")
+
+    def quantise(self, angle: np.ndarray) -> np.ndarray:
+        """The reading of `angle` [rad]: the nearest multiple of `quantum` (unchanged if 0)."""
+        if self.quantum == 0.0:
+            return angle
+        return self.quantum * np.round(angle / self.quantum)
 
 
 @dataclass(frozen=True)
@@ -71,6 +90,9 @@ def simulate(
     cartesian_reference: np.ndarray | None = None,
     release_times: Sequence[float] = (),
     metadata: dict | None = None,
+    actuator: Actuator | None = None,
+    disturbances: Sequence[Disturbance] = (),
+    estimator_input: str = "applied",
 ) -> Run:
     """Run `controller` on `plant` along `reference` and record everything.
 
@@ -87,6 +109,12 @@ def simulate(
         cartesian_reference: X_d, shape (N, 4), stored for Cartesian indices.
         release_times: times [s] at which the plant's TCP state is recorded (throws).
         metadata: scenario, controller and conditions, stored with the run.
+        actuator: delay and current-loop lag of the drive (ideal if None).
+        disturbances: wrenches on the plate over time windows.
+        estimator_input: "applied" tells the controller (`observe_applied(tau)`, if it has
+            it) the mean torque the plant received over each period; "commanded" does not,
+            so a model-free controller subtracts its own unclipped, undelayed command.
+            The run records the applied torque in `tau` either way.
 
     Raises:
         DivergenceError: the torque or the state became non-finite, or a joint error
@@ -94,11 +122,19 @@ def simulate(
     """
     sensor = sensor or Sensor()
     rng = np.random.default_rng(0) if rng is None else rng
+    if estimator_input not in ("applied", "commanded"):
+        raise ParameterError(f"estimator_input must be 'applied' or 'commanded', got {estimator_input!r}")
     dt = reference.dt
     n_samples, n = reference.q.shape
     schedule = sorted((float(t), float(m)) for t, m in payload_schedule)
     releases = sorted(float(t) for t in release_times)
-    change_times = sorted({t for t, _ in schedule} | set(releases))
+    disturbances = tuple(disturbances)
+    disturbance_times = {d.start for d in disturbances} | {d.end for d in disturbances}
+    change_times = sorted({t for t, _ in schedule} | set(releases) | disturbance_times)
+    actuator = actuator or Actuator()
+    drive = DriveState(actuator, n)
+    sub_steps = max(1, int(np.ceil(dt / getattr(plant, "step_size", dt) - 1e-9))) if actuator.bandwidth_hz else 1
+    observe = getattr(controller, "observe_applied", None) if estimator_input == "applied" else None
 
     q_true = np.empty((n_samples, n))
     qd_true = np.empty((n_samples, n))
@@ -119,6 +155,8 @@ def simulate(
 
     def apply_changes_at(instant: float) -> None:
         nonlocal schedule_index, release_index
+        if disturbances:
+            plant.set_plate_wrench(wrench_at(disturbances, instant))
         while release_index < len(releases) and releases[release_index] <= instant + 1e-12:
             release_states[release_index, :4] = plant.pose
             release_states[release_index, 4:] = plant.pose_rate
@@ -128,35 +166,50 @@ def simulate(
             schedule_index += 1
 
     apply_changes_at(0.0)
-    previous_measurement = reference.q[0] + noise[0]
+    previous_measurement = sensor.quantise(reference.q[0] + noise[0])
     for k in range(n_samples):
         time = k * dt
         q_now, qd_now = plant.q, plant.qd
         q_true[k], qd_true[k] = q_now, qd_now
         pose[k], pose_rate[k] = plant.pose, plant.pose_rate
         payload[k] = plant.payload_mass
-        measured = q_now + noise[k]
+        measured = sensor.quantise(q_now + noise[k])
         q_meas[k] = measured
         measured_rate = (measured - previous_measurement) / dt
         previous_measurement = measured
-        tau = controller.step(k, measured, measured_rate)
+        command = controller.step(k, measured, measured_rate)
         if limit is not None:
-            tau = np.clip(tau, -limit, limit)
-        torque[k] = tau
+            command = np.clip(command, -limit, limit)
         error = np.abs(reference.q[k] - q_now).max()
-        if not (np.all(np.isfinite(tau)) and error < MAX_TRACKING_ERROR):
+        if not (np.all(np.isfinite(command)) and error < MAX_TRACKING_ERROR):
+            tau = command
             raise DivergenceError(
                 f"{getattr(controller, 'name', 'controller')} diverged at t = {time:.4f} s: "
                 f"q = {np.array2string(q_now, precision=5)} rad, q̇ = {np.array2string(qd_now, precision=3)} rad/s, "
                 f"τ = {np.array2string(tau, precision=2)} N·m, max |e| = {error:.3g} rad"
             )
+        # Integrate to the next sample, stopping at payload changes, releases and disturbance
+        # edges inside it (and at the plant's own steps when the drive has a lag).
+        start, end = time, (k + 1) * dt
+        instants = [c for c in change_times if start < c < end - 1e-12] + [end]
+        if sub_steps > 1:
+            grid = [start + (end - start) * (i + 1) / sub_steps for i in range(sub_steps - 1)]
+            instants = sorted(set(instants) | {g for g in grid if all(abs(g - c) > 1e-12 for c in instants)})
+        drive.command(command)
+        if actuator.is_ideal:
+            tau, means = command, None
+        else:
+            durations = np.diff([start, *instants])
+            means = drive.apply(durations)
+            tau = means[0] if actuator.bandwidth_hz is None else durations @ np.array(means) / dt
+        torque[k] = tau
+        if observe is not None:
+            observe(tau)
         if k == n_samples - 1:
             break
-        # Integrate to the next sample, stopping at payload changes and releases inside it.
-        start, end = time, (k + 1) * dt
-        for instant in [c for c in change_times if start < c < end - 1e-12] + [end]:
+        for index, instant in enumerate(instants):
             try:
-                plant.advance(tau, instant - start)
+                plant.advance(tau if means is None else means[index], instant - start)
             except DivergenceError as error:
                 name = getattr(controller, "name", "controller")
                 raise DivergenceError(f"{name} diverged at t = {start:.4f} s: {error}") from error

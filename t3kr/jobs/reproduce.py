@@ -19,6 +19,7 @@ import numpy as np
 
 from t3kr.errors import DivergenceError
 from t3kr.experiments import figures as plots
+from t3kr.experiments.presets import describe_plant
 from t3kr.experiments.run import Run, improvement
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
 from t3kr.viewer.replay import write_replay
@@ -287,6 +288,8 @@ def _write_tables(results: dict, out: Path) -> None:
             else "Table 2 (IRC-alg: Table 2 with its own α = 0.6, see studies/alpha_scan.py)"
         )
         + ". Mean ± std over the noise seeds.",
+        "",
+        describe_plant(conditions),
     ]
     (out / "table.md").write_text("\n".join(lines) + "\n")
     with (out / "table.csv").open("w", newline="") as handle:

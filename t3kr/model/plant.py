@@ -28,6 +28,7 @@ import pinocchio as pin
 from t3kr.errors import DivergenceError, ParameterError, T3KRError
 from t3kr.model.assembly import Assembly
 from t3kr.model.build import PAYLOAD_JOINT, build_closed_loop_model, set_payload
+from t3kr.model.friction import JointFriction
 from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 
@@ -44,12 +45,18 @@ class T3KRPlant:
             mechanism (1 projects after every step). Between projections the closure
             residual grows by round-off only (the acceleration-level constraint holds
             at every stage), so the default of 10 keeps it far below 1e-10 m.
+        friction: joint friction (`JointFriction`), evaluated at every RK4 stage from the
+            stage's rates; None or all-zero for the frictionless robot.
     """
 
     n_actuators = 4
 
     def __init__(
-        self, params: RobotParameters | None = None, step: float = 1e-3, projection_interval: int = 10
+        self,
+        params: RobotParameters | None = None,
+        step: float = 1e-3,
+        projection_interval: int = 10,
+        friction: JointFriction | None = None,
     ) -> None:
         params = params or RobotParameters()
         if not (np.isfinite(step) and step > 0):
@@ -77,6 +84,9 @@ class T3KRPlant:
         self._configuration: np.ndarray | None = None
         self._velocity = np.zeros(model.nv)
         self._steps_since_projection = 0
+        self.friction = None if friction is None or friction.is_zero else friction
+        self._passive = np.concatenate([self.assembly.elbow_a, self.assembly.elbow_b])
+        self._plate_wrench = np.zeros(4)
 
     # --- state ---------------------------------------------------------------------
 
@@ -150,13 +160,47 @@ class T3KRPlant:
         set_payload(self.closed_loop.model, self._bare_tcp_inertia, float(mass))
         self._payload = float(mass)
 
+    @property
+    def plate_wrench(self) -> np.ndarray:
+        """External wrench on the plate at the TCP: force [N] (x, y, z) and torque about z [N·m]."""
+        return self._plate_wrench.copy()
+
+    def set_plate_wrench(self, wrench: np.ndarray) -> None:
+        """Apply an external wrench at the TCP, held until changed (the paper's D(t), eq. 9).
+
+        Args:
+            wrench: (F_x, F_y, F_z) [N] in the base frame and the torque about z [N·m], shape (4,);
+                it enters as the generalised force of the TCP's virtual x, y, z, ψ joints.
+        """
+        wrench = np.asarray(wrench, dtype=float)
+        if wrench.shape != (4,) or not np.all(np.isfinite(wrench)):
+            raise ParameterError(f"plate wrench must be 4 finite values [N, N, N, N·m], got {wrench!r}")
+        self._plate_wrench = wrench.copy()
+        self._tau_full[self._pose_index] = wrench
+
+    def friction_power(self) -> float:
+        """Power dissipated by friction at the current state under the last torque [W], >= 0."""
+        if self.friction is None:
+            return 0.0
+        self._require_state()
+        qd = self._velocity[self._actuated]
+        passive = self._velocity[self._passive]
+        tau = self._tau_full[self._actuated]
+        return float(self.friction.actuated_torque(qd, tau) @ qd + self.friction.passive_torque(passive) @ passive)
+
     # --- dynamics ------------------------------------------------------------------
 
     def acceleration(self, tau: np.ndarray) -> np.ndarray:
         """Actuated joint accelerations q̈ [rad/s²] at the current state under torques τ."""
         configuration = self._require_state()
+        tau = np.asarray(tau, dtype=float)
         self._tau_full[self._actuated] = tau
-        full = self.closed_loop.constrained_acceleration(configuration, self._velocity, self._tau_full)
+        generalised = self._tau_full
+        if self.friction is not None:
+            generalised = self._tau_full.copy()
+            generalised[self._actuated] -= self.friction.actuated_torque(self.qd, tau)
+            generalised[self._passive] -= self.friction.passive_torque(self._velocity[self._passive])
+        full = self.closed_loop.constrained_acceleration(configuration, self._velocity, generalised)
         return full[self._actuated]
 
     def advance(self, tau: np.ndarray, duration: float) -> None:
@@ -174,6 +218,9 @@ class T3KRPlant:
         h = duration / steps
         half, sixth = 0.5 * h, h / 6.0
         self._tau_full[self._actuated] = tau
+        if self.friction is not None:
+            self._advance_with_friction(tau, steps, h)
+            return
         model, data = self.closed_loop.model, self.closed_loop.data
         constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
         prox, tau_full, actuated = self.closed_loop.proximal, self._tau_full, self._actuated
@@ -187,6 +234,42 @@ class T3KRPlant:
             a3 = dynamics(model, data, q + half * v2, v3, tau_full, constraints, datas, prox)
             v4 = v + h * a3
             a4 = dynamics(model, data, q + h * v3, v4, tau_full, constraints, datas, prox)
+            q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
+            v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+            if not math.isfinite(q_next @ q_next + v_next @ v_next):
+                self._diverged("non-finite state")
+            self._steps_since_projection += 1
+            if self._steps_since_projection >= self.projection_interval:
+                try:
+                    self._project(q_next[actuated], v_next[actuated], q_next[self._pose_index])
+                except T3KRError as error:
+                    self._diverged(str(error))
+            else:
+                self._configuration, self._velocity = q_next, v_next
+
+    def _advance_with_friction(self, tau: np.ndarray, steps: int, h: float) -> None:
+        """`advance` with friction: the generalised force is re-evaluated at every RK4 stage."""
+        model, data = self.closed_loop.model, self.closed_loop.data
+        constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
+        prox, actuated, passive, friction = self.closed_loop.proximal, self._actuated, self._passive, self.friction
+        base = self._tau_full.copy()  # drive torques and the plate wrench
+        stage_tau = base.copy()
+        half, sixth = 0.5 * h, h / 6.0
+
+        def dynamics(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+            stage_tau[actuated] = tau - friction.actuated_torque(v[actuated], tau)
+            stage_tau[passive] = base[passive] - friction.passive_torque(v[passive])
+            return pin.constraintDynamics(model, data, q, v, stage_tau, constraints, datas, prox)
+
+        for _ in range(steps):
+            q, v = self._configuration, self._velocity
+            a1 = dynamics(q, v)
+            v2 = v + half * a1
+            a2 = dynamics(q + half * v, v2)
+            v3 = v + half * a2
+            a3 = dynamics(q + half * v2, v3)
+            v4 = v + h * a3
+            a4 = dynamics(q + h * v3, v4)
             q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
             v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
