@@ -48,7 +48,7 @@ from .least_squares import LeastSquaresEstimate, stack_blocks, weighted_least_sq
 from .measurements import Measurements, measurements_from_run
 from .payload import PAYLOAD_PROCESSING, PayloadTrack, estimate_payload
 from .processing import DataChain, ProcessedData, ProcessingSettings, process, regressor_along
-from .result import IdentificationResult, load_theta
+from .result import IdentificationResult, load_friction, load_theta
 from .rls import RecursiveLeastSquares, RlsState, forgetting_for_memory, rls_update
 from .sequential import sequential_least_squares
 from .standard_parameters import (
@@ -103,6 +103,7 @@ __all__ = [
     "forgetting_for_memory",
     "grouping_matrix",
     "identify",
+    "load_friction",
     "load_theta",
     "lowpass_taps",
     "measurements_from_run",

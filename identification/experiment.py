@@ -17,6 +17,7 @@ from t3kr.control import Controller, JointReference, make_controller
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
+from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.plant import T3KRPlant
 
@@ -57,6 +58,8 @@ def run_experiment(
     payload_schedule: Sequence[tuple[float, float]] = (),
     cartesian_reference: np.ndarray | None = None,
     plant_step: float = 5e-4,
+    friction: JointFriction | None = None,
+    quantum: float = 0.0,
 ) -> tuple[Run, Measurements]:
     """Simulate the plant along `reference` and return the run and what the sensors saw.
 
@@ -71,18 +74,20 @@ def run_experiment(
         cartesian_reference: X_d, shape (N, 4), stored in the run.
         plant_step: largest RK4 step of the plant [s] (a control period is split into
             as many equal steps as this needs).
+        friction: the plant's joint friction (none if None).
+        quantum: encoder resolution at the joint [rad] (0: none).
 
     Raises:
         DivergenceError: the closed loop left the valid state space.
     """
     rng = np.random.default_rng(0) if rng is None else rng
     controller = controller or make_controller("computed-torque", model=nominal_model(params))
-    plant = T3KRPlant(params, step=plant_step)
+    plant = T3KRPlant(params, step=plant_step, friction=friction)
     run = simulate(
         plant,
         controller,
         reference,
-        sensor=Sensor(noise_std),
+        sensor=Sensor(noise_std, quantum),
         rng=rng,
         payload_schedule=payload_schedule,
         cartesian_reference=cartesian_reference,

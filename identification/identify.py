@@ -33,6 +33,7 @@ import numpy as np
 from t3kr.errors import ParameterError
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD
 from t3kr.model.codourey import THETA_NAMES, CodoureyModel, codourey_theta
+from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.robot import T3KR
 from t3kr.trajectory.pick_and_throw import plan_pick_and_throw, sample_reference, scenario_task
@@ -51,6 +52,9 @@ from .validation import validate
 
 STATIC_PARAMETERS = ("k_arm", "m_g")
 """The parameters that act at rest, identified from the static postures."""
+
+FRICTION_NAMES = tuple(f"F_c{j}" for j in range(1, 5)) + tuple(f"b_{j}" for j in range(1, 5))
+"""Friction columns of the regressor: Coulomb [N·m] then viscous [N·m·s/rad], per actuator."""
 
 
 @dataclass(frozen=True)
@@ -137,8 +141,16 @@ def run_identification(
     params: RobotParameters | None = None,
     settings: IdentificationSettings | None = None,
     progress: Callable | None = None,
+    friction: JointFriction | None = None,
+    quantum: float = 0.0,
 ) -> IdentificationResult:
     """Steps 1–5 of the module docstring, without writing anything.
+
+    With a plant that has friction, the motion step's regressor gains a Coulomb and a
+    viscous column per actuator (`FRICTION_NAMES`, same smoothing as the plant's); the
+    estimates and the plant's true values are in `result.conditions["friction"]`. The
+    gearbox's load-dependent loss and the Stribeck term are not in the regressor: the
+    Coulomb estimate absorbs their mean.
 
     Args:
         seed: seed of the measurement noise (the excitation design has its own).
@@ -146,8 +158,12 @@ def run_identification(
         params: the robot (the default T3KR if None).
         settings: how to run (defaults if None).
         progress: a tqdm-like factory `progress(total=..., desc=...)`, or None.
+        friction: the plant's joint friction (frictionless if None).
+        quantum: encoder resolution at the joint [rad] (0: none).
     """
     started = time.perf_counter()
+    friction = None if friction is None or friction.is_zero else friction
+    effects = dict(friction=friction, quantum=quantum)
     params = params or RobotParameters()
     settings = settings or IdentificationSettings()
     dt = 1.0 / settings.control_rate
@@ -167,18 +183,25 @@ def run_identification(
     step()
     reference, pose = excitation_reference(design.trajectory, nominal, dt, settings.periods)
     experiment = dict(noise_std=noise_std, torque_noise_std=settings.torque_noise_std,
-                      plant_step=settings.plant_step)
+                      plant_step=settings.plant_step, **effects)
     _, measured = run_experiment(params, reference, cartesian_reference=pose, rng=streams[0], **experiment)
     step()
     static = static_experiment(
         params, nominal, posture_grid(settings.limits), hold=settings.static_hold, dt=dt,
-        noise_std=noise_std, torque_noise_std=settings.torque_noise_std, rng=streams[1],
+        noise_std=noise_std, torque_noise_std=settings.torque_noise_std, rng=streams[1], **effects,
     )
-    data = process(measured, nominal, settings.processing)
+    smoothing = None if friction is None else friction.smoothing_velocity
+    data = process(measured, nominal, settings.processing, friction_smoothing=smoothing)
+    static_rows = static.observation
+    names, scale = THETA_NAMES, nominal.theta
+    if friction is not None:  # friction does not act at rest: zero columns in the static block
+        static_rows = np.hstack([static_rows, np.zeros((static_rows.shape[0], len(FRICTION_NAMES)))])
+        names, scale = THETA_NAMES + FRICTION_NAMES, np.concatenate([nominal.theta, np.ones(len(FRICTION_NAMES))])
     estimate = sequential_least_squares(
-        (static.observation, static.torque_vector), (data.observation, data.torque_vector),
-        THETA_NAMES, STATIC_PARAMETERS, scale=nominal.theta,
+        (static_rows, static.torque_vector), (data.observation, data.torque_vector),
+        names, STATIC_PARAMETERS, scale=scale,
     )
+    theta, theta_std = estimate.theta[:5], estimate.std[:5]
     step()
 
     robot = T3KR(params)
@@ -186,7 +209,7 @@ def run_identification(
     task = sample_reference(robot, plan, dt)
     _, empty = run_experiment(params, task.joints, cartesian_reference=task.pose, rng=streams[2], **experiment)
     models: dict = {
-        "identified": CodoureyModel(params, theta=estimate.theta),
+        "identified": CodoureyModel(params, theta=theta),
         "nominal Codourey (25% off)": nominal,
     }
     if settings.pinocchio_models:
@@ -203,22 +226,22 @@ def run_identification(
     )
     payload_data = process(carrying, nominal, settings.payload_processing)
     payload = estimate_payload(
-        payload_data, estimate.theta, memory=settings.payload_memory, model_error=settings.payload_model_error
+        payload_data, theta, memory=settings.payload_memory, model_error=settings.payload_model_error
     )
     payload_repeated = estimate_payload(
-        payload_data, estimate.theta, memory=settings.payload_memory_repeated,
+        payload_data, theta, memory=settings.payload_memory_repeated,
         model_error=settings.payload_model_error, baseline=process(empty, nominal, settings.payload_processing),
     )
     step()
     condition = {
         "design_relative": design.condition,
         "design_equilibrated": design.condition_equilibrated,
-        "data_relative": condition_number(data.observation, nominal.theta),
+        "data_relative": condition_number(data.observation, scale),
         "data_equilibrated": condition_number(data.observation),
     }
     result = IdentificationResult(
-        theta=estimate.theta.copy(),
-        std=estimate.std.copy(),
+        theta=theta.copy(),
+        std=theta_std.copy(),
         true_theta=codourey_theta(params),
         nominal_theta=nominal.theta.copy(),
         estimate=estimate,
@@ -240,7 +263,9 @@ def run_identification(
             "payload_task": f"pick-and-throw of Scenario {settings.scenario}, objects {list(plan.task.masses)} kg",
             "payload_events": [[float(t), float(m)] for t, m in plan.payload_schedule()],
             "settings": settings.as_dict(),
-            "friction": "none: the plant has no friction, so no friction parameters are identified",
+            "friction": _friction_summary(friction, estimate),
+            "gear_ratio": float(params.drive.gear_ratio),
+            "encoder_quantum_rad": float(quantum),
         },
         timing_s=time.perf_counter() - started,
     )
@@ -248,6 +273,25 @@ def run_identification(
         bar.update(1)
         bar.close()
     return result
+
+
+def _friction_summary(friction: JointFriction | None, estimate) -> dict | str:
+    """Identified Coulomb and viscous friction per joint against the plant's."""
+    if friction is None:
+        return "none: the plant has no friction, so no friction parameters are identified"
+    values, std = estimate.theta[5:], estimate.std[5:]
+    return {
+        "names": list(FRICTION_NAMES),
+        "estimate": values.tolist(),
+        "std": std.tolist(),
+        "true": [friction.coulomb] * 4 + [friction.viscous] * 4,
+        "smoothing_velocity": friction.smoothing_velocity,
+        "not_in_regressor": {
+            "stribeck_nm": friction.stribeck,
+            "gear_efficiency": friction.efficiency,
+            "passive_viscous": friction.passive_viscous,
+        },
+    }
 
 
 def identify(
@@ -259,6 +303,8 @@ def identify(
     progress: Callable | None = None,
     params: RobotParameters | None = None,
     settings: IdentificationSettings | None = None,
+    friction: JointFriction | None = None,
+    quantum: float = 0.0,
 ) -> IdentificationResult:
     """Identify the simulated T3KR and write `parameters.json`, the figures and `report.md`.
 
@@ -270,6 +316,8 @@ def identify(
         progress: a tqdm-like factory `progress(total=..., desc=...)`, or None.
         params: the robot (the default T3KR if None).
         settings: how to run (defaults if None).
+        friction: the plant's joint friction (frictionless if None); identified if given.
+        quantum: encoder resolution at the joint [rad] (0: none).
 
     Returns:
         The result; `CodoureyModel(params, theta=result.theta)` is the identified model.
@@ -280,7 +328,10 @@ def identify(
     """
     started = time.perf_counter()
     out = prepare_output(out, overwrite)
-    result = run_identification(seed=seed, noise_std=noise_std, params=params, settings=settings, progress=progress)
+    result = run_identification(
+        seed=seed, noise_std=noise_std, params=params, settings=settings, progress=progress,
+        friction=friction, quantum=quantum,
+    )
     files = {
         "validation": plot_validation(
             result.validation, out / "validation.png",

@@ -29,6 +29,7 @@ import numpy as np
 
 from t3kr.errors import ParameterError
 from t3kr.model.codourey import CodoureyModel
+from t3kr.model.friction import JointFriction
 
 from .errors import IdentificationError
 from .filters import lowpass_taps, zero_phase
@@ -211,7 +212,10 @@ class DataChain:
 
 
 def process(
-    measurements: Measurements, model: CodoureyModel, settings: ProcessingSettings | None = None
+    measurements: Measurements,
+    model: CodoureyModel,
+    settings: ProcessingSettings | None = None,
+    friction_smoothing: float | None = None,
 ) -> ProcessedData:
     """Run the data chain of the module docstring.
 
@@ -219,6 +223,9 @@ def process(
         measurements: angles and torques at the control period.
         model: the Codourey model whose regressor is used (θ is not).
         settings: filters and decimation (defaults if None).
+        friction_smoothing: if given, v_ε [rad/s]: the regressor gains the Coulomb and viscous
+            columns of each actuator, tanh(q̇_j/v_ε) and q̇_j (`JointFriction.regressor_columns`),
+            after the model's 5: shape (M, 4, 13).
 
     Raises:
         ParameterError: the settings do not fit the sample rate.
@@ -227,8 +234,11 @@ def process(
     chain = DataChain(settings or ProcessingSettings(), measurements.dt, measurements.t.shape[0])
     angles, rates, accelerations = chain.motion(measurements.q)
     n = angles.shape[0]
-    regressor = np.zeros((n, 4, 5))
-    regressor[1:-1] = regressor_along(model, angles[1:-1], rates[1:-1], accelerations[1:-1])
+    columns = 5 if friction_smoothing is None else 13
+    regressor = np.zeros((n, 4, columns))
+    regressor[1:-1, :, :5] = regressor_along(model, angles[1:-1], rates[1:-1], accelerations[1:-1])
+    if friction_smoothing is not None:
+        regressor[1:-1, :, 5:] = JointFriction(smoothing_velocity=friction_smoothing).regressor_columns(rates[1:-1])
     keep = chain.keep
     return ProcessedData(
         t=measurements.t[keep].copy(),

@@ -15,6 +15,31 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in rows]
 
 
+def _friction_lines(friction) -> list[str]:
+    """The identified friction against the plant's, if the plant has friction."""
+    if not isinstance(friction, dict):
+        return []
+    rows = [
+        [name, "N·m" if name.startswith("F_c") else "N·m·s/rad", f"{value:.4f}", f"{std:.2g}", f"{true:g}",
+         f"{100 * (value - true) / true:+.1f}" if true else ""]
+        for name, value, std, true in zip(
+            friction["names"], friction["estimate"], friction["std"], friction["true"], strict=True
+        )
+    ]
+    missing = friction["not_in_regressor"]
+    return [
+        "## Friction",
+        "",
+        *_table(["parameter", "unit", "estimate", "std", "plant", "error [%]"], rows),
+        "",
+        f"Columns tanh(q̇_j/{friction['smoothing_velocity']:g} rad/s) and q̇_j per actuator, from the motion. "
+        f"Not in the regressor: the plant's Stribeck excess ({missing['stribeck_nm']:g} N·m), its gearbox "
+        f"mesh loss (efficiency {missing['gear_efficiency']:g}: (1 − η)|τ|) and the passive joints' viscous "
+        f"friction ({missing['passive_viscous']:g} N·m·s/rad): the Coulomb and viscous estimates absorb them.",
+        "",
+    ]
+
+
 def report_text(result: IdentificationResult) -> str:
     """The report as Markdown text."""
     c = result.conditions
@@ -25,9 +50,13 @@ def report_text(result: IdentificationResult) -> str:
         "",
         f"Seed {c['seed']}, encoder noise {c['noise_std_rad']:.2g} rad, control rate "
         f"{c['settings']['control_rate']:g} Hz, {c['controller']}. Model: Codourey, linear in "
-        "θ = (I_b, m_t, I_ψ, k_arm, m_g); the plant (Pinocchio, bar forearms) has no friction, so "
-        "no friction terms are identified. Wall time "
-        f"{result.timing_s:.1f} s.",
+        "θ = (I_b, m_t, I_ψ, k_arm, m_g)"
+        + (
+            ", plus Coulomb and viscous friction per actuator (the plant has joint friction)"
+            if isinstance(c.get("friction"), dict)
+            else "; the plant (Pinocchio, bar forearms) has no friction, so no friction terms are identified"
+        )
+        + f". Gear ratio {c.get('gear_ratio', 1.0):g}. Wall time {result.timing_s:.1f} s.",
         "",
         "## Excitation",
         "",
@@ -61,6 +90,9 @@ def report_text(result: IdentificationResult) -> str:
         "Codourey model approximates the bar forearms (about 2%): the estimates differ from them by more "
         "than their standard deviations, which describe the noise, not this model error.",
         "",
+    ]
+    lines += _friction_lines(c.get("friction"))
+    lines += [
         f"## Validation ({c['validation']})",
         "",
     ]

@@ -114,6 +114,25 @@ class IdentificationResult:
         }
 
 
+def load_friction(path: Path) -> np.ndarray | None:
+    """Identified friction (F_c1..4 [N·m], b_1..4 [N·m·s/rad]) from a parameters.json, or None.
+
+    None when the identified plant had no friction (nothing was identified).
+
+    Raises:
+        IdentificationError: the file is missing or unreadable.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / PARAMETERS_FILE
+    try:
+        content = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise IdentificationError(f"cannot read identified parameters from {path}: {error}") from error
+    friction = content.get("conditions", {}).get("friction")
+    return np.asarray(friction["estimate"], dtype=float) if isinstance(friction, dict) else None
+
+
 def load_theta(path: Path) -> np.ndarray:
     """θ from a parameters.json written by `identify` (or the folder holding it), shape (5,).
 

@@ -78,6 +78,7 @@ def static_experiment(
     noise_std: float = DEFAULT_NOISE_STD,
     torque_noise_std: float = 0.0,
     rng: np.random.Generator | None = None,
+    **plant_effects,
 ) -> StaticData:
     """Hold the plant at each pose and average what the sensors see (module docstring).
 
@@ -91,6 +92,7 @@ def static_experiment(
         noise_std: encoder noise [rad].
         torque_noise_std: torque sensor noise [N·m].
         rng: noise generator (`default_rng(0)` if None).
+        **plant_effects: `friction`, `quantum` of `run_experiment`.
 
     Raises:
         WorkspaceError: a pose is out of reach.
@@ -112,7 +114,7 @@ def static_experiment(
         reference = JointReference(t, still, np.zeros_like(still), np.zeros_like(still))
         _, measured = run_experiment(
             params, reference, controller=controller, noise_std=noise_std,
-            torque_noise_std=torque_noise_std, rng=rng,
+            torque_noise_std=torque_noise_std, rng=rng, **plant_effects,
         )
         settled = slice(t.shape[0] // 2, None)
         angles.append(measured.q[settled].mean(axis=0))

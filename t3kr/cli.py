@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -180,22 +181,30 @@ def _conditions(args: argparse.Namespace, ff_model: str | None = None, identifie
     )
 
 
-def _identified_theta(args: argparse.Namespace, out: Path):
-    """θ of the identified model: read from --identified DIR, or identified now into out/identification."""
-    from t3kr.identification import identify, load_theta
+def _identified_model(args: argparse.Namespace, out: Path):
+    """(θ, friction or None) of the identified model: from --identified DIR, or identified now.
+
+    Identified now into out/identification, on the plant of the conditions (preset and options).
+    """
+    from t3kr.identification import load_friction, load_theta
+    from t3kr.jobs.reproduce import identify_on
 
     if args.identified:
-        return load_theta(Path(args.identified))
+        return load_theta(Path(args.identified)), load_friction(Path(args.identified))
     print(f"identifying the robot's parameters into {out / 'identification'} ...", file=sys.stderr)
-    noise = _conditions(args, ff_model="pinocchio").noise_std
-    return identify(out / "identification", seed=0, noise_std=noise, overwrite=args.overwrite).theta
+    result = identify_on(_conditions(args, ff_model="pinocchio"), out / "identification", overwrite=args.overwrite)
+    friction = result.conditions["friction"]
+    return result.theta, (np.asarray(friction["estimate"]) if isinstance(friction, dict) else None)
 
 
 def _run(args: argparse.Namespace) -> int:
     from t3kr.experiments.scenarios import Scenario
 
-    theta = _identified_theta(args, Path(args.out)) if args.ff_model == "identified" else None
-    scenario = Scenario(args.scenario, _conditions(args, identified_theta=theta))
+    theta, friction = _identified_model(args, Path(args.out)) if args.ff_model == "identified" else (None, None)
+    conditions = _conditions(args, identified_theta=theta)
+    if friction is not None:
+        conditions = dataclasses.replace(conditions, identified_friction=tuple(friction))
+    scenario = Scenario(args.scenario, conditions)
     from t3kr.experiments.scenarios import display_name
     from t3kr.jobs.reproduce import load_gains
 
@@ -229,16 +238,18 @@ def _run(args: argparse.Namespace) -> int:
 
 def _reproduce(args: argparse.Namespace) -> int:
     from t3kr.experiments.scenarios import display_name
-    from t3kr.identification import load_theta
+    from t3kr.identification import load_friction, load_theta
     from t3kr.jobs.reproduce import load_gains, reproduce
 
     identified_theta = load_theta(Path(args.identified)) if args.ff_model == "identified" and args.identified else None
+    identified_friction = load_friction(Path(args.identified)) if identified_theta is not None else None
     results = reproduce(
         Path(args.out),
         seeds=args.seeds,
         conditions=_conditions(args, ff_model="pinocchio" if args.ff_model == "identified" else None),
         identified_theta=identified_theta,
         identify_model=args.ff_model == "identified" and identified_theta is None,
+        identified_friction=identified_friction,
         controllers=[display_name(name) for name in args.controllers],
         overwrite=args.overwrite,
         progress=_progress,
@@ -253,16 +264,11 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from t3kr.experiments.simulation import DEFAULT_NOISE_STD
-    from t3kr.identification import identify
+    from t3kr.experiments.presets import preset_conditions
+    from t3kr.jobs.reproduce import identify_on
 
-    result = identify(
-        Path(args.out),
-        seed=args.seed,
-        noise_std=DEFAULT_NOISE_STD if args.noise is None else args.noise,
-        overwrite=args.overwrite,
-        progress=_progress,
-    )
+    conditions = preset_conditions(args.preset, **({} if args.noise is None else {"noise_std": args.noise}))
+    result = identify_on(conditions, Path(args.out), seed=args.seed, overwrite=args.overwrite, progress=_progress)
     print((Path(args.out) / "report.md").read_text())
     print(f"identified parameters in {Path(args.out) / 'parameters.json'} ({result.timing_s:.1f} s)")
     return 0
@@ -312,6 +318,13 @@ def build_parser() -> argparse.ArgumentParser:
     identify.add_argument("--out", default="identification", help="output folder (default identification)")
     identify.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     _add_noise(identify)
+    identify.add_argument(
+        "--preset",
+        choices=("paper", "realistic"),
+        default="paper",
+        help="the plant to identify: 'paper' (no friction, N = 1) or 'realistic' (its reducer, friction and "
+        "encoders; Coulomb and viscous friction are then identified per actuator)",
+    )
     identify.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
     identify.set_defaults(handler=_identify)
 

@@ -29,7 +29,7 @@ from t3kr.experiments.gain_search import gains_dict
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
-from t3kr.model.friction import JointFriction
+from t3kr.model.friction import FrictionCompensated, JointFriction
 from t3kr.model.parameters import Drive, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
@@ -117,6 +117,9 @@ class Conditions:
             as written) or "held" (exact under the zero-order hold).
         feedforward_offset: where in the period FF-RISE and FF-ST-SMC evaluate their
             feedforward, fraction of the period (0: at t_k, the paper's; 0.5: mid-period).
+        identified_friction: for ff_model = "identified", the identified Coulomb [N·m] and
+            viscous [N·m·s/rad] friction of joints 1–4 (8 values, `t3kr identify` on a plant with
+            friction), compensated in the feedforward; None: the model knows no friction.
     """
 
     control_rate: float = 1000.0
@@ -144,6 +147,7 @@ class Conditions:
     estimator_input: str = "applied"
     estimator_input_term: str = "previous"
     feedforward_offset: float = 0.0
+    identified_friction: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.control_rate) and self.control_rate > 0):
@@ -250,7 +254,11 @@ class Scenario:
             return T3KR(uncertain)
         if self.conditions.ff_model == "codourey":
             return CodoureyModel(uncertain)
-        return CodoureyModel(self.params, theta=np.asarray(self.conditions.identified_theta))
+        model = CodoureyModel(self.params, theta=np.asarray(self.conditions.identified_theta))
+        if self.conditions.identified_friction is None:
+            return model
+        friction = np.asarray(self.conditions.identified_friction, dtype=float)
+        return FrictionCompensated(model, friction[:4], friction[4:], self.conditions.friction_smoothing)
 
     @property
     def torque_limit(self) -> float:

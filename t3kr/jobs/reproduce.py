@@ -72,6 +72,28 @@ def load_gains(path: Path) -> dict[str, dict]:
     return gains
 
 
+def identify_on(conditions: Conditions, out: Path, seed: int = 0, overwrite: bool = False, progress=None):
+    """`t3kr.identification.identify` on the plant of `conditions` (reducer, friction, encoders).
+
+    Returns:
+        The `IdentificationResult` (its friction estimate, if any, in `conditions["friction"]`).
+    """
+    from t3kr.identification import identify
+    from t3kr.model.parameters import Drive, RobotParameters
+
+    params = RobotParameters(drive=Drive(gear_ratio=conditions.gear_ratio))
+    return identify(
+        out,
+        seed=seed,
+        noise_std=conditions.noise_std,
+        overwrite=overwrite,
+        progress=progress,
+        params=params,
+        friction=conditions.friction(),
+        quantum=conditions.sensor().quantum,
+    )
+
+
 def summarize(indices: list[dict], divergences: list[str] = ()) -> dict:
     """Mean (and `<key>_std` over seeds) of each index; lists are averaged per element.
 
@@ -103,6 +125,7 @@ def reproduce(
     replays: bool = True,
     identified_theta: np.ndarray | None = None,
     identify_model: bool = False,
+    identified_friction: np.ndarray | None = None,
 ) -> dict:
     """Run every scenario × controller × seed, write the results, return them.
 
@@ -123,7 +146,11 @@ def reproduce(
             FF-ST-SMC are also run with this identified model as their feedforward, in rows
             "FF-RISE (identified)" and "FF-ST-SMC (identified)".
         identify_model: identify θ first (`t3kr.identification.identify` into
-            `out/identification`) when `identified_theta` is not given.
+            `out/identification`, on the plant of `conditions`: its reducer, friction and
+            encoders) when `identified_theta` is not given; with friction in the plant, the
+            identified friction is compensated in the "(identified)" rows.
+        identified_friction: identified Coulomb and viscous friction (8 values, see
+            `Conditions.identified_friction`) for the "(identified)" rows, or None.
 
     Returns:
         {"scenarios": {"1": {"IRC": {...means and stds...}, ...}, ...},
@@ -132,14 +159,17 @@ def reproduce(
     conditions = conditions or Conditions()
     out = prepare_output(out, overwrite)
     if identify_model and identified_theta is None:
-        from t3kr.identification import identify
-
-        identified_theta = identify(out / "identification", noise_std=conditions.noise_std, overwrite=overwrite).theta
+        result = identify_on(conditions, out / "identification", overwrite=overwrite)
+        identified_theta = result.theta
+        friction = result.conditions["friction"]
+        identified_friction = np.asarray(friction["estimate"]) if isinstance(friction, dict) else None
     runs_dir = out / "runs"
     started = time.perf_counter()
     results: dict = {"scenarios": {}, "conditions": conditions.as_dict(), "gain_overrides": gains or {}}
     if identified_theta is not None:
         results["identified_theta"] = np.asarray(identified_theta, dtype=float).tolist()
+    if identified_friction is not None:
+        results["identified_friction"] = np.asarray(identified_friction, dtype=float).tolist()
     identified = [] if identified_theta is None else [name for name in ("FF-RISE", "FF-ST-SMC") if name in controllers]
     total = len(scenarios) * (len(controllers) + len(identified)) * seeds
     bar = progress(total=total, desc="runs") if progress else None
@@ -152,7 +182,12 @@ def reproduce(
         if identified:
             with_identified = Scenario(
                 number,
-                dataclasses.replace(conditions, ff_model="identified", identified_theta=tuple(identified_theta)),
+                dataclasses.replace(
+                    conditions,
+                    ff_model="identified",
+                    identified_theta=tuple(identified_theta),
+                    identified_friction=None if identified_friction is None else tuple(identified_friction),
+                ),
             )
             rows += [(f"{name} (identified)", name, with_identified) for name in identified]
         for label, name, runner in rows:

@@ -110,3 +110,47 @@ class JointFriction:
         phi[:, joints, joints] = np.tanh(qd / self.smoothing_velocity)
         phi[:, joints, n + joints] = qd
         return phi
+
+
+class FrictionCompensated:
+    """A dynamics model plus joint friction, for the feedforward of the model-based controllers.
+
+    M and G are the wrapped model's; C gains the diagonal D(q̇) with D_jj = τ_f,j(q̇)/q̇_j
+    (Coulomb and viscous only, its limit F_c/v_ε + b at q̇_j = 0), so that
+    C(q, q̇)q̇ = C_model(q, q̇)q̇ + τ_f(q̇): the feedforward M q̈_d + C q̇_d + G compensates
+    the friction along the reference. Not for energy properties (D is dissipative, not skew).
+
+    Args:
+        model: any model with M(q), C(q, qd), G(q) (e.g. an identified `CodoureyModel`).
+        coulomb: F_c per joint [N·m], shape (n,).
+        viscous: b per joint [N·m·s/rad], shape (n,).
+        smoothing_velocity: v_ε of tanh(q̇/v_ε) [rad/s].
+    """
+
+    def __init__(self, model, coulomb, viscous, smoothing_velocity: float = 0.01) -> None:
+        self.model = model
+        self.coulomb = np.asarray(coulomb, dtype=float)
+        self.viscous = np.asarray(viscous, dtype=float)
+        if not (math.isfinite(smoothing_velocity) and smoothing_velocity > 0):
+            raise ParameterError(f"smoothing_velocity must be > 0 rad/s, got {smoothing_velocity!r}")
+        self.smoothing_velocity = float(smoothing_velocity)
+
+    def friction(self, qd: np.ndarray) -> np.ndarray:
+        """τ_f(q̇) = F_c tanh(q̇/v_ε) + b q̇ [N·m], shape (n,)."""
+        return self.coulomb * np.tanh(qd / self.smoothing_velocity) + self.viscous * qd
+
+    def M(self, q: np.ndarray) -> np.ndarray:
+        """Mass matrix of the wrapped model [kg·m²], shape (n, n)."""
+        return self.model.M(q)
+
+    def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Coriolis matrix of the wrapped model plus the friction diagonal, shape (n, n)."""
+        qd = np.asarray(qd, dtype=float)
+        v = self.smoothing_velocity
+        small = np.abs(qd) < 1e-9
+        ratio = np.where(small, 1.0 / v, np.tanh(qd / v) / np.where(small, 1.0, qd))
+        return self.model.C(q, qd) + np.diag(self.coulomb * ratio + self.viscous)
+
+    def G(self, q: np.ndarray) -> np.ndarray:
+        """Gravity torque of the wrapped model [N·m], shape (n,)."""
+        return self.model.G(q)

@@ -104,3 +104,62 @@ def test_a_diverging_controller_is_a_row_of_the_table_not_a_crash(tmp_path):
     row = results["scenarios"]["1"]["IRC"]
     assert row["rmse_x_mm"] is None and "diverged at t =" in row["diverged"][0]
     assert "diverged" in (tmp_path / "out" / "table.md").read_text()
+
+
+def test_presets_and_effect_options_reach_the_conditions():
+    from t3kr.cli import _conditions, build_parser
+    from t3kr.experiments.presets import preset_conditions
+
+    parser = build_parser()
+    paper = _conditions(parser.parse_args(["reproduce"]))
+    assert paper == preset_conditions("paper")
+    realistic = _conditions(parser.parse_args(["reproduce", "--preset", "realistic"]))
+    assert realistic == preset_conditions("realistic")
+    custom = _conditions(
+        parser.parse_args(
+            [
+                "run",
+                "--scenario",
+                "1",
+                "--preset",
+                "realistic",
+                "--no-saturation",
+                "--friction-coulomb",
+                "2",
+                "--disturbance-force",
+                "10",
+                "0",
+                "0",
+                "--payloads",
+                "0.5",
+                "1",
+                "2",
+                "--estimator-term",
+                "held",
+                "--feedforward-offset",
+                "0.5",
+                "--delay-periods",
+                "0",
+                "--encoder-bits",
+                "18",
+            ]
+        )
+    )
+    assert not custom.saturation and custom.friction_coulomb == 2.0 and custom.gear_ratio == 12.0
+    assert custom.disturbance_force == (10.0, 0.0, 0.0) and custom.payload_masses == (0.5, 1.0, 2.0)
+    assert custom.estimator_input_term == "held" and custom.feedforward_offset == 0.5
+    assert custom.delay_periods == 0 and custom.encoder_bits == 18
+
+
+def test_reproduce_realistic_states_its_conditions(tmp_path, capsys):
+    out = tmp_path / "results"
+    args = ["reproduce", "--preset", "realistic", "--out", str(out), "--seeds", "1", "--controllers", "IRC"]
+    assert main([*args, "--json"]) == 0
+    results = json.loads(capsys.readouterr().out)
+    conditions = results["conditions"]
+    assert conditions["preset"] == "realistic" and conditions["gear_ratio"] == 12.0
+    assert conditions["saturation"] is True and conditions["delay_periods"] == 1
+    assert conditions["encoder_quantum_rad"] > 0 and conditions["friction_coulomb"] > 0
+    assert results["scenarios"]["1"]["IRC"]["rmse_x_mm"] > 0
+    table = (out / "table.md").read_text()
+    assert "Preset realistic" in table and "input term previous" in table and "drive delay 1" in table

@@ -72,3 +72,21 @@ def test_prepare_output_refuses_a_non_empty_folder_unless_told(tmp_path):
     assert prepare_output(tmp_path / "new", overwrite=False).is_dir()
     with pytest.raises(FileExistsError, match="not a folder"):
         prepare_output(tmp_path / "old.txt", overwrite=True)
+
+
+@pytest.mark.slow
+def test_identify_recovers_coulomb_and_viscous_friction(tmp_path):
+    """A plant with Coulomb and viscous friction only: both are recovered per joint."""
+    from t3kr.identification import load_friction
+
+    from t3kr.model.friction import JointFriction
+
+    friction = JointFriction(coulomb=4.0, viscous=1.0)
+    result = identify(tmp_path, seed=1, settings=SHORT, friction=friction, noise_std=1e-7)
+    summary = result.conditions["friction"]
+    estimate = np.array(summary["estimate"])
+    # one period of a quickly designed excitation (SHORT): the Codourey model's ~2% inertia error leaks in
+    np.testing.assert_allclose(estimate[:4], 4.0, rtol=0.15)  # Coulomb [N·m]
+    np.testing.assert_allclose(estimate[4:], 1.0, rtol=0.25)  # viscous [N·m·s/rad]
+    np.testing.assert_allclose(load_friction(tmp_path), estimate)
+    assert "## Friction" in (tmp_path / "report.md").read_text()

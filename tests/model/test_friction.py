@@ -90,3 +90,16 @@ def test_plate_wrench_acts_as_jacobian_transpose():
     np.testing.assert_allclose(with_wrench, equivalent, rtol=1e-8, atol=1e-8)
     with pytest.raises(ParameterError, match="plate wrench"):
         plant.set_plate_wrench(np.zeros(3))
+
+
+def test_friction_compensated_model_adds_friction_to_the_feedforward():
+    from t3kr.model.friction import FrictionCompensated
+
+    robot = T3KR()
+    q = robot.inverse_kinematics(HOME)
+    model = FrictionCompensated(robot, coulomb=[4.0, 3.0, 2.0, 1.0], viscous=[1.0, 0.5, 0.2, 0.1])
+    for qd in (np.array([1.0, -2.0, 0.0, 1e-12]), np.zeros(4)):
+        want = robot.C(q, qd) @ qd + model.friction(qd)
+        np.testing.assert_allclose(model.C(q, qd) @ qd, want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(model.M(q), robot.M(q))
+    np.testing.assert_array_equal(model.G(q), robot.G(q))

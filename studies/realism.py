@@ -1,0 +1,94 @@
+"""Who wins under which plant effect: one effect at a time, and the discretisation choices.
+
+Table A (`--table effects`): the paper's three controllers with Table 2's gains, seed 0, both
+scenarios, on the paper preset and then with one effect of the realistic preset switched on
+at a time (`t3kr.experiments.presets.EFFECTS`), and on the full realistic preset. The models
+of the baselines know neither friction, nor the reducer's losses, nor the payload.
+
+Table B (`--table fairness`): the choices that change the comparison: IRC's estimator input
+term (previous = eq. 2 as written, held = exact under ZOH), whether the estimator is told the
+applied torque (under a one-period delay, and under the realistic preset, where the limit is
+enforced), and the baselines' feedforward at t_k or mid-period (with the 25%-off model and with a
+perfect one, inertia error 1).
+
+Run: python studies/realism.py [--table effects|fairness|both] [--scenarios 1 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from t3kr.errors import DivergenceError
+from t3kr.experiments.presets import EFFECTS, preset_conditions
+from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Scenario
+
+
+def _rmse(scenario: Scenario, name: str) -> str:
+    try:
+        return f"{scenario.run(name, seed=0).indices().rmse_x_mm:.4f}"
+    except DivergenceError as error:
+        return "diverged at " + str(error).split(" at t = ")[1].split(":")[0]
+
+
+def _row(label: str, number: int, conditions, names=PAPER_CONTROLLERS) -> None:
+    scenario = Scenario(number, conditions)
+    cells = [_rmse(scenario, name) for name in names]
+    print(f"| {label} | {number} | " + " | ".join(cells) + " |", flush=True)
+
+
+def effects_table(scenarios) -> None:
+    """Table A: RMSE_x [mm] per effect."""
+    print("| conditions | scenario | " + " | ".join(f"{n} RMSE_x [mm]" for n in PAPER_CONTROLLERS) + " |")
+    print("|---|---|" + "---|" * len(PAPER_CONTROLLERS))
+    for number in scenarios:
+        _row("paper preset", number, preset_conditions("paper"))
+        for label, fields in EFFECTS.items():
+            _row(label, number, preset_conditions("paper", preset=label, **fields))
+        _row(
+            "realistic preset (all of the above but the disturbance and heavy payload)",
+            number,
+            preset_conditions("realistic"),
+        )
+
+
+def fairness_table(scenarios) -> None:
+    """Table B: RMSE_x [mm] under each discretisation choice."""
+    cases = [
+        ("paper preset: estimator term previous (eq. 2), feedforward at t_k", "paper", {}),
+        ("estimator term held (exact under ZOH)", "paper", {"estimator_input_term": "held"}),
+        ("feedforward at mid-period", "paper", {"feedforward_offset": 0.5}),
+        ("perfect model (inertia error 1), feedforward at t_k", "paper", {"inertia_error": 1.0}),
+        ("perfect model, feedforward at mid-period", "paper", {"inertia_error": 1.0, "feedforward_offset": 0.5}),
+        ("1-period delay, estimator told the applied torque", "paper", {"delay_periods": 1}),
+        (
+            "1-period delay, estimator uses its own command",
+            "paper",
+            {"delay_periods": 1, "estimator_input": "commanded"},
+        ),
+        ("realistic preset, estimator told the applied torque", "realistic", {}),
+        ("realistic preset, estimator uses its own command", "realistic", {"estimator_input": "commanded"}),
+        ("realistic preset, estimator term held", "realistic", {"estimator_input_term": "held"}),
+        ("realistic preset, feedforward at mid-period", "realistic", {"feedforward_offset": 0.5}),
+    ]
+    print("| conditions | scenario | " + " | ".join(f"{n} RMSE_x [mm]" for n in PAPER_CONTROLLERS) + " |")
+    print("|---|---|" + "---|" * len(PAPER_CONTROLLERS))
+    for number in scenarios:
+        for label, preset, fields in cases:
+            _row(label, number, preset_conditions(preset, **fields))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--table", choices=("effects", "fairness", "both"), default="both")
+    parser.add_argument("--scenarios", type=int, nargs="+", default=[1, 2])
+    args = parser.parse_args(argv)
+    if args.table in ("effects", "both"):
+        effects_table(args.scenarios)
+        print()
+    if args.table in ("fairness", "both"):
+        fairness_table(args.scenarios)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
