@@ -17,21 +17,29 @@ from t3kr.errors import (
     T3KRError,
     WorkspaceError,
 )
+from t3kr.experiments.actuator import Actuator
+from t3kr.experiments.disturbance import Disturbance
+from t3kr.experiments.presets import preset_conditions
 from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
+from t3kr.model.friction import FrictionCompensated, JointFriction
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
 
 __all__ = [
+    "Actuator",
     "CodoureyModel",
     "Conditions",
     "DivergenceError",
+    "Disturbance",
     "Drive",
+    "FrictionCompensated",
     "Geometry",
     "Inertias",
+    "JointFriction",
     "ModelFileError",
     "ParameterError",
     "RobotParameters",
@@ -45,5 +53,6 @@ __all__ = [
     "T3KRError",
     "T3KRPlant",
     "WorkspaceError",
+    "preset_conditions",
     "simulate",
 ]
