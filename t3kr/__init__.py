@@ -20,10 +20,14 @@ from t3kr.errors import (
     T3KRError,
     WorkspaceError,
 )
+from t3kr.experiments.actuator import Actuator
+from t3kr.experiments.disturbance import Disturbance
+from t3kr.experiments.presets import preset_conditions
 from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
+from t3kr.model.friction import FrictionCompensated, JointFriction
 from t3kr.model.loop_plant import ClosedLoopPlant
 from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
@@ -39,12 +43,16 @@ except PackageNotFoundError:  # a source tree on sys.path that was never install
 __all__ = [
     "ClosedLoopPlant",
     "ClosedLoopRobot",
+    "Actuator",
     "CodoureyModel",
     "Conditions",
     "DivergenceError",
+    "Disturbance",
     "Drive",
+    "FrictionCompensated",
     "Geometry",
     "Inertias",
+    "JointFriction",
     "ModelFileError",
     "ParameterError",
     "RobotParameters",
@@ -59,5 +67,6 @@ __all__ = [
     "T3KRPlant",
     "WorkspaceError",
     "load_closed_loop",
+    "preset_conditions",
     "simulate",
 ]
