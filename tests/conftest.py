@@ -3,12 +3,12 @@ import pytest
 from hypothesis import settings
 
 import t3kr
+from t3kr.experiments.run import Run
 
 # Time is not a property under test: on a shared 2-core machine one example can take 100x its
 # usual time, and Hypothesis's 200 ms deadline then fails the test as flaky.
 settings.register_profile("t3kr", deadline=None)
 settings.load_profile("t3kr")
-from t3kr.experiments.run import Run
 
 TARGET = [0.0, -1.1, -1.15]
 
