@@ -13,6 +13,7 @@ from t3kr.model.closed_loop import ReducedDynamics
 from t3kr.model.dynamics_along import TrajectoryDynamics
 from t3kr.model.kinematics import Kinematics, _as_vector
 from t3kr.model.parameters import RobotParameters
+from t3kr.model.single_state import SingleStateDynamics
 
 DYNAMICS_CACHE_SIZE = 50_000
 """Configurations whose M, C, G a `T3KR` keeps (about 10 MB); cleared when full."""
@@ -59,6 +60,7 @@ class T3KR:
             self._gravity_model = self.closed_loop
         self._last_pose = np.array([0.0, 0.0, -0.85, 0.0])
         self._along = TrajectoryDynamics(self.closed_loop, self.assembly, self._gravity_model)
+        self._single: SingleStateDynamics | None = None  # built on the first `dynamics` call (~0.1 s)
         # (q bytes) -> (M, G, {qd bytes: C}): feedforward tables ask M, C, G at the same
         # reference samples run after run.
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray, dict[bytes, np.ndarray]]] = {}
@@ -130,23 +132,36 @@ class T3KR:
         return terms
 
     def dynamics(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M, C, G) at (q, q̇): M @ q̈ + C @ q̇ + G = τ [N·m at the joints]."""
+        """(M, C, G) at (q, q̇): M @ q̈ + C @ q̇ + G = τ [N·m at the joints].
+
+        A function of (q, q̇) alone: the pose comes from Newton started at the central pose
+        (no warm start from an earlier call), so equal inputs give bit-identical results
+        whatever this object computed before. Results are memoised by the input bytes.
+        """
         q = _as_vector(q, "joint angles q")
         qd = _as_vector(qd, "joint rates qd")
         key, rate_key = q.tobytes(), qd.tobytes()
         entry = self._cache.get(key)
         if entry is None or rate_key not in entry[2]:
-            state = self._along.state(q[None], qd[None], self._last_pose[None])
-            self._last_pose = state.pose[0].copy()
-            mass, coriolis, gravity = self._along.matrices(state)
+            mass, coriolis, gravity = self._one_state(q, qd)
             if entry is None:
                 if len(self._cache) >= DYNAMICS_CACHE_SIZE:
                     self._cache.clear()
-                entry = (mass[0], gravity[0], {})
+                entry = (mass, gravity, {})
                 self._cache[key] = entry
-            entry[2][rate_key] = coriolis[0]
+            entry[2][rate_key] = coriolis
         mass, gravity, coriolis = entry[0], entry[1], entry[2][rate_key]
         return mass.copy(), coriolis.copy(), gravity.copy()
+
+    def _one_state(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, G) at one state: the single-state path, or the batched one where it declines."""
+        if self._single is None:
+            self._single = SingleStateDynamics(self.closed_loop, self.assembly, self._gravity_model)
+        terms = self._single.matrices(q, qd)
+        if terms is None:  # slow Newton, another assembly mode or a singularity: the batched path decides
+            mass, coriolis, gravity = self._along.matrices(self._along.state(q[None], qd[None]))
+            terms = (mass[0], coriolis[0], gravity[0])
+        return terms
 
     def dynamics_along(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, G) at N states at once, vectorised over the samples.
