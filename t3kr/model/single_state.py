@@ -5,7 +5,8 @@ small array; at one state that is ~0.6 ms. Here the closed mechanism is one CasA
 Function of (q, q̇), evaluated through its buffer (no conversion of the arguments):
 
 - the pose X by Newton on the four closures, unrolled `NEWTON_ITERATIONS` times from the
-  central pose (a function of q alone: no call depends on an earlier one);
+  linearisation of x, y, z at the central pose, ψ = 0 (a function of q alone: no call
+  depends on an earlier one);
 - the tree's configuration c(q, X) from the closed-form chain formulas of
   `Assembly.assemble`, and S = ∂c/∂q + ∂c/∂X J with J = A⁻¹B, by automatic
   differentiation; Ṡ = (∂S/∂q) q̇ + (∂S/∂X) J q̇, again by AD;
@@ -28,9 +29,9 @@ from t3kr.model.closed_loop import ClosedLoopModel
 from t3kr.model.dynamics_along import CENTRAL_POSE
 from t3kr.model.kinematics import SERIAL_MARGIN
 
-NEWTON_ITERATIONS = 10
-"""Newton steps from the central pose: enough for the whole workspace (the batched path,
-with its convergence test, needs at most 7; a test checks the residual over the workspace)."""
+NEWTON_ITERATIONS = 6
+"""Newton steps from the start guess: it converges in 5 over the workspace with |ψ| ≤ 0.6 rad
+(to ~2e-14 m); a state where 6 are not enough goes to the batched path (residual check)."""
 
 CLOSURE_TOLERANCE = 1e-13
 """|½(|f_i|² − L_f²)| / L_f [m] above which the unrolled Newton counts as not converged."""
@@ -121,8 +122,11 @@ def _mechanism_function(assembly: Assembly) -> ca.Function:
     at_pose = ca.Function("t3kr_mechanism_at_pose", [q, pose, qd], [configuration, selection, selection_rate,
                                                                     regularity, serial])  # fmt: skip
 
-    # Newton from the central pose, unrolled, then everything at its answer.
-    estimate = ca.SX(ca.DM(CENTRAL_POSE))
+    # Newton, unrolled, from the linearisation at the central pose (x, y, z; ψ = 0), then
+    # everything at its answer.
+    central_q = kin.inverse(CENTRAL_POSE)
+    central_jac = ca.DM(kin.jacobian(CENTRAL_POSE, central_q)[:3])
+    estimate = ca.vertcat(ca.DM(CENTRAL_POSE[:3]) + central_jac @ (q - ca.DM(central_q)), 0.0)
     for _ in range(NEWTON_ITERATIONS):
         residual, a_k, *_ = closure(estimate)
         estimate = estimate - _elimination(a_k, residual)
@@ -214,8 +218,8 @@ class _Buffers:
 class SingleStateDynamics:
     """M, C, G of the actuated joints at one state, from a closed-form mechanism and Pinocchio.
 
-    The result depends on (q, q̇) only (Newton starts from the central pose at every
-    call), and equals `ClosedLoopModel.reduced_dynamics` to round-off.
+    The result depends on (q, q̇) only (Newton starts from a guess computed from q at
+    every call), and equals `ClosedLoopModel.reduced_dynamics` to round-off.
 
     Args:
         closed_loop: the Pinocchio model whose inertias give M and C.
