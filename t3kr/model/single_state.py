@@ -256,9 +256,8 @@ class SingleStateDynamics:
         self._qd[:] = qd
         self._mechanism.trigger()
         residual, regularity, serial, working_mode = self._checks
-        if not (
-            residual < CLOSURE_TOLERANCE and regularity > MIN_REGULARITY and serial >= SERIAL_MARGIN and working_mode > 0
-        ):
+        regular = regularity > MIN_REGULARITY and serial >= SERIAL_MARGIN
+        if not (residual < CLOSURE_TOLERANCE and regular and working_mode > 0):
             return None
         model, data, configuration = self._model, self._data, self._configuration
         projection = self._projection

@@ -8,7 +8,8 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from t3kr.errors import ModelFileError
+from t3kr.errors import ModelFileError, T3KRError
+from t3kr.model.dynamics_along import TrajectoryState
 from t3kr.model.robot import T3KR
 from t3kr.model.urdf import generate_urdf
 from t3kr.viewer._meshcat import mg
@@ -170,6 +171,24 @@ class RobotVisual:
         pin.forwardKinematics(self._model, self._data, configuration)
         pin.updateGeometryPlacements(self._model, self._data, self._geometry_model, self._geometry_data)
         return np.array([placement.homogeneous for placement in self._geometry_data.oMg])
+
+    def placements_along(self, q: np.ndarray) -> np.ndarray:
+        """`placements` at F poses, shape (F, G, 4, 4), the mechanism assembled for all at once.
+
+        Args:
+            q: actuated joint angles [rad], shape (F, 4).
+        """
+        try:
+            configurations = TrajectoryState(self.robot.assembly, q, np.zeros_like(q)).configuration
+        except T3KRError:  # not an assembly somewhere: one pose at a time names it
+            return np.array([self.placements(row) for row in q])
+        model, data, geometry_model, geometry_data = self._model, self._data, self._geometry_model, self._geometry_data
+        placements = np.empty((q.shape[0], len(self.names), 4, 4))
+        for frame, configuration in enumerate(configurations):
+            pin.forwardKinematics(model, data, configuration)
+            pin.updateGeometryPlacements(model, data, geometry_model, geometry_data)
+            placements[frame] = [placement.homogeneous for placement in geometry_data.oMg]
+        return placements
 
     def tcp_position(self, q: np.ndarray) -> np.ndarray:
         """TCP position [m], shape (3,), at actuated angles q [rad], shape (4,)."""

@@ -13,7 +13,6 @@ from t3kr.experiments.run import Run
 from t3kr.viewer._meshcat import (
     Animation,
     AnimationClip,
-    AnimationTrack,
     MeshcatPath,
     SetAnimation,
     SetObject,
@@ -24,6 +23,7 @@ from t3kr.viewer._meshcat import (
 from t3kr.viewer.camera import Camera, scene_points
 from t3kr.viewer.drawing import RobotDrawing, ZCylinder, hex_color
 from t3kr.viewer.flights import flights, object_positions
+from t3kr.viewer.packing import PackedTrack, packb
 
 ROOT = "/meshcat/t3kr"
 """Scene path under which everything of a replay lives."""
@@ -90,8 +90,8 @@ class Scene:
         self._send(SetProperty(key, value, _meshcat_path(path)))
 
     def set_animation(self, animation: Animation) -> None:
-        """Load `animation` on the page's player, played once."""
-        self._send(SetAnimation(animation, play=True, repetitions=1))
+        """Load `animation` on the page's player, played once (its keys packed by `t3kr.viewer.packing`)."""
+        self.commands.append(packb(SetAnimation(animation, play=True, repetitions=1).lower()))
 
     def copy_object(self, source: str, path: str, color: str, opacity: float) -> None:
         """Have the page copy the object at `source` to `path` in `color` ("#rrggbb") and `opacity`.
@@ -170,22 +170,27 @@ def _frame_times(t_end: float, fps: float) -> np.ndarray:
 
 def _transform_clip(transforms: np.ndarray, times: np.ndarray, fps: float) -> AnimationClip:
     """A clip keying position and quaternion of transforms (F, 4, 4) at times (F,) [s]."""
-    frames = (times * fps).tolist()
-    positions = transforms[:, :3, 3].tolist()
-    quaternions = [pin.Quaternion(matrix[:3, :3]).coeffs().tolist() for matrix in transforms]  # x, y, z, w
+    frames = times * fps
+    positions = transforms[:, :3, 3]
+    quaternions = np.array([pin.Quaternion(matrix[:3, :3]).coeffs() for matrix in transforms])  # x, y, z, w
     return AnimationClip(
         tracks={
-            "position": AnimationTrack("position", "vector3", frames, positions),
-            "quaternion": AnimationTrack("quaternion", "quaternion", frames, quaternions),
+            "position": PackedTrack("position", "vector3", frames, positions),
+            "quaternion": PackedTrack("quaternion", "quaternion", frames, quaternions),
         },
         fps=fps,
     )
 
 
 def _position_clip(positions: np.ndarray, times: np.ndarray, fps: float) -> AnimationClip:
-    frames = (times * fps).tolist()
-    track = AnimationTrack("position", "vector3", frames, positions.tolist())
+    track = PackedTrack("position", "vector3", times * fps, positions)
     return AnimationClip(tracks={"position": track}, fps=fps)
+
+
+def _placements(visual: RobotDrawing, q: np.ndarray) -> np.ndarray:
+    """Placements (F, G, 4, 4) at the poses q (F, n): in one go if the drawing can (`placements_along`)."""
+    along = getattr(visual, "placements_along", None)
+    return along(q) if along is not None else np.array([visual.placements(row) for row in q])
 
 
 @dataclass
@@ -242,7 +247,7 @@ def build_scene(entries: list[Entry], fps: float, visual: RobotDrawing, camera: 
     for i, (entry, entry_flights) in enumerate(zip(entries, per_entry, strict=True)):
         run = entry.run
         q = np.column_stack([np.interp(times, run.t, run.q[:, j]) for j in range(run.q.shape[1])])
-        placements = np.array([visual.placements(row) for row in q])  # (F, G, 4, 4)
+        placements = _placements(visual, q)  # (F, G, 4, 4)
         group = f"{ROOT}/robot" if entry.solid else f"{ROOT}/ghost_{i}"
         if entry.solid:
             meshes = visual.meshes()
