@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from t3kr.control import JointReference
-from t3kr.errors import ParameterError, T3KRError
+from t3kr.errors import ParameterError, SingularityError, T3KRError, WorkspaceError
+from t3kr.model.kinematics import SERIAL_MARGIN, SINGULAR_CONDITION, Kinematics
 from t3kr.model.parameters import STANDARD_GRAVITY_G
 from t3kr.model.robot import T3KR
 from t3kr.trajectory.ballistics import Throw, release_for_target
@@ -192,10 +193,75 @@ def sample_reference(robot: T3KR, plan: PickAndThrowPlan, dt: float) -> SampledR
     pose_rate = np.zeros((n, 4))
     pose_acceleration = np.zeros((n, 4))
     pose[:, :3], pose_rate[:, :3], pose_acceleration[:, :3] = p, v, a
-    kin = robot.kinematics
-    q = np.empty((n, 4))
-    qd = np.empty((n, 4))
-    qdd = np.empty((n, 4))
+    try:
+        q, qd, qdd = _joints_along(robot.kinematics, pose, pose_rate, pose_acceleration)
+    except T3KRError:  # a sample is out of reach or singular: find it and name it
+        q, qd, qdd = _joints_one_by_one(robot.kinematics, t, pose, pose_rate, pose_acceleration)
+    return SampledReference(
+        plan=plan,
+        joints=JointReference(t=t, q=q, qd=qd, qdd=qdd),
+        pose=pose,
+        pose_rate=pose_rate,
+        pose_acceleration=pose_acceleration,
+    )
+
+
+def _joints_along(kin: Kinematics, pose: np.ndarray, pose_rate: np.ndarray, pose_acceleration: np.ndarray):
+    """q, q̇, q̈ (N, 4) of the poses (N, 4) and their rates, all samples at once.
+
+    q by the closed-form IK; q̇ = B⁻¹ A Ẋ; q̈ = B⁻¹ (A Ẍ + Ȧ Ẋ − Ḃ q̇), which is
+    J⁻¹ (Ẍ − J̇ q̇) with J̇ = A⁻¹ (Ḃ − Ȧ J), without a solve.
+
+    Raises:
+        T3KRError: a sample is unreachable, singular or near a singularity (unnamed: the
+            caller names it).
+    """
+    geometry = kin.geometry
+    half, la, lf = 0.5 * geometry.subplate_distance, geometry.arm_length, geometry.forearm_length
+    cpsi, spsi = np.cos(pose[:, 3:4]), np.sin(pose[:, 3:4])
+    # w = B_i − A_i in world axes, then in chain axes (radial, tangential, z).
+    wx = pose[:, 0:1] + kin.signs * (half * cpsi) + kin._constant_x
+    wy = pose[:, 1:2] + kin.signs * (half * spsi) + kin._constant_y
+    wz = pose[:, 2:3] + kin._constant_z
+    w_radial = kin._cos_alpha * wx + kin._sin_alpha * wy
+    rho = np.hypot(w_radial, wz)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = (wx * wx + wy * wy + wz * wz + la * la - lf * lf) / (2.0 * la) / rho
+    if not np.all(np.abs(ratio) <= 1.0):
+        raise WorkspaceError("a sample is out of reach")
+    q = -np.arctan2(wz, w_radial) - np.arccos(ratio)
+    cq, sq = np.cos(q), np.sin(q)
+    fz = wz + la * sq
+    fr = w_radial - la * cq
+    ft = kin._cos_alpha * wy - kin._sin_alpha * wx
+    fx = kin._cos_alpha * fr - kin._sin_alpha * ft
+    fy = kin._sin_alpha * fr + kin._cos_alpha * ft
+    v0x, v0y = -half * spsi, half * cpsi
+    a_matrix = np.stack([fx, fy, fz, kin.signs * (v0x * fx + v0y * fy)], axis=2)
+    b_diagonal = -la * (sq * fr + cq * fz)
+    if np.any(np.abs(b_diagonal) / (la * lf) < SERIAL_MARGIN):
+        raise SingularityError("a sample is at a serial singularity")
+    if not np.all(np.linalg.cond(a_matrix) < SINGULAR_CONDITION):
+        raise SingularityError("a sample is near a parallel singularity")
+    qd = np.einsum("nij,nj->ni", a_matrix, pose_rate) / b_diagonal
+    # ḟ = Ṗ + s V0 ψ̇ − ȧ, with ȧ = (u × a) q̇ = −L_a (sin q e_r + cos q e_z) q̇.
+    psid = pose_rate[:, 3:4]
+    fx_d = pose_rate[:, 0:1] + kin.signs * v0x * psid + la * sq * qd * kin._cos_alpha
+    fy_d = pose_rate[:, 1:2] + kin.signs * v0y * psid + la * sq * qd * kin._sin_alpha
+    fz_d = pose_rate[:, 2:3] + la * cq * qd
+    fr_d = kin._cos_alpha * fx_d + kin._sin_alpha * fy_d
+    # Ȧ row: [ḟ, s (ḟ·V0 + f·V̇0)], V̇0 = −(d/2)(cos ψ, sin ψ) ψ̇; ḃ = d/dt(−L_a (sin q f_r + cos q f_z)).
+    a_rate_psi = kin.signs * (v0x * fx_d + v0y * fy_d - half * psid * (cpsi * fx + spsi * fy))
+    a_rate_x = fx_d * pose_rate[:, 0:1] + fy_d * pose_rate[:, 1:2] + fz_d * pose_rate[:, 2:3] + a_rate_psi * psid
+    b_rate = -la * (cq * qd * fr + sq * fr_d - sq * qd * fz + cq * fz_d)
+    qdd = (np.einsum("nij,nj->ni", a_matrix, pose_acceleration) + a_rate_x - b_rate * qd) / b_diagonal
+    return q, qd, qdd
+
+
+def _joints_one_by_one(kin: Kinematics, t, pose, pose_rate, pose_acceleration):
+    """As `_joints_along`, one sample at a time: raises the error that names the first bad sample."""
+    n = t.shape[0]
+    q, qd, qdd = np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4))
     for i in range(n):
         try:
             q[i] = kin.inverse(pose[i])
@@ -205,13 +271,7 @@ def sample_reference(robot: T3KR, plan: PickAndThrowPlan, dt: float) -> SampledR
         except T3KRError as error:
             raise type(error)(f"the path at t = {t[i]:.4f} s: {error}") from error
         qdd[i] = (a_matrix @ (pose_acceleration[i] - jac_rate @ qd[i])) / b_diagonal
-    return SampledReference(
-        plan=plan,
-        joints=JointReference(t=t, q=q, qd=qd, qdd=qdd),
-        pose=pose,
-        pose_rate=pose_rate,
-        pose_acceleration=pose_acceleration,
-    )
+    return q, qd, qdd
 
 
 __all__ = [
