@@ -54,7 +54,7 @@ def plot_reference_path(reference: SampledReference, path: Path) -> Path:
 
 def plot_cartesian_errors(runs: dict[str, Run], path: Path, title: str) -> Path:
     """Fig. 3 / 5: e_x, e_y, e_z [mm] of each controller against time."""
-    figure, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    figure, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True, gridspec_kw=TIME_SERIES_MARGINS)
     for name, run in runs.items():
         error = 1e3 * (run.X_d[:, :3] - run.X[:, :3])
         for axis, label in enumerate("xyz"):
@@ -66,12 +66,12 @@ def plot_cartesian_errors(runs: dict[str, Run], path: Path, title: str) -> Path:
     axes[0].legend(ncol=len(runs), fontsize=8)
     axes[0].set_title(title)
     axes[-1].set_xlabel("t [s]  (dotted: releases)")
-    return save_figure(figure, path)
+    return save_figure(figure, path, tight=False)
 
 
 def plot_torques(runs: dict[str, Run], path: Path, title: str, limit: float) -> Path:
     """Fig. 4 / 6: τ_i [N·m] of each controller against time, with the actuator limit."""
-    figure, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    figure, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True, gridspec_kw=TIME_SERIES_MARGINS)
     for name, run in runs.items():
         for joint in range(4):
             axes[joint].plot(run.t, run.tau[:, joint], lw=0.7, color=COLORS.get(name), label=name)
@@ -82,14 +82,20 @@ def plot_torques(runs: dict[str, Run], path: Path, title: str, limit: float) -> 
     axes[0].legend(ncol=len(runs), fontsize=8)
     axes[0].set_title(f"{title}  (dashed: ±{limit:g} N·m actuator limit)")
     axes[-1].set_xlabel("t [s]")
-    return save_figure(figure, path)
+    return save_figure(figure, path, tight=False)
 
 
-def save_figure(figure, path: Path) -> Path:
-    """Write `figure` to `path` (PNG, folders created) and close it."""
+TIME_SERIES_MARGINS = {"left": 0.1, "right": 0.98, "bottom": 0.06, "top": 0.95, "hspace": 0.1}
+"""Fixed margins of the stacked time-series figures: what `tight_layout` chose for them,
+without its extra layout pass (a third of a figure's cost)."""
+
+
+def save_figure(figure, path: Path, tight: bool = True) -> Path:
+    """Write `figure` to `path` (PNG, folders created) and close it; `tight`: `tight_layout` first."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.tight_layout()
+    if tight:
+        figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
     return path
