@@ -52,8 +52,9 @@ def main() -> int:
         ("inverse_kinematics", per_call_us(lambda: robot.inverse_kinematics(pose), 2000)),
         ("forward_kinematics (warm)", per_call_us(lambda: robot.forward_kinematics(q), 2000)),
         ("jacobian", per_call_us(lambda: robot.jacobian(q), 1000)),
-        ("dynamics (M, C, G), computed", per_call_us(lambda: robot.reduced_dynamics(q, qd), 200)),
-        ("dynamics (M, C, G), cached along a trajectory", per_call_us(lambda: robot.dynamics(q, qd), 2000)),
+        ("reduced_dynamics (M, C, G), the Pinocchio reference", per_call_us(lambda: robot.reduced_dynamics(q, qd), 200)),
+        ("dynamics (M, C, G) at one new state", per_call_us(lambda: (robot._cache.clear(), robot.dynamics(q, qd)), 2000)),
+        ("dynamics (M, C, G), memoised state", per_call_us(lambda: robot.dynamics(q, qd), 2000)),
         ("forward_dynamics", per_call_us(lambda: robot.forward_dynamics(q, qd, tau), 500)),
         ("pin.constraintDynamics (floor)", per_call_us(floor, 3000)),
         ("plant projection (assembly)", per_call_us(lambda: plant.assembly.assemble(q, qd, pose), 2000)),
@@ -71,10 +72,11 @@ def main() -> int:
         wall.append(time.perf_counter() - start)
         cpu.append(time.process_time() - start_cpu)
 
-    print("| call | µs |")
-    print("|---|---|")
+    floor_us = dict(rows)["pin.constraintDynamics (floor)"]
+    print("| call | µs | × floor |")
+    print("|---|---|---|")
     for name, value in rows:
-        print(f"| {name} | {value:.1f} |")
+        print(f"| {name} | {value:.1f} | {value / floor_us:.1f} |")
     print(
         f"\nplant real-time factor at 1 ms steps: {steps * 1e-3 / min(wall):.1f}x wall, "
         f"{steps * 1e-3 / min(cpu):.1f}x CPU (closure residual after {3 * steps} steps: "
