@@ -47,13 +47,20 @@ def main() -> int:
             closed.constraint_models, closed.constraint_datas, closed.proximal,
         )  # fmt: skip
 
+    def new_state():  # the memo emptied: the single-state path itself
+        robot._cache.clear()
+        robot.dynamics(q, qd)
+
+    def reference():
+        robot.reduced_dynamics(q, qd)
+
     codourey = t3kr.CodoureyModel()
     rows = [
         ("inverse_kinematics", per_call_us(lambda: robot.inverse_kinematics(pose), 2000)),
         ("forward_kinematics (warm)", per_call_us(lambda: robot.forward_kinematics(q), 2000)),
         ("jacobian", per_call_us(lambda: robot.jacobian(q), 1000)),
-        ("reduced_dynamics (M, C, G), the Pinocchio reference", per_call_us(lambda: robot.reduced_dynamics(q, qd), 200)),
-        ("dynamics (M, C, G) at one new state", per_call_us(lambda: (robot._cache.clear(), robot.dynamics(q, qd)), 2000)),
+        ("reduced_dynamics (M, C, G), the Pinocchio reference", per_call_us(reference, 200)),
+        ("dynamics (M, C, G) at one new state", per_call_us(new_state, 2000)),
         ("dynamics (M, C, G), memoised state", per_call_us(lambda: robot.dynamics(q, qd), 2000)),
         ("forward_dynamics", per_call_us(lambda: robot.forward_dynamics(q, qd, tau), 500)),
         ("pin.constraintDynamics (floor)", per_call_us(floor, 3000)),
