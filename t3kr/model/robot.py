@@ -138,8 +138,9 @@ class T3KR:
         (no warm start from an earlier call), so equal inputs give bit-identical results
         whatever this object computed before. Results are memoised by the input bytes.
         """
-        q = _as_vector(q, "joint angles q")
-        qd = _as_vector(qd, "joint rates qd")
+        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        if q.shape != (4,) or qd.shape != (4,):
+            q, qd = _as_vector(q, "joint angles q"), _as_vector(qd, "joint rates qd")  # raises
         key, rate_key = q.tobytes(), qd.tobytes()
         entry = self._cache.get(key)
         if entry is None or rate_key not in entry[2]:
@@ -147,18 +148,25 @@ class T3KR:
             if entry is None:
                 if len(self._cache) >= DYNAMICS_CACHE_SIZE:
                     self._cache.clear()
-                entry = (mass, gravity, {})
-                self._cache[key] = entry
-            entry[2][rate_key] = coriolis
-        mass, gravity, coriolis = entry[0], entry[1], entry[2][rate_key]
-        return mass.copy(), coriolis.copy(), gravity.copy()
+                self._cache[key] = (mass, gravity, {rate_key: coriolis})
+            else:
+                entry[2][rate_key] = coriolis
+            return mass.copy(), coriolis.copy(), gravity.copy()
+        coriolis = entry[2][rate_key]
+        return entry[0].copy(), coriolis.copy(), entry[1].copy()
 
     def _one_state(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M, C, G) at one state: the single-state path, or the batched one where it declines."""
-        if self._single is None:
-            self._single = SingleStateDynamics(self.closed_loop, self.assembly, self._gravity_model)
-        terms = self._single.matrices(q, qd)
+        """(M, C, G) at one state: the single-state path, or the batched one where it declines.
+
+        q and qd have shape (4,); the single-state path declines non-finite values, which
+        the checks here then name.
+        """
+        single = self._single
+        if single is None:
+            single = self._single = SingleStateDynamics(self.closed_loop, self.assembly, self._gravity_model)
+        terms = single.matrices(q, qd)
         if terms is None:  # slow Newton, another assembly mode or a singularity: the batched path decides
+            q, qd = _as_vector(q, "joint angles q"), _as_vector(qd, "joint rates qd")
             mass, coriolis, gravity = self._along.matrices(self._along.state(q[None], qd[None]))
             terms = (mass[0], coriolis[0], gravity[0])
         return terms

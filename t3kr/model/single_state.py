@@ -61,10 +61,11 @@ def _elimination(matrix: ca.SX, rhs: ca.SX) -> ca.SX:
 
 
 def _mechanism_function(assembly: Assembly) -> ca.Function:
-    """(q, q̇) ↦ (configuration (nq,), v = S q̇ (nv,), S (nv, 4), Ṡ (nv, 4), checks (3,)), one SX Function.
+    """(q, q̇) ↦ (configuration (nq,), v = S q̇ (nv,), S (nv, 4), Ṡ (nv, 4), checks (5,)), one SX Function.
 
     checks: the closure residual max |½(|f_i|² − L_f²)| / L_f [m], the Hadamard ratio of A,
-    min |(u_i × a_i)·f_i| / (L_a L_f), and min(cos ψ, −z), positive in the working assembly mode.
+    min |(u_i × a_i)·f_i| / (L_a L_f), min(cos ψ, −z), positive in the working assembly mode,
+    and 1 if all four hold their bounds and q, q̇ are finite (the state is accepted), else 0.
     """
     kin = assembly.kinematics
     la, lf, half = assembly.la, assembly.lf, assembly.half
@@ -111,10 +112,27 @@ def _mechanism_function(assembly: Assembly) -> ca.Function:
         entries[int(columns[2])] = pose[2]
     configuration = ca.vertcat(*[entries[k] for k in range(assembly.nq)])
 
-    jac = ca.solve(a_matrix, ca.diag(b_diagonal))  # Ẋ = J q̇
-    selection = ca.jacobian(configuration, q) + ca.jacobian(configuration, pose) @ jac
-    rates = ca.vertcat(qd, jac @ qd)
-    selection_rate = ca.reshape(ca.jtimes(ca.vec(selection), ca.vertcat(q, pose), rates), selection.shape)
+    # S = ∂c/∂q + ∂c/∂X J and Ṡ by AD with J and J̇ as free symbols (S is linear in J), then
+    # J = A⁻¹ diag(B) and J̇ = A⁻¹ (diag(Ḃ) − Ȧ J) from one inverse of A: differentiating
+    # through a symbolic solve costs about twice as many operations.
+    jac_sym, jac_rate_sym = ca.SX.sym("J", 4, 4), ca.SX.sym("Jdot", 4, 4)
+    selection = ca.jacobian(configuration, q) + ca.jacobian(configuration, pose) @ jac_sym
+    selection_rate = ca.reshape(
+        ca.jtimes(ca.vec(selection), ca.vertcat(q, pose, ca.vec(jac_sym)),
+                  ca.vertcat(qd, jac_sym @ qd, ca.vec(jac_rate_sym))),
+        selection.shape,
+    )  # fmt: skip
+    inverse = ca.inv(a_matrix)
+    jac = inverse @ ca.diag(b_diagonal)  # Ẋ = J q̇
+    pose_rate = jac @ qd
+    a_rate = ca.reshape(ca.jtimes(ca.vec(a_matrix), ca.vertcat(q, pose), ca.vertcat(qd, pose_rate)), 4, 4)
+    b_rate = ca.jtimes(b_diagonal, ca.vertcat(q, pose), ca.vertcat(qd, pose_rate))
+    jac_rate = inverse @ (ca.diag(b_rate) - a_rate @ jac)
+    selection, selection_rate = (
+        ca.Function("t3kr_selection", [q, pose, qd, jac_sym, jac_rate_sym], [selection, selection_rate])(
+            q, pose, qd, jac, jac_rate
+        )
+    )  # fmt: skip
     scale = kin.geometry.arm_length * kin.geometry.forearm_length
     column_norms = [ca.norm_2(a_matrix[:, j]) for j in range(4)]
     regularity = ca.fabs(ca.det(a_matrix)) / (column_norms[0] * column_norms[1] * column_norms[2] * column_norms[3])
@@ -133,7 +151,12 @@ def _mechanism_function(assembly: Assembly) -> ca.Function:
     residual = closure(estimate)[0]
     configuration, selection, selection_rate, regularity, serial = at_pose(q, estimate, qd)
     working_mode = ca.fmin(ca.cos(estimate[3]), -estimate[2])  # > 0: |ψ| < π/2 (mod 2π), plate below the base
-    checks = ca.vertcat(ca.mmax(ca.fabs(residual)) / lf, regularity, serial, working_mode)
+    residual = ca.mmax(ca.fabs(residual)) / lf
+    finite = [ca.fabs(value) < np.inf for value in ca.vertsplit(ca.vertcat(q, qd))]  # NaN < inf is false
+    accept = ca.logic_and(residual < CLOSURE_TOLERANCE, regularity > MIN_REGULARITY)
+    for condition in [serial >= SERIAL_MARGIN, working_mode > 0, *finite]:
+        accept = ca.logic_and(accept, condition)
+    checks = ca.vertcat(residual, regularity, serial, working_mode, accept)
     outputs = ca.cse([ca.densify(out) for out in (configuration, selection @ qd, selection, selection_rate, checks)])
     return ca.Function(
         "t3kr_mechanism", [q, qd], outputs,
@@ -163,21 +186,22 @@ def tree_support(model: pin.Model) -> np.ndarray:
 
 
 def _projection_function(support: np.ndarray, actuated: np.ndarray) -> ca.Function:
-    """(M upper (nv, nv), C (nv, nv), g (nv,), S, Ṡ) ↦ (M_a, C_a, G_a) as one SX Function.
+    """(M (nv, nv), C (nv, nv), g (nv,), S, Ṡ) ↦ (M_a, C_aᵀ, G_a) as one SX Function.
 
-    The matrices come in as Pinocchio returns them, row-major: read column-major by
-    CasADi they arrive transposed, so Pinocchio's upper triangle of M is the lower one
-    here. Only the entries in `support` are read (the others are zero by structure), and
-    the actuated rows of S (unit rows) and of Ṡ (zero) are constants.
+    M and C are read where Pinocchio keeps them (`data.M`, `data.C`, column-major like
+    CasADi); only the upper triangle of M and the entries in `support` are read (the others
+    are zero by structure), and the actuated rows of S (unit rows) and of Ṡ (zero) are
+    constants. C_a comes out transposed so that a row-major (4, 4) array bound to that
+    output holds C_a.
     """
     nv = support.shape[0]
-    mass_t, coriolis_t = ca.SX.sym("M_t", nv, nv), ca.SX.sym("C_t", nv, nv)
+    mass_in, coriolis_in = ca.SX.sym("M", nv, nv), ca.SX.sym("C", nv, nv)
     gravity = ca.SX.sym("g", nv)
     selection_in, selection_rate_in = ca.SX.sym("S", nv, 4), ca.SX.sym("Sdot", nv, 4)
     mass, coriolis = ca.SX(nv, nv), ca.SX(nv, nv)
     for i, j in zip(*np.nonzero(support), strict=True):
-        mass[i, j] = mass_t[max(i, j), min(i, j)]
-        coriolis[i, j] = coriolis_t[j, i]
+        mass[i, j] = mass_in[min(i, j), max(i, j)]
+        coriolis[i, j] = coriolis_in[i, j]
     selection, selection_rate = ca.SX(selection_in), ca.SX(selection_rate_in)
     for column, row in enumerate(actuated):
         for k in range(4):
@@ -189,9 +213,9 @@ def _projection_function(support: np.ndarray, actuated: np.ndarray) -> ca.Functi
     reduced_mass = upper + ca.triu(upper, False).T  # exactly symmetric
     return ca.Function(
         "t3kr_projection",
-        [mass_t, coriolis_t, gravity, selection_in, selection_rate_in],
+        [mass_in, coriolis_in, gravity, selection_in, selection_rate_in],
         [ca.densify(reduced_mass),
-         ca.densify(selection.T @ (coriolis @ selection + mass @ selection_rate)),
+         ca.densify((selection.T @ (coriolis @ selection + mass @ selection_rate)).T),
          ca.densify(selection.T @ gravity)],
     )  # fmt: skip
 
@@ -202,17 +226,33 @@ def _array(size: tuple[int, int]) -> np.ndarray:
 
 
 class _Buffers:
-    """A CasADi Function called through its buffer: numpy arrays bound once to its inputs and outputs."""
+    """A CasADi Function called through its buffer: numpy arrays bound once to its inputs and outputs.
 
-    def __init__(self, function: ca.Function, inputs: list[np.ndarray] | None = None) -> None:
+    The arrays must be contiguous, in CasADi's column-major order or (4, 4) and read as such:
+    their memory is bound, not copied.
+    """
+
+    def __init__(
+        self, function: ca.Function, inputs: list[np.ndarray] | None = None, outputs: list[np.ndarray] | None = None
+    ) -> None:
         self.function = function
         self.buffer, self.trigger = function.buffer()
         self.inputs = inputs if inputs is not None else [_array(function.size_in(i)) for i in range(function.n_in())]
-        self.outputs = [_array(function.size_out(i)) for i in range(function.n_out())]
+        if outputs is None:
+            outputs = [_array(function.size_out(i)) for i in range(function.n_out())]
+        self.outputs = outputs
         for i, array in enumerate(self.inputs):
-            self.buffer.set_arg(i, memoryview(array.reshape(-1, order="A")))
+            self.buffer.set_arg(i, memoryview(_flat(array)))
         for i, array in enumerate(self.outputs):
-            self.buffer.set_res(i, memoryview(array.reshape(-1, order="A")))
+            self.buffer.set_res(i, memoryview(_flat(array)))
+
+
+def _flat(array: np.ndarray) -> np.ndarray:
+    """The array's memory as a 1-D view (never a copy: the binding would not see later writes)."""
+    flat = array.reshape(-1, order="A")
+    if not np.shares_memory(flat, array):
+        raise ValueError("a CasADi buffer must be bound to contiguous memory")
+    return flat
 
 
 class SingleStateDynamics:
@@ -231,41 +271,42 @@ class SingleStateDynamics:
         self._model, self._data = closed_loop.model, closed_loop.model.createData()
         self._g_model = gravity_model.model
         self._g_data = self._g_model.createData()
-        nv = self._model.nv
         self._mechanism = _Buffers(_mechanism_function(assembly))
         self._q, self._qd = self._mechanism.inputs
         self._configuration, self._velocity, selection, selection_rate, self._checks = self._mechanism.outputs
-        # The projection reads S and Ṡ where the mechanism writes them.
+        # The projection reads M, C and g where Pinocchio writes them (`data.M` is a view of
+        # Eigen's column-major storage, at a fixed address), and S, Ṡ where the mechanism does.
         projection = _projection_function(tree_support(self._model), closed_loop.actuated)
-        self._projection = _Buffers(projection, [np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv),
-                                                               selection, selection_rate])  # fmt: skip
+        self._mass, self._coriolis, self._gravity = np.zeros((4, 4)), np.zeros((4, 4)), np.zeros(4)
+        self._projection = _Buffers(
+            projection,
+            [self._data.M, self._data.C, self._g_data.g, selection, selection_rate],
+            [self._mass, self._coriolis, self._gravity],
+        )
 
     def matrices(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """(M (4, 4) [kg·m²], C (4, 4) [kg·m²/s], G (4,) [N·m]) at (q, q̇), new arrays.
 
         Args:
-            q: actuated joint angles [rad], shape (4,).
+            q: actuated joint angles [rad], shape (4,) (not validated: a non-finite entry
+                makes the state declined).
             qd: actuated joint rates [rad/s], shape (4,).
 
         Returns:
-            The three terms, or None if Newton did not meet the closures, met them in
-            another assembly mode, or the state is near a singularity (the batched path,
-            with its own Newton, then gives the answer or the error that names the state).
+            The three terms, or None if q or q̇ is not finite, Newton did not meet the
+            closures, met them in another assembly mode, or the state is near a singularity
+            (the batched path, with its own Newton, then gives the answer or the error that
+            names the state).
         """
-        self._q[:] = q
-        self._qd[:] = qd
+        self._q[...] = q
+        self._qd[...] = qd
         self._mechanism.trigger()
-        residual, regularity, serial, working_mode = self._checks
-        regular = regularity > MIN_REGULARITY and serial >= SERIAL_MARGIN
-        if not (residual < CLOSURE_TOLERANCE and regular and working_mode > 0):
+        if self._checks[4] != 1.0:
             return None
-        model, data, configuration = self._model, self._data, self._configuration
-        projection = self._projection
-        mass_t, coriolis_t, gravity = projection.inputs[:3]
-        # Pinocchio's (nv, nv) arrays are row-major: read column-major, Mᵀ and Cᵀ (`_projection_function`).
-        mass_t[...] = pin.crba(model, data, configuration)
-        coriolis_t[...] = pin.computeCoriolisMatrix(model, data, configuration, self._velocity)
-        gravity[...] = pin.computeGeneralizedGravity(self._g_model, self._g_data, configuration)
-        projection.trigger()
-        mass, coriolis, gravity = projection.outputs
-        return mass.copy(order="C"), coriolis.copy(order="C"), gravity.copy()
+        configuration = self._configuration
+        # The returned copies are not read: the projection reads data.M, data.C and g_data.g.
+        pin.crba(self._model, self._data, configuration)
+        pin.computeCoriolisMatrix(self._model, self._data, configuration, self._velocity)
+        pin.computeGeneralizedGravity(self._g_model, self._g_data, configuration)
+        self._projection.trigger()
+        return self._mass.copy(), self._coriolis.copy(), self._gravity.copy()
