@@ -29,7 +29,7 @@ from t3kr.model.closed_loop import ClosedLoopModel
 from t3kr.model.dynamics_along import CENTRAL_POSE
 from t3kr.model.kinematics import SERIAL_MARGIN
 
-NEWTON_ITERATIONS = 6
+NEWTON_ITERATIONS = 5
 """Newton steps from the start guess: it converges in 5 over the workspace with |ψ| ≤ 0.6 rad
 (to ~2e-14 m); a state where 6 are not enough goes to the batched path (residual check)."""
 
@@ -60,8 +60,10 @@ def _elimination(matrix: ca.SX, rhs: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def _mechanism_function(assembly: Assembly) -> ca.Function:
-    """(q, q̇) ↦ (configuration (nq,), v = S q̇ (nv,), S (nv, 4), Ṡ (nv, 4), checks (5,)), one SX Function.
+def _mechanism_function(assembly: Assembly, kept: np.ndarray) -> ca.Function:
+    """(q, q̇) ↦ (configuration[kept], (S q̇)[kept], S (nv, 4), Ṡ (nv, 4), checks (5,)), one SX Function.
+
+    kept: the tree's joints that Pinocchio computes (`_translating_branches`), in order.
 
     checks: the closure residual max |½(|f_i|² − L_f²)| / L_f [m], the Hadamard ratio of A,
     min |(u_i × a_i)·f_i| / (L_a L_f), min(cos ψ, −z), positive in the working assembly mode,
@@ -157,7 +159,9 @@ def _mechanism_function(assembly: Assembly) -> ca.Function:
     for condition in [serial >= SERIAL_MARGIN, working_mode > 0, *finite]:
         accept = ca.logic_and(accept, condition)
     checks = ca.vertcat(residual, regularity, serial, working_mode, accept)
-    outputs = ca.cse([ca.densify(out) for out in (configuration, selection @ qd, selection, selection_rate, checks)])
+    kept = [int(k) for k in kept]
+    velocity = (selection @ qd)[kept]
+    outputs = ca.cse([ca.densify(out) for out in (configuration[kept], velocity, selection, selection_rate, checks)])
     return ca.Function(
         "t3kr_mechanism", [q, qd], outputs,
         ["q", "qd"], ["configuration", "velocity", "S", "Sdot", "checks"],
@@ -185,23 +189,60 @@ def tree_support(model: pin.Model) -> np.ndarray:
     return support
 
 
-def _projection_function(support: np.ndarray, actuated: np.ndarray) -> ca.Function:
-    """(M (nv, nv), C (nv, nv), g (nv,), S, Ṡ) ↦ (M_a, C_aᵀ, G_a) as one SX Function.
+def _translating_branches(model: pin.Model) -> np.ndarray:
+    """Velocity indices of the branches of prismatic joints only (the subplates' x, y, z).
 
-    M and C are read where Pinocchio keeps them (`data.M`, `data.C`, column-major like
-    CasADi); only the upper triangle of M and the entries in `support` are read (the others
-    are zero by structure), and the actuated rows of S (unit rows) and of Ṡ (zero) are
-    constants. C_a comes out transposed so that a row-major (4, 4) array bound to that
-    output holds C_a.
+    On such a branch (a subtree of the fixed base) the bodies only translate: its block of
+    M is constant, its block of C zero and its g constant, and it has no coupling with the
+    other branches. These joints are left out of the model Pinocchio runs on.
     """
-    nv = support.shape[0]
-    mass_in, coriolis_in = ca.SX.sym("M", nv, nv), ca.SX.sym("C", nv, nv)
-    gravity = ca.SX.sym("g", nv)
+    prismatic = {"JointModelPX", "JointModelPY", "JointModelPZ"}
+    children: dict[int, list[int]] = {}
+    for joint in range(1, model.njoints):
+        children.setdefault(model.parents[joint], []).append(joint)
+    indices: list[int] = []
+    for root in children.get(0, []):
+        subtree, stack = [], [root]
+        while stack:
+            joint = stack.pop()
+            subtree.append(joint)
+            stack.extend(children.get(joint, []))
+        if all(model.joints[joint].shortname() in prismatic for joint in subtree):
+            indices.extend(model.joints[joint].idx_v for joint in subtree)
+    return np.array(sorted(indices), dtype=int)
+
+
+def _projection_function(
+    support: np.ndarray, actuated: np.ndarray, kept: np.ndarray, mass_constant: np.ndarray, gravity_constant: np.ndarray
+) -> ca.Function:
+    """(M_k, C_k, g_k, S, Ṡ) ↦ (M_a, C_aᵀ, G_a) as one SX Function.
+
+    M_k, C_k, g_k are Pinocchio's terms of the tree without the translating branches (the
+    joints `kept`), read where Pinocchio keeps them (`data.M`, `data.C`, column-major like
+    CasADi); only the upper triangle of M_k and the entries in `support` are read (the others
+    are zero by structure). The translating joints' M and g are the constants given (full
+    (nv, nv) and (nv,) arrays read there only), their C zero. The actuated rows of S (unit
+    rows) and of Ṡ (zero) are constants. C_a comes out transposed so that a row-major (4, 4)
+    array bound to that output holds C_a.
+    """
+    nv, nk = support.shape[0], len(kept)
+    position = {int(index): k for k, index in enumerate(kept)}
+    mass_in, coriolis_in = ca.SX.sym("M", nk, nk), ca.SX.sym("C", nk, nk)
+    gravity_in = ca.SX.sym("g", nk)
     selection_in, selection_rate_in = ca.SX.sym("S", nv, 4), ca.SX.sym("Sdot", nv, 4)
-    mass, coriolis = ca.SX(nv, nv), ca.SX(nv, nv)
+    mass, coriolis, gravity = ca.SX(nv, nv), ca.SX(nv, nv), ca.SX(nv, 1)
     for i, j in zip(*np.nonzero(support), strict=True):
-        mass[i, j] = mass_in[min(i, j), max(i, j)]
-        coriolis[i, j] = coriolis_in[i, j]
+        if i in position and j in position:
+            a, b = position[i], position[j]
+            mass[i, j] = mass_in[min(a, b), max(a, b)]
+            coriolis[i, j] = coriolis_in[a, b]
+        elif mass_constant[i, j] != 0.0:
+            mass[i, j] = float(mass_constant[i, j])
+    for i in range(nv):
+        if i in position:
+            gravity[i] = gravity_in[position[i]]
+        elif gravity_constant[i] != 0.0:
+            gravity[i] = float(gravity_constant[i])
     selection, selection_rate = ca.SX(selection_in), ca.SX(selection_rate_in)
     for column, row in enumerate(actuated):
         for k in range(4):
@@ -213,7 +254,7 @@ def _projection_function(support: np.ndarray, actuated: np.ndarray) -> ca.Functi
     reduced_mass = upper + ca.triu(upper, False).T  # exactly symmetric
     return ca.Function(
         "t3kr_projection",
-        [mass_in, coriolis_in, gravity, selection_in, selection_rate_in],
+        [mass_in, coriolis_in, gravity_in, selection_in, selection_rate_in],
         [ca.densify(reduced_mass),
          ca.densify((selection.T @ (coriolis @ selection + mass @ selection_rate)).T),
          ca.densify(selection.T @ gravity)],
@@ -268,15 +309,28 @@ class SingleStateDynamics:
     """
 
     def __init__(self, closed_loop: ClosedLoopModel, assembly: Assembly, gravity_model: ClosedLoopModel) -> None:
-        self._model, self._data = closed_loop.model, closed_loop.model.createData()
-        self._g_model = gravity_model.model
-        self._g_data = self._g_model.createData()
-        self._mechanism = _Buffers(_mechanism_function(assembly))
+        model = closed_loop.model
+        if any(model.joints[joint].nq != 1 or model.joints[joint].nv != 1 for joint in range(1, model.njoints)):
+            raise ValueError("the single-state path expects one-dimensional joints")
+        translating = _translating_branches(model)
+        kept = np.setdiff1d(np.arange(model.nv), translating)
+        locked = [joint for joint in range(1, model.njoints) if model.joints[joint].idx_v in set(translating)]
+        neutral = pin.neutral(model)
+        # The translating branches' constant M and g, from the full trees.
+        full_mass = pin.crba(model, model.createData(), neutral)
+        full_mass = np.triu(full_mass) + np.triu(full_mass, 1).T
+        full_gravity = pin.computeGeneralizedGravity(gravity_model.model, gravity_model.model.createData(), neutral)
+        self._model = pin.buildReducedModel(model, locked, neutral) if locked else model
+        self._g_model = pin.buildReducedModel(gravity_model.model, locked, neutral) if locked else gravity_model.model
+        self._data, self._g_data = self._model.createData(), self._g_model.createData()
+        self._mechanism = _Buffers(_mechanism_function(assembly, kept))
         self._q, self._qd = self._mechanism.inputs
         self._configuration, self._velocity, selection, selection_rate, self._checks = self._mechanism.outputs
         # The projection reads M, C and g where Pinocchio writes them (`data.M` is a view of
         # Eigen's column-major storage, at a fixed address), and S, Ṡ where the mechanism does.
-        projection = _projection_function(tree_support(self._model), closed_loop.actuated)
+        projection = _projection_function(
+            tree_support(model), closed_loop.actuated, kept, full_mass, np.asarray(full_gravity)
+        )
         self._mass, self._coriolis, self._gravity = np.zeros((4, 4)), np.zeros((4, 4)), np.zeros(4)
         self._projection = _Buffers(
             projection,
