@@ -8,14 +8,19 @@ Function of (q, q̇), evaluated through its buffer (no conversion of the argumen
   linearisation of x, y, z at the central pose, ψ = 0 (a function of q alone: no call
   depends on an earlier one);
 - the tree's configuration c(q, X) from the closed-form chain formulas of
-  `Assembly.assemble`, and S = ∂c/∂q + ∂c/∂X J with J = A⁻¹B, by automatic
-  differentiation; Ṡ = (∂S/∂q) q̇ + (∂S/∂X) J q̇, again by AD;
-- the checks: the closure residual, the Hadamard ratio of A and the serial margin.
+  `Assembly.assemble`, and S = ∂c/∂q + ∂c/∂X J by automatic differentiation with J a free
+  symbol, Ṡ likewise with J̇ a free symbol; J = A⁻¹B and J̇ = A⁻¹(Ḃ − ȦJ) from one inverse
+  of A;
+- the checks: the closure residual, the Hadamard ratio of A, the serial margin, the
+  assembly mode and finite inputs, folded into one accept flag.
 
-Pinocchio then gives the tree's M, C and g at c (`crba`, `computeCoriolisMatrix`,
-`computeGeneralizedGravity`), and a second SX Function projects them:
-M_a = Sᵀ M S, C_a = Sᵀ (C S + M Ṡ), G_a = Sᵀ g. A state whose checks fail is left to
-the batched path, which raises the error that names it.
+Pinocchio then gives M, C and g (`crba`, `computeCoriolisMatrix`,
+`computeGeneralizedGravity`) of the tree without its constant branches: the branches whose
+M and g do not depend on the state and whose C is zero (the subplates' and the TCP's
+prismatic joints and ψ, found once by sampling), which leaves the four arms. A second SX
+Function reads Pinocchio's `data.M`, `data.C`, `data.g` in place, adds the constant
+branches and projects: M_a = Sᵀ M S, C_a = Sᵀ (C S + M Ṡ), G_a = Sᵀ g. A state whose
+checks fail is left to the batched path, which raises the error that names it.
 """
 
 from __future__ import annotations
@@ -30,8 +35,9 @@ from t3kr.model.dynamics_along import CENTRAL_POSE
 from t3kr.model.kinematics import SERIAL_MARGIN
 
 NEWTON_ITERATIONS = 5
-"""Newton steps from the start guess: it converges in 5 over the workspace with |ψ| ≤ 0.6 rad
-(to ~2e-14 m); a state where 6 are not enough goes to the batched path (residual check)."""
+"""Newton steps from the start guess: 4 reach ~4e-16 m over |x|, |y| ≤ 0.3 m, z in [-1.15, -0.65] m,
+|ψ| ≤ 0.6 rad, 5 up to |ψ| ≤ 1 rad (3,000 random poses); a state where 5 are not enough goes to
+the batched path (residual check)."""
 
 CLOSURE_TOLERANCE = 1e-13
 """|½(|f_i|² − L_f²)| / L_f [m] above which the unrolled Newton counts as not converged."""
@@ -63,7 +69,7 @@ def _elimination(matrix: ca.SX, rhs: ca.SX) -> ca.SX:
 def _mechanism_function(assembly: Assembly, kept: np.ndarray) -> ca.Function:
     """(q, q̇) ↦ (configuration[kept], (S q̇)[kept], S (nv, 4), Ṡ (nv, 4), checks (5,)), one SX Function.
 
-    kept: the tree's joints that Pinocchio computes (`_translating_branches`), in order.
+    kept: the tree's joints that Pinocchio computes (`_constant_branches`), in order.
 
     checks: the closure residual max |½(|f_i|² − L_f²)| / L_f [m], the Hadamard ratio of A,
     min |(u_i × a_i)·f_i| / (L_a L_f), min(cos ψ, −z), positive in the working assembly mode,
@@ -189,42 +195,84 @@ def tree_support(model: pin.Model) -> np.ndarray:
     return support
 
 
-def _translating_branches(model: pin.Model) -> np.ndarray:
-    """Velocity indices of the branches of prismatic joints only (the subplates' x, y, z).
+STRUCTURE_SAMPLES = 8
+"""Random tree states (fixed seed) at which `_constant_structure` compares M, C and g."""
 
-    On such a branch (a subtree of the fixed base) the bodies only translate: its block of
-    M is constant, its block of C zero and its g constant, and it has no coupling with the
-    other branches. These joints are left out of the model Pinocchio runs on.
+STRUCTURE_TOLERANCE = 1e-12
+"""Variation of an entry of M or g (or size of an entry of C), relative to the largest entry,
+below which it counts as constant (zero for C, which is linear in v)."""
+
+
+def _constant_structure(model: pin.Model, gravity_model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entries of the tree's M, C and g that do not depend on the state.
+
+    M, C and g at `STRUCTURE_SAMPLES` random configurations and velocities of the tree
+    (not assembled; a fixed seed, so every object gets the same answer): M's entries that
+    vary by less than `STRUCTURE_TOLERANCE` are constants (a prismatic joint's mass, a
+    joint about a principal axis), C's entries that stay that small are zeros, g's that
+    vary that little are constants.
+
+    Returns:
+        M (nv, nv) with NaN where it varies, whether each entry of C is zero (nv, nv), and
+        g (nv,) with NaN where it varies.
     """
-    prismatic = {"JointModelPX", "JointModelPY", "JointModelPZ"}
+    rng = np.random.default_rng(0)
+    data, g_data = model.createData(), gravity_model.createData()
+    masses, coriolis, gravity = [], [], []
+    for _ in range(STRUCTURE_SAMPLES):
+        q, v = rng.uniform(-np.pi, np.pi, model.nq), rng.normal(size=model.nv)
+        mass = pin.crba(model, data, q)
+        masses.append(np.triu(mass) + np.triu(mass, 1).T)
+        coriolis.append(pin.computeCoriolisMatrix(model, data, q, v).copy())
+        gravity.append(pin.computeGeneralizedGravity(gravity_model, g_data, q).copy())
+    masses, coriolis, gravity = np.array(masses), np.array(coriolis), np.array(gravity)
+    mass = np.where(np.ptp(masses, axis=0) <= STRUCTURE_TOLERANCE * np.abs(masses).max(), masses[0], np.nan)
+    coriolis_zero = np.abs(coriolis).max(axis=0) <= STRUCTURE_TOLERANCE * np.abs(coriolis).max()
+    g = np.where(np.ptp(gravity, axis=0) <= STRUCTURE_TOLERANCE * max(np.abs(gravity).max(), 1.0), gravity[0], np.nan)
+    return mass, coriolis_zero, g
+
+
+def _constant_branches(model: pin.Model, mass: np.ndarray, coriolis_zero: np.ndarray, gravity: np.ndarray) -> list[int]:
+    """Joints of the branches (subtrees of the fixed base) whose M, C and g are all constant.
+
+    A branch has no coupling with the others (M and C are zero between branches), so
+    Pinocchio can run on the tree without these branches (here the subplates' x, y, z and
+    the TCP's x, y, z, ψ): their terms are the constants of `_constant_structure`.
+    """
     children: dict[int, list[int]] = {}
     for joint in range(1, model.njoints):
         children.setdefault(model.parents[joint], []).append(joint)
-    indices: list[int] = []
+    locked: list[int] = []
     for root in children.get(0, []):
         subtree, stack = [], [root]
         while stack:
             joint = stack.pop()
             subtree.append(joint)
             stack.extend(children.get(joint, []))
-        if all(model.joints[joint].shortname() in prismatic for joint in subtree):
-            indices.extend(model.joints[joint].idx_v for joint in subtree)
-    return np.array(sorted(indices), dtype=int)
+        index = np.array([model.joints[joint].idx_v for joint in subtree])
+        block = np.ix_(index, index)
+        if np.isfinite(mass[block]).all() and coriolis_zero[block].all() and np.isfinite(gravity[index]).all():
+            locked.extend(subtree)
+    return sorted(locked)
 
 
 def _projection_function(
-    support: np.ndarray, actuated: np.ndarray, kept: np.ndarray, mass_constant: np.ndarray, gravity_constant: np.ndarray
+    support: np.ndarray,
+    actuated: np.ndarray,
+    kept: np.ndarray,
+    structure: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> ca.Function:
     """(M_k, C_k, g_k, S, Ṡ) ↦ (M_a, C_aᵀ, G_a) as one SX Function.
 
-    M_k, C_k, g_k are Pinocchio's terms of the tree without the translating branches (the
+    M_k, C_k, g_k are Pinocchio's terms of the tree without its constant branches (the
     joints `kept`), read where Pinocchio keeps them (`data.M`, `data.C`, column-major like
     CasADi); only the upper triangle of M_k and the entries in `support` are read (the others
-    are zero by structure). The translating joints' M and g are the constants given (full
-    (nv, nv) and (nv,) arrays read there only), their C zero. The actuated rows of S (unit
-    rows) and of Ṡ (zero) are constants. C_a comes out transposed so that a row-major (4, 4)
-    array bound to that output holds C_a.
+    are zero by structure). The entries that `structure` (`_constant_structure`) gives as
+    constant are those constants, the zeros of C are left out, and the actuated rows of S
+    (unit rows) and of Ṡ (zero) are constants. C_a comes out transposed so that a row-major
+    (4, 4) array bound to that output holds C_a.
     """
+    mass_constant, coriolis_zero, gravity_constant = structure
     nv, nk = support.shape[0], len(kept)
     position = {int(index): k for k, index in enumerate(kept)}
     mass_in, coriolis_in = ca.SX.sym("M", nk, nk), ca.SX.sym("C", nk, nk)
@@ -232,17 +280,20 @@ def _projection_function(
     selection_in, selection_rate_in = ca.SX.sym("S", nv, 4), ca.SX.sym("Sdot", nv, 4)
     mass, coriolis, gravity = ca.SX(nv, nv), ca.SX(nv, nv), ca.SX(nv, 1)
     for i, j in zip(*np.nonzero(support), strict=True):
-        if i in position and j in position:
+        if np.isfinite(mass_constant[i, j]):
+            if mass_constant[i, j] != 0.0:
+                mass[i, j] = float(mass_constant[i, j])
+        else:
             a, b = position[i], position[j]
             mass[i, j] = mass_in[min(a, b), max(a, b)]
-            coriolis[i, j] = coriolis_in[a, b]
-        elif mass_constant[i, j] != 0.0:
-            mass[i, j] = float(mass_constant[i, j])
+        if not coriolis_zero[i, j]:
+            coriolis[i, j] = coriolis_in[position[i], position[j]]
     for i in range(nv):
-        if i in position:
+        if np.isfinite(gravity_constant[i]):
+            if gravity_constant[i] != 0.0:
+                gravity[i] = float(gravity_constant[i])
+        else:
             gravity[i] = gravity_in[position[i]]
-        elif gravity_constant[i] != 0.0:
-            gravity[i] = float(gravity_constant[i])
     selection, selection_rate = ca.SX(selection_in), ca.SX(selection_rate_in)
     for column, row in enumerate(actuated):
         for k in range(4):
@@ -312,25 +363,22 @@ class SingleStateDynamics:
         model = closed_loop.model
         if any(model.joints[joint].nq != 1 or model.joints[joint].nv != 1 for joint in range(1, model.njoints)):
             raise ValueError("the single-state path expects one-dimensional joints")
-        translating = _translating_branches(model)
-        kept = np.setdiff1d(np.arange(model.nv), translating)
-        locked = [joint for joint in range(1, model.njoints) if model.joints[joint].idx_v in set(translating)]
+        structure = _constant_structure(model, gravity_model.model)
+        locked = _constant_branches(model, *structure)
+        kept = np.setdiff1d(np.arange(model.nv), [model.joints[joint].idx_v for joint in locked])
         neutral = pin.neutral(model)
-        # The translating branches' constant M and g, from the full trees.
-        full_mass = pin.crba(model, model.createData(), neutral)
-        full_mass = np.triu(full_mass) + np.triu(full_mass, 1).T
-        full_gravity = pin.computeGeneralizedGravity(gravity_model.model, gravity_model.model.createData(), neutral)
         self._model = pin.buildReducedModel(model, locked, neutral) if locked else model
         self._g_model = pin.buildReducedModel(gravity_model.model, locked, neutral) if locked else gravity_model.model
+        names = [model.names[joint] for joint in range(1, model.njoints) if joint not in locked]
+        if list(self._model.names)[1:] != names or list(self._g_model.names)[1:] != names:
+            raise ValueError("the reduced tree does not keep the joints in their order")
         self._data, self._g_data = self._model.createData(), self._g_model.createData()
         self._mechanism = _Buffers(_mechanism_function(assembly, kept))
         self._q, self._qd = self._mechanism.inputs
         self._configuration, self._velocity, selection, selection_rate, self._checks = self._mechanism.outputs
         # The projection reads M, C and g where Pinocchio writes them (`data.M` is a view of
         # Eigen's column-major storage, at a fixed address), and S, Ṡ where the mechanism does.
-        projection = _projection_function(
-            tree_support(model), closed_loop.actuated, kept, full_mass, np.asarray(full_gravity)
-        )
+        projection = _projection_function(tree_support(model), closed_loop.actuated, kept, structure)
         self._mass, self._coriolis, self._gravity = np.zeros((4, 4)), np.zeros((4, 4)), np.zeros(4)
         self._projection = _Buffers(
             projection,

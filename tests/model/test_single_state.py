@@ -1,5 +1,8 @@
 import numpy as np
+import pytest
 
+from t3kr.errors import ParameterError
+from t3kr.model.parameters import RobotParameters
 from t3kr.model.robot import T3KR
 
 RTOL = 1e-10  # the brief's bound; measured ~4e-14
@@ -13,7 +16,13 @@ def _states(robot, count, seed):
 
 
 def test_single_state_dynamics_equals_the_pinocchio_reference():
-    for robot in (T3KR(), T3KR().with_inertia_error(1.25)):
+    variants = (
+        T3KR(),
+        T3KR().with_inertia_error(1.25),
+        T3KR().with_payload(2.0),
+        T3KR(RobotParameters().with_lumped_forearms()),
+    )
+    for robot in variants:
         for q, qd in _states(robot, 25, 0):
             reference = robot.reduced_dynamics(q, qd)
             for actual, desired in zip(robot.dynamics(q, qd), (reference.M, reference.C, reference.G), strict=True):
@@ -39,3 +48,23 @@ def test_a_declined_state_goes_to_the_batched_path():
     q_far = robot.inverse_kinematics([0.3, -0.2, -0.95, 1.0])
     reference = robot.reduced_dynamics(q_far, np.ones(4))
     np.testing.assert_allclose(robot.dynamics(q_far, np.ones(4))[0], reference.M, rtol=RTOL)
+
+
+def test_pinocchio_runs_on_the_arms_only():
+    # the subplates (x, y, z) and the TCP (x, y, z, ψ) have constant M and g and zero C
+    robot = T3KR()
+    robot.dynamics(robot.inverse_kinematics([0.0, 0.0, -0.9, 0.0]), np.zeros(4))
+    names = list(robot._single._model.names)[1:]
+    assert len(names) == 12 and all(name.startswith(("actuator", "elbow")) for name in names)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_inputs_are_named(bad):
+    robot = T3KR()
+    q = robot.inverse_kinematics([0.0, 0.0, -0.9, 0.0])
+    with pytest.raises(ParameterError, match="joint angles q"):
+        robot.dynamics(np.array([bad, *q[1:]]), np.zeros(4))
+    with pytest.raises(ParameterError, match="joint rates qd"):
+        robot.dynamics(q, np.array([0.0, bad, 0.0, 0.0]))
+    with pytest.raises(ParameterError):
+        robot.dynamics(q[:3], np.zeros(4))
