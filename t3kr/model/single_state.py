@@ -166,9 +166,9 @@ def _mechanism_function(assembly: Assembly, kept: np.ndarray) -> ca.Function:
     for condition in [serial >= SERIAL_MARGIN, working_mode > 0, *finite]:
         accept = ca.logic_and(accept, condition)
     checks = ca.vertcat(residual, regularity, serial, working_mode, accept)
-    kept = [int(k) for k in kept]
-    velocity = (selection @ qd)[kept]
-    outputs = ca.cse([ca.densify(out) for out in (configuration[kept], velocity, selection, selection_rate, checks)])
+    rows = [int(k) for k in kept]
+    velocity = (selection @ qd)[rows]
+    outputs = ca.cse([ca.densify(out) for out in (configuration[rows], velocity, selection, selection_rate, checks)])
     return ca.Function(
         "t3kr_mechanism", [q, qd], outputs,
         ["q", "qd"], ["configuration", "velocity", "S", "Sdot", "checks"],

@@ -55,14 +55,14 @@ def constant_structure(model: pin.Model, gravity_model: pin.Model) -> tuple[np.n
     """
     rng = np.random.default_rng(0)
     data, g_data = model.createData(), gravity_model.createData()
-    masses, coriolis, gravity = [], [], []
+    mass_samples, coriolis_samples, gravity_samples = [], [], []
     for _ in range(STRUCTURE_SAMPLES):
         q, v = rng.uniform(-np.pi, np.pi, model.nq), rng.normal(size=model.nv)
         mass = pin.crba(model, data, q)
-        masses.append(np.triu(mass) + np.triu(mass, 1).T)
-        coriolis.append(pin.computeCoriolisMatrix(model, data, q, v).copy())
-        gravity.append(pin.computeGeneralizedGravity(gravity_model, g_data, q).copy())
-    masses, coriolis, gravity = np.array(masses), np.array(coriolis), np.array(gravity)
+        mass_samples.append(np.triu(mass) + np.triu(mass, 1).T)
+        coriolis_samples.append(pin.computeCoriolisMatrix(model, data, q, v).copy())
+        gravity_samples.append(pin.computeGeneralizedGravity(gravity_model, g_data, q).copy())
+    masses, coriolis, gravity = np.array(mass_samples), np.array(coriolis_samples), np.array(gravity_samples)
     mass = np.where(np.ptp(masses, axis=0) <= STRUCTURE_TOLERANCE * np.abs(masses).max(), masses[0], np.nan)
     coriolis_zero = np.abs(coriolis).max(axis=0) <= STRUCTURE_TOLERANCE * np.abs(coriolis).max()
     g = np.where(np.ptp(gravity, axis=0) <= STRUCTURE_TOLERANCE * max(np.abs(gravity).max(), 1.0), gravity[0], np.nan)
