@@ -24,11 +24,29 @@ class ModelFileError(T3KRError, OSError):
 
 
 class DivergenceError(T3KRError, RuntimeError):
-    """A simulation left the valid state space (non-finite or out of the workspace)."""
+    """A simulation left the valid state space (non-finite or out of the workspace).
+
+    Attributes:
+        time: when the run diverged [s], if known.
+        run: the run recorded up to the divergence (a `Run` whose metadata["diverged"]
+            gives the time and the message), if the simulator had one.
+    """
+
+    time: float | None = None
+    run = None
 
 
 class RunFileError(T3KRError, OSError):
     """A saved run file is missing, unreadable, or lacks required keys."""
+
+
+class OutputError(T3KRError, OSError):
+    """An output file or folder cannot be written: not a folder, no permission, no space,
+    or an interrupted result set in the way (names the path and what to do)."""
+
+
+class OutputExistsError(OutputError, FileExistsError):
+    """An output file or folder already holds results and `overwrite` was not given."""
 
 
 class ReplayError(T3KRError, ValueError):

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from t3kr.errors import RunFileError
+from t3kr.experiments.records import atomic_path
 from t3kr.trajectory.ballistics import landing_error
 
 ARRAY_KEYS = (
@@ -45,6 +46,9 @@ ARRAY_KEYS = (
     "release_times",
     "release_states",
 )
+
+JOINT_KEYS = ("q_d", "qd_d", "qdd_d", "q", "qd", "q_meas", "tau")
+"""Arrays of shape (N, n): one column per actuated joint."""
 
 HIGH_FREQUENCY_CUTOFF = 50.0
 """Frequency above which torque content counts as noise in `torque_noise` [Hz]."""
@@ -144,42 +148,79 @@ class Run:
         )
 
     def save(self, path: Path, overwrite: bool = False) -> Path:
-        """Write the run to `path` (.npz); refuse to replace a file unless `overwrite`."""
+        """Write the run to `path` (.npz) atomically; refuse to replace a file unless `overwrite`.
+
+        Raises:
+            OutputExistsError: `path` exists and `overwrite` is False.
+            OutputError: the folder cannot be written.
+        """
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(".npz")
-        if path.exists() and not overwrite:
-            raise FileExistsError(f"{path} exists; pass overwrite=True (or --overwrite) to replace it")
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {key: getattr(self, key) for key in ARRAY_KEYS}
-        np.savez_compressed(path, metadata=json.dumps(self.metadata), **arrays)
+        with atomic_path(path, overwrite=overwrite) as temporary:
+            with open(temporary, "wb") as handle:
+                np.savez_compressed(handle, metadata=json.dumps(self.metadata), **arrays)
         return path
 
     @classmethod
     def load(cls, path: Path, required: tuple[str, ...] = ARRAY_KEYS) -> Run:
-        """Read a run written by `save`.
+        """Read a run written by `save`, and check it.
+
+        Keys outside `required` may be missing (they load as empty arrays). Every array
+        present must be finite with shapes that agree (N samples of n joints), except the
+        documented gaps: X_d all NaN (no Cartesian reference) and rows of release_states
+        all NaN (a release the run did not reach before diverging).
 
         Raises:
-            RunFileError: the file is missing, not a readable .npz, or lacks a key in
-                `required` (the message lists what is missing).
+            RunFileError: the file is missing, not a readable .npz (empty, truncated,
+                corrupt, another format), lacks a key in `required`, holds arrays of the
+                wrong type, shape or size, or non-finite values (the message names them).
         """
-        path = Path(path)
-        try:
-            archive = np.load(path, allow_pickle=False)
-        except FileNotFoundError:
-            raise RunFileError(f"run file {path} does not exist") from None
-        except (OSError, ValueError) as error:
-            raise RunFileError(f"run file {path} is not a readable .npz archive: {error}") from error
-        with archive:
-            missing = [key for key in (*required, "metadata") if key not in archive.files]
-            if missing:
-                raise RunFileError(f"run file {path} lacks the key(s) {', '.join(missing)}")
-            try:
-                metadata = json.loads(str(archive["metadata"]))
-            except json.JSONDecodeError as error:
-                raise RunFileError(f"run file {path}: metadata is not valid JSON ({error})") from error
-            values = {key: np.array(archive[key]) if key in archive.files else None for key in ARRAY_KEYS}
-        for key, value in values.items():
-            if value is None:
-                values[key] = np.zeros((0,))
-        return cls(metadata=metadata, **values)
+        return cls(**read_run_file(Path(path), required))
+
+
+def read_run_file(path: Path, required: tuple[str, ...] = ARRAY_KEYS) -> dict:
+    """The arrays and metadata of a run file, checked (see `Run.load`), as `Run` keywords."""
+    from t3kr.experiments.run_file import read_arrays
+
+    values, metadata = read_arrays(path, (*required, "metadata"), ARRAY_KEYS)
+    check_arrays(values, str(path))
+    return {"metadata": metadata, **values}
+
+
+def check_arrays(values: dict[str, np.ndarray], name: str) -> None:
+    """Check a run's arrays for finiteness and agreeing shapes.
+
+    Raises:
+        RunFileError: naming the run, the key and what was expected.
+    """
+    t = values["t"]
+    if t.ndim != 1 or t.shape[0] < 2:
+        raise RunFileError(f"run {name}: t has shape {t.shape}: expected (N,) with N >= 2")
+    if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0.0)):
+        raise RunFileError(f"run {name}: t is not finite and strictly increasing")
+    n_samples = t.shape[0]
+    present = [values[key] for key in JOINT_KEYS if values[key].ndim == 2 and values[key].size]
+    n = present[0].shape[1] if present else None  # the first stored joint array sets n
+    releases = values["release_times"]
+    if releases.ndim != 1 or not np.all(np.isfinite(releases)):
+        raise RunFileError(f"run {name}: release_times has shape {releases.shape}: expected (K,) finite times")
+    expected = {key: (n_samples, n) for key in JOINT_KEYS}
+    expected.update(X_d=(n_samples, 4), X=(n_samples, 4), Xd=(n_samples, 4), payload=(n_samples,))
+    expected["release_states"] = (releases.shape[0], 8)
+    for key, shape in expected.items():
+        value = values[key]
+        if value.size == 0 and (key != "release_states" or releases.size == 0):
+            continue  # not stored (a key outside `required`), or no throw
+        if value.shape != shape:
+            raise RunFileError(
+                f"run {name}: {key} has shape {value.shape}: expected {shape} (N = len(t), K = len(release_times))"
+            )
+        finite = np.isfinite(value)
+        if key == "X_d" and not finite.any():
+            continue
+        if key == "release_states":
+            finite = finite | np.isnan(value).all(axis=1, keepdims=True)
+        if not finite.all():
+            raise RunFileError(f"run {name}: {key} has non-finite values")

@@ -29,6 +29,10 @@ MAX_TRACKING_ERROR = 0.5
 """A joint error above this [rad] stops the run as diverged."""
 
 
+def _is_real(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 @dataclass(frozen=True)
 class Sensor:
     """Joint encoders with white noise.
@@ -40,7 +44,7 @@ class Sensor:
     noise_std: float = DEFAULT_NOISE_STD
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.noise_std) and self.noise_std >= 0):
+        if not (_is_real(self.noise_std) and math.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ParameterError(f"Sensor.noise_std must be >= 0 rad, got {self.noise_std!r}")
 
 
@@ -55,7 +59,7 @@ class Saturation:
     limit: float
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.limit) and self.limit > 0):
+        if not (_is_real(self.limit) and math.isfinite(self.limit) and self.limit > 0):
             raise ParameterError(f"Saturation.limit must be > 0 N·m, got {self.limit!r}")
 
 
@@ -94,10 +98,18 @@ def simulate(
     """
     sensor = sensor or Sensor()
     rng = np.random.default_rng(0) if rng is None else rng
+    if not isinstance(sensor, Sensor):
+        raise ParameterError(f"simulate: sensor must be a Sensor, got {type(sensor).__name__}")
+    if saturation is not None and not isinstance(saturation, Saturation):
+        raise ParameterError(f"simulate: saturation must be a Saturation or None, got {type(saturation).__name__}")
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(f"simulate: rng must be a numpy.random.Generator, got {type(rng).__name__}")
     dt = reference.dt
     n_samples, n = reference.q.shape
-    schedule = sorted((float(t), float(m)) for t, m in payload_schedule)
-    releases = sorted(float(t) for t in release_times)
+    duration = float(reference.t[-1])
+    cartesian_reference = _checked_cartesian(cartesian_reference, n_samples)
+    schedule = sorted(_checked_event(event, duration) for event in payload_schedule)
+    releases = sorted(_checked_time(t, duration, "release_times") for t in release_times)
     change_times = sorted({t for t, _ in schedule} | set(releases))
 
     q_true = np.empty((n_samples, n))
@@ -127,6 +139,29 @@ def simulate(
             plant.set_payload(schedule[schedule_index][1])
             schedule_index += 1
 
+    def record(count: int) -> Run | None:
+        """The run of the first `count` samples (None below two: no period to replay)."""
+        if count < 2:
+            return None
+        cut = slice(0, count)
+        return Run(
+            t=reference.t[cut].copy(),
+            q_d=np.asarray(reference.q)[cut].copy(),
+            qd_d=np.asarray(reference.qd)[cut].copy(),
+            qdd_d=np.asarray(reference.qdd)[cut].copy(),
+            q=q_true[cut].copy(),
+            qd=qd_true[cut].copy(),
+            q_meas=q_meas[cut].copy(),
+            tau=torque[cut].copy(),
+            X_d=np.full((count, 4), np.nan) if cartesian_reference is None else cartesian_reference[cut].copy(),
+            X=pose[cut].copy(),
+            Xd=pose_rate[cut].copy(),
+            payload=payload[cut].copy(),
+            release_times=np.asarray(releases),
+            release_states=release_states.copy(),
+            metadata=dict(metadata or {}),
+        )
+
     apply_changes_at(0.0)
     previous_measurement = reference.q[0] + noise[0]
     for k in range(n_samples):
@@ -139,16 +174,18 @@ def simulate(
         q_meas[k] = measured
         measured_rate = (measured - previous_measurement) / dt
         previous_measurement = measured
-        tau = controller.step(k, measured, measured_rate)
+        tau = _checked_torque(controller, controller.step(k, measured, measured_rate), n)
         if limit is not None:
             tau = np.clip(tau, -limit, limit)
         torque[k] = tau
         error = np.abs(reference.q[k] - q_now).max()
         if not (np.all(np.isfinite(tau)) and error < MAX_TRACKING_ERROR):
-            raise DivergenceError(
+            raise _diverged(
                 f"{getattr(controller, 'name', 'controller')} diverged at t = {time:.4f} s: "
                 f"q = {np.array2string(q_now, precision=5)} rad, q̇ = {np.array2string(qd_now, precision=3)} rad/s, "
-                f"τ = {np.array2string(tau, precision=2)} N·m, max |e| = {error:.3g} rad"
+                f"τ = {np.array2string(tau, precision=2)} N·m, max |e| = {error:.3g} rad",
+                time,
+                record(k),
             )
         if k == n_samples - 1:
             break
@@ -159,23 +196,65 @@ def simulate(
                 plant.advance(tau, instant - start)
             except DivergenceError as error:
                 name = getattr(controller, "name", "controller")
-                raise DivergenceError(f"{name} diverged at t = {start:.4f} s: {error}") from error
+                raise _diverged(f"{name} diverged at t = {start:.4f} s: {error}", start, record(k + 1)) from error
             apply_changes_at(instant)
             start = instant
-    return Run(
-        t=reference.t.copy(),
-        q_d=np.asarray(reference.q).copy(),
-        qd_d=np.asarray(reference.qd).copy(),
-        qdd_d=np.asarray(reference.qdd).copy(),
-        q=q_true,
-        qd=qd_true,
-        q_meas=q_meas,
-        tau=torque,
-        X_d=np.full((n_samples, 4), np.nan) if cartesian_reference is None else np.asarray(cartesian_reference).copy(),
-        X=pose,
-        Xd=pose_rate,
-        payload=payload,
-        release_times=np.asarray(releases),
-        release_states=release_states,
-        metadata=dict(metadata or {}),
-    )
+    return record(n_samples)
+
+
+def _checked_cartesian(cartesian_reference, n_samples: int) -> np.ndarray | None:
+    if cartesian_reference is None:
+        return None
+    array = np.asarray(cartesian_reference, dtype=float)
+    if array.shape != (n_samples, 4):
+        raise ParameterError(
+            f"simulate: cartesian_reference has shape {array.shape}, expected ({n_samples}, 4) "
+            "(one pose [x, y, z, ψ] per reference sample)"
+        )
+    if not np.all(np.isfinite(array)):
+        raise ParameterError("simulate: cartesian_reference must be finite")
+    return array
+
+
+def _checked_time(value, duration: float, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(f"simulate: {name} entry {value!r}: expected a time [s]")
+    value = float(value)
+    if not (math.isfinite(value) and 0.0 <= value <= duration):
+        raise ParameterError(f"simulate: {name} entry {value!r} s is outside the reference's [0, {duration:g}] s")
+    return value
+
+
+def _checked_event(event, duration: float) -> tuple[float, float]:
+    try:
+        instant, mass = event
+    except (TypeError, ValueError):
+        raise ParameterError(f"simulate: payload_schedule entry {event!r}: expected (time [s], mass [kg])") from None
+    instant = _checked_time(instant, duration, "payload_schedule")
+    if isinstance(mass, bool) or not isinstance(mass, (int, float, np.integer, np.floating)) or not mass >= 0:
+        raise ParameterError(f"simulate: payload_schedule mass {mass!r}: expected a finite mass >= 0 kg")
+    if not math.isfinite(mass):
+        raise ParameterError(f"simulate: payload_schedule mass {mass!r}: expected a finite mass >= 0 kg")
+    return instant, float(mass)
+
+
+def _checked_torque(controller, tau, n: int) -> np.ndarray:
+    name = getattr(controller, "name", type(controller).__name__)
+    try:
+        array = np.asarray(tau, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"controller {name} returned {type(tau).__name__} {tau!r}: expected joint torques, shape ({n},)"
+        ) from None
+    if array.shape != (n,):
+        raise ParameterError(f"controller {name} returned torques of shape {array.shape}: expected ({n},)")
+    return array
+
+
+def _diverged(message: str, time: float, run: Run | None) -> DivergenceError:
+    error = DivergenceError(message)
+    error.time = time
+    if run is not None:
+        run.metadata["diverged"] = {"time_s": time, "message": message}
+        error.run = run
+    return error

@@ -3,12 +3,13 @@
 Writes into the output folder: `runs/s{scenario}_{controller}_seed{seed}.npz`,
 `replays/` (an HTML replay of each run and `compare_s{scenario}.html`), `table.md`,
 `table.csv`, `results.json` and the figures `fig2_path_s*.png`, `fig_errors_s*.png`,
-`fig_torques_s*.png`.
+`fig_torques_s*.png`, and last `manifest.json` (every file with its SHA-256, `"complete": true`).
+It writes them into `out.partial/` first and moves the set into place when it is complete
+(`ResultFolder`); a diverged run is saved up to its divergence and marked in the tables.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import time
@@ -19,9 +20,14 @@ import numpy as np
 
 from t3kr.errors import DivergenceError
 from t3kr.experiments import figures as plots
+from t3kr.experiments.records import ResultFolder
 from t3kr.experiments.run import Run, improvement
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
+from t3kr.jobs.gains_file import load_gains
+from t3kr.jobs.tables import write_tables
 from t3kr.viewer.replay import write_replay
+
+__all__ = ["load_gains", "reproduce", "summarize"]
 
 SUMMARY_KEYS = (
     "rmse_x_mm",
@@ -33,42 +39,6 @@ SUMMARY_KEYS = (
     "energy_tau2",
     "energy_work",
 )
-
-
-def prepare_output(out: Path, overwrite: bool) -> Path:
-    """Create `out`, refusing to write into a non-empty folder unless `overwrite`."""
-    out = Path(out)
-    if out.exists() and any(out.iterdir()) and not overwrite:
-        raise FileExistsError(f"output folder {out} is not empty; pass --overwrite to replace its results")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
-def load_gains(path: Path) -> dict[str, dict]:
-    """Gains per controller display name from a JSON file.
-
-    Accepts {"IRC": {"lam": 300, ...}, ...} or the output of `studies/tune_gains.py`
-    ({"IRC": {"tuned": {...}, ...}}), whose "tuned" set is taken.
-
-    Raises:
-        ParameterError: unreadable file, or a controller or gain it does not know.
-    """
-    from t3kr.errors import ParameterError
-    from t3kr.experiments.scenarios import display_name
-
-    try:
-        document = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as error:
-        raise ParameterError(f"cannot read gains from {path}: {error}") from error
-    if not isinstance(document, dict):
-        raise ParameterError(f"gains file {path} must hold a mapping of controller names to gains")
-    gains = {}
-    for name, entry in document.items():
-        values = entry.get("tuned", entry) if isinstance(entry, dict) else None
-        if not isinstance(values, dict):
-            raise ParameterError(f"gains file {path}: the entry of {name!r} is not a mapping of gains")
-        gains[display_name(name)] = {key: float(value) for key, value in values.items()}
-    return gains
 
 
 def summarize(indices: list[dict], divergences: list[str] = ()) -> dict:
@@ -89,6 +59,50 @@ def summarize(indices: list[dict], divergences: list[str] = ()) -> dict:
     return summary
 
 
+def job_config(
+    seeds: int,
+    conditions: Conditions,
+    scenarios: Sequence[int],
+    controllers: Sequence[str],
+    gains: dict | None,
+    figures: bool,
+    replays: bool,
+    identified_theta,
+    identify_model: bool,
+) -> dict:
+    """The options that determine a reproduce result set (a resume must give the same)."""
+    return {
+        "seeds": int(seeds),
+        "conditions": conditions.as_dict(),
+        "scenarios": [int(n) for n in scenarios],
+        "controllers": list(controllers),
+        "gains": gains or {},
+        "figures": bool(figures),
+        "replays": bool(replays),
+        "identified_theta": None if identified_theta is None else np.asarray(identified_theta, float).tolist(),
+        "identify_model": bool(identify_model),
+    }
+
+
+def _one_run(folder: ResultFolder, name: str, runner: Scenario, label: str, seed: int, options: dict) -> Run | None:
+    """The run of one row and seed: read back if finished before, else simulated and saved.
+
+    A diverged run is saved up to its divergence (its metadata says when and why); None
+    if it diverged before a second sample.
+    """
+    if folder.done(name):
+        return Run.load(folder.staging / name)
+    try:
+        run = runner.run(label, seed=seed, **options)
+    except DivergenceError as error:
+        run = getattr(error, "run", None)
+        if run is None:
+            return None
+    with folder.atomic(name) as temporary:
+        run.save(temporary, overwrite=True)
+    return run
+
+
 def reproduce(
     out: Path,
     seeds: int = 3,
@@ -102,16 +116,21 @@ def reproduce(
     replays: bool = True,
     identified_theta: np.ndarray | None = None,
     identify_model: bool = False,
+    resume: bool = False,
 ) -> dict:
     """Run every scenario × controller × seed, write the results, return them.
 
+    The results are written into `out.partial/` and moved into `out` when complete
+    (`t3kr.experiments.records.ResultFolder`); an interrupted call leaves `out` as it was.
+
     Args:
         out: output folder (created; must be empty unless `overwrite`).
-        seeds: number of noise seeds (0 … seeds − 1) per scenario and controller.
+        seeds: number of noise seeds (0 … seeds − 1) per scenario and controller, >= 1.
         conditions: run conditions (defaults if None).
         scenarios: scenario numbers.
         controllers: display names (see `CONTROLLER_KEYS`).
-        overwrite: allow replacing the results of an earlier call in `out`.
+        overwrite: replace the result set of an earlier call in `out` as a whole (and
+            discard an interrupted one).
         progress: a tqdm-like factory `progress(total=..., desc=...)`, or None.
         figures: write the figures.
         gains: per display name, gain fields overriding the defaults (Table 2), as
@@ -123,18 +142,46 @@ def reproduce(
             "FF-RISE (identified)" and "FF-ST-SMC (identified)".
         identify_model: identify θ first (`t3kr.identification.identify` into
             `out/identification`) when `identified_theta` is not given.
+        resume: finish the interrupted call with the same options in `out.partial/`:
+            the runs it finished are read back, not run again.
 
     Returns:
         {"scenarios": {"1": {"IRC": {...means and stds...}, ...}, ...},
          "conditions": {...}, "improvements": {...}, "timing_s": float}
-    """
-    conditions = conditions or Conditions()
-    out = prepare_output(out, overwrite)
-    if identify_model and identified_theta is None:
-        from t3kr.identification import identify
 
-        identified_theta = identify(out / "identification", noise_std=conditions.noise_std, overwrite=overwrite).theta
-    runs_dir = out / "runs"
+    Raises:
+        ParameterError: seeds < 1, or an unknown scenario or controller.
+        OutputExistsError, OutputError: see `ResultFolder`.
+    """
+    from t3kr.errors import ParameterError
+    from t3kr.experiments.scenarios import display_name
+
+    conditions = conditions or Conditions()
+    if isinstance(seeds, bool) or not isinstance(seeds, (int, np.integer)) or seeds < 1:
+        raise ParameterError(f"seeds = {seeds!r}: expected an integer >= 1")
+    bad = [n for n in scenarios if n not in (1, 2)]
+    if bad or not scenarios:
+        raise ParameterError(f"scenarios = {list(scenarios)!r}: expected a non-empty list of 1 and 2")
+    controllers = [display_name(name) for name in controllers]
+    folder = ResultFolder(
+        out,
+        tool="t3kr reproduce",
+        config=job_config(
+            seeds, conditions, scenarios, controllers, gains, figures, replays, identified_theta, identify_model
+        ),
+        overwrite=overwrite,
+        resume=resume,
+    )
+    staging = folder.staging
+    if identify_model and identified_theta is None:
+        from t3kr.identification import identify, load_theta
+
+        if folder.done("identification/manifest.json") and not (staging / "identification.partial").exists():
+            identified_theta = load_theta(staging / "identification")
+        else:
+            identified_theta = identify(
+                staging / "identification", noise_std=conditions.noise_std, overwrite=True
+            ).theta
     started = time.perf_counter()
     results: dict = {"scenarios": {}, "conditions": conditions.as_dict(), "gain_overrides": gains or {}}
     if identified_theta is not None:
@@ -158,31 +205,29 @@ def reproduce(
             indices, divergences = [], []
             stem = label.lower().replace(" (identified)", "-identified")
             for seed in range(seeds):
-                try:
-                    run = runner.run(name, seed=seed, **(gains or {}).get(name, {}))
-                except DivergenceError as error:
-                    divergences.append(f"seed {seed}: {str(error).split(': q =')[0]}")
-                    if bar is not None:
-                        bar.update(1)
+                run_name = f"runs/s{number}_{stem}_seed{seed}.npz"
+                run = _one_run(folder, run_name, runner, name, seed, (gains or {}).get(name, {}))
+                if bar is not None:
+                    bar.update(1)
+                diverged = None if run is None else run.metadata.get("diverged")
+                if run is None or diverged:
+                    message = diverged["message"] if diverged else f"{name} diverged at t = 0"
+                    divergences.append(f"seed {seed}: {message.split(': q =')[0]}")
                     continue
-                path = run.save(runs_dir / f"s{number}_{stem}_seed{seed}.npz", overwrite=overwrite)
-                if replays:
-                    write_replay(
-                        [run], out / "replays" / f"{path.stem}.html", overwrite=overwrite, robot=scenario.robot
-                    )
+                replay_name = f"replays/{Path(run_name).stem}.html"
+                if replays and not folder.done(replay_name):
+                    write_replay([run], folder.path(replay_name), overwrite=True, robot=scenario.robot)
                 indices.append(run.indices().as_dict())
                 if label not in shown:
                     shown[label] = run
                     gains_used[label] = run.metadata["gains"]
-                if bar is not None:
-                    bar.update(1)
             per_controller[label] = summarize(indices, divergences)
         results["scenarios"][str(number)] = per_controller
         if replays and len(shown) > 1:
             write_replay(
                 list(shown.values()),
-                out / "replays" / f"compare_s{number}.html",
-                overwrite=overwrite,
+                folder.path(f"replays/compare_s{number}.html"),
+                overwrite=True,
                 robot=scenario.robot,
             )
         results["conditions"].setdefault("gains", {}).update(gains_used)
@@ -194,16 +239,20 @@ def reproduce(
             "masses_kg": list(scenario.plan.task.masses),
         }
         if figures and shown:
-            plots.plot_reference_path(scenario.reference, out / f"fig2_path_s{number}.png")
             title = f"Scenario {number} ({scenario.plan.task.acceleration_g:g} G)"
-            plots.plot_cartesian_errors(shown, out / f"fig_errors_s{number}.png", f"{title}: Cartesian errors, seed 0")
-            plots.plot_torques(shown, out / f"fig_torques_s{number}.png", f"{title}: torques", scenario.torque_limit)
+            with folder.atomic(f"fig2_path_s{number}.png") as temporary:
+                plots.plot_reference_path(scenario.reference, temporary)
+            with folder.atomic(f"fig_errors_s{number}.png") as temporary:
+                plots.plot_cartesian_errors(shown, temporary, f"{title}: Cartesian errors, seed 0")
+            with folder.atomic(f"fig_torques_s{number}.png") as temporary:
+                plots.plot_torques(shown, temporary, f"{title}: torques", scenario.torque_limit)
     if bar is not None:
         bar.close()
     results["improvements"] = _improvements(results["scenarios"])
     results["timing_s"] = time.perf_counter() - started
-    (out / "results.json").write_text(json.dumps(results, indent=2))
-    _write_tables(results, out)
+    folder.write_text("results.json", json.dumps(results, indent=2))
+    write_tables(results, folder)
+    folder.commit()
     return results
 
 
@@ -222,89 +271,3 @@ def _improvements(scenarios: dict) -> dict:
             if name != "IRC" and "diverged" not in row and "diverged" not in rows["IRC"]
         }
     return table
-
-
-def _write_tables(results: dict, out: Path) -> None:
-    conditions = results["conditions"]
-    lines = [
-        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | peak joint torque [N·m] (joints 1–4) "
-        "| landing error [mm] (objects 1–3) |",
-        "|---|---|---|---|---|---|",
-    ]
-    rows = []
-    for number, controllers in results["scenarios"].items():
-        acceleration = results["tasks"][number]["acceleration_g"]
-        for name, row in controllers.items():
-            if "diverged" in row:
-                lines.append(
-                    f"| {number} ({acceleration:g} G) | {name} | diverged: {'; '.join(row['diverged'])} | | | |"
-                )
-                rows.append([number, acceleration, name] + [None] * 11)
-                continue
-            peak = ", ".join(f"{v:.1f}" for v in row["peak_torque_nm"])
-            landing = ", ".join(f"{v:.1f}" for v in row["landing_error_mm"])
-            lines.append(
-                f"| {number} ({acceleration:g} G) | {name} | {row['rmse_x_mm']:.4f} ± {row['rmse_x_mm_std']:.4f} "
-                f"| {row['rmse_j_deg']:.5f} ± {row['rmse_j_deg_std']:.5f} | {peak} | {landing} |"
-            )
-            rows.append(
-                [
-                    number,
-                    acceleration,
-                    name,
-                    row["rmse_x_mm"],
-                    row["rmse_x_mm_std"],
-                    row["rmse_j_deg"],
-                    row["rmse_j_deg_std"],
-                    *row["peak_torque_nm"],
-                    *row["landing_error_mm"],
-                ]
-            )
-        for name, gain in results["improvements"].get(number, {}).items():
-            lines.append(
-                f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % | | |"
-            )
-    lines += [
-        "",
-        f"Conditions: control rate {conditions['control_rate']:g} Hz, joint noise σ = {conditions['noise_std']:g} rad, "
-        f"controllers' inertia error ×{conditions['inertia_error']:g}, payload unknown to the models, "
-        f"feedforward model: {conditions['ff_model']}"
-        + (
-            " (rows '(identified)': the Codourey model with identified parameters)"
-            if results.get("identified_theta")
-            else ""
-        )
-        + f", gear ratio {conditions['gear_ratio']:g}, "
-        f"torque saturation {'ON' if conditions['saturation'] else 'OFF'} "
-        f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Gains: "
-        + (
-            "Table 2, except "
-            + "; ".join(
-                f"{name}: " + ", ".join(f"{key}={value:.4g}" for key, value in values.items())
-                for name, values in results["gain_overrides"].items()
-            )
-            if results["gain_overrides"]
-            else "Table 2 (IRC-alg: Table 2 with its own α = 0.6, see studies/alpha_scan.py)"
-        )
-        + ". Mean ± std over the noise seeds.",
-    ]
-    (out / "table.md").write_text("\n".join(lines) + "\n")
-    with (out / "table.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(
-            [
-                "scenario",
-                "acceleration_g",
-                "controller",
-                "rmse_x_mm",
-                "rmse_x_mm_std",
-                "rmse_j_deg",
-                "rmse_j_deg_std",
-                "peak_tau1_nm",
-                "peak_tau2_nm",
-                "peak_tau3_nm",
-                "peak_tau4_nm",
-                *[f"landing{k}_mm" for k in range(1, 4)],
-            ]
-        )
-        writer.writerows(rows)

@@ -1,0 +1,54 @@
+"""Gain files: JSON gains per controller, read with every value checked."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def load_gains(path: Path) -> dict[str, dict]:
+    """Gains per controller display name from a JSON file.
+
+    Accepts {"IRC": {"lam": 300, "Ks": [20, 22, 22, 20], ...}, ...} (a gain is a number, or
+    a list of one number per joint where the controller takes per-joint gains) or the
+    output of `studies/tune_gains.py` ({"IRC": {"tuned": {...}, ...}}), whose "tuned" set
+    is taken.
+
+    Raises:
+        ParameterError: unreadable file, or a controller or gain it does not know, or a
+            gain that is not a number or a list of numbers (booleans, strings and nulls
+            are refused, not read as 1.0 / NaN).
+    """
+    from t3kr.errors import ParameterError
+    from t3kr.experiments.scenarios import display_name
+
+    try:
+        document = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raise ParameterError(f"cannot read gains from {path}: {error}") from error
+    if not isinstance(document, dict):
+        raise ParameterError(f"gains file {path} must hold a mapping of controller names to gains")
+    gains = {}
+    for name, entry in document.items():
+        values = entry.get("tuned", entry) if isinstance(entry, dict) else None
+        if not isinstance(values, dict):
+            raise ParameterError(f"gains file {path}: the entry of {name!r} is not a mapping of gains")
+        gains[display_name(name)] = {key: _gain_value(path, name, key, value) for key, value in values.items()}
+    return gains
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _gain_value(path: Path, controller: str, key: str, value):
+    from t3kr.errors import ParameterError
+
+    if _is_number(value):
+        return float(value)
+    if isinstance(value, list) and value and all(_is_number(v) for v in value):
+        return [float(v) for v in value]
+    raise ParameterError(
+        f"gains file {path}: {controller}.{key} = {json.dumps(value)}: expected a number or a non-empty list "
+        "of numbers (one per joint)"
+    )
