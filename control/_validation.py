@@ -30,6 +30,9 @@ def coerce_gain(owner: str, name: str, value: Any, *, strict: bool) -> GainValue
             outside its range; the message names ``owner.name`` and the value.
     """
     try:
+        kind = np.asarray(value).dtype.kind
+        if kind not in "fiu":  # booleans, strings, None: refused, not read as 1.0 or NaN
+            raise TypeError(kind)
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"{owner}.{name} must be a real number or a per-joint vector, "

@@ -275,11 +275,22 @@ def identify(
         The result; `CodoureyModel(params, theta=result.theta)` is the identified model.
 
     Raises:
-        FileExistsError: `out` is a non-empty folder and `overwrite` is False.
+        OutputExistsError: `out` is a non-empty folder and `overwrite` is False (see
+            `t3kr.experiments.records.ResultFolder`: written aside, moved into place whole).
         IllConditionedError: the excitation or the data do not determine θ.
     """
+    from t3kr.experiments.records import ResultFolder
+
     started = time.perf_counter()
-    out = prepare_output(out, overwrite)
+    settings = settings or IdentificationSettings()
+    folder = ResultFolder(
+        out,
+        tool="t3kr identify",
+        config={"seed": int(seed), "noise_std": float(noise_std), "settings": settings.as_dict()},
+        overwrite=overwrite,
+    )
+    final = folder.out
+    out = folder.staging
     result = run_identification(seed=seed, noise_std=noise_std, params=params, settings=settings, progress=progress)
     files = {
         "validation": plot_validation(
@@ -300,4 +311,6 @@ def identify(
     result = dataclasses.replace(result, files=files, timing_s=time.perf_counter() - started)
     files["parameters"].write_text(json.dumps(result.parameters_dict(), indent=2, default=str))
     write_report(result, files["report"])
-    return result
+    folder.commit()
+    files = {key: final / path.relative_to(out) for key, path in files.items()}
+    return dataclasses.replace(result, files=files)

@@ -126,11 +126,16 @@ def load_theta(path: Path) -> np.ndarray:
         path = path / PARAMETERS_FILE
     try:
         content = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as error:
+    except (OSError, UnicodeDecodeError, ValueError) as error:
         raise IdentificationError(f"cannot read identified parameters from {path}: {error}") from error
+    if not isinstance(content, dict):
+        raise IdentificationError(f"{path}: expected a JSON object with names and theta, got {type(content).__name__}")
     if content.get("names") != list(THETA_NAMES):
         raise IdentificationError(f"{path}: names must be {list(THETA_NAMES)}, got {content.get('names')!r}")
-    theta = np.asarray(content.get("theta"), dtype=float)
+    values = content.get("theta")
+    if not (isinstance(values, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)):
+        raise IdentificationError(f"{path}: theta must be a list of {len(THETA_NAMES)} numbers, got {values!r}")
+    theta = np.asarray(values, dtype=float)
     if theta.shape != (len(THETA_NAMES),) or not np.all(np.isfinite(theta) & (theta > 0)):
         raise IdentificationError(f"{path}: theta must be {len(THETA_NAMES)} finite positive values, got {theta!r}")
     return theta

@@ -41,8 +41,7 @@ class RunFileError(T3KRError, OSError):
 
 
 class OutputError(T3KRError, OSError):
-    """An output file or folder cannot be written: not a folder, no permission, no space,
-    or an interrupted result set in the way (names the path and what to do)."""
+    """An output file or folder cannot be written (not a folder, no permission, in the way)."""
 
 
 class OutputExistsError(OutputError, FileExistsError):

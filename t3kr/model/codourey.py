@@ -25,7 +25,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from t3kr.model.kinematics import Kinematics
+from t3kr.errors import ParameterError, WorkspaceError
+from t3kr.model.kinematics import Kinematics, _as_vector
 from t3kr.model.parameters import RobotParameters
 
 NEWTON_ITERATIONS = 10
@@ -51,6 +52,23 @@ def codourey_theta(params: RobotParameters) -> np.ndarray:
     return np.array([actuator_side, translating, rotating, arm_weight, weight_mass])
 
 
+def _checked_theta(theta) -> np.ndarray:
+    """θ as a float array after checking it is physical: I_b, m_t, I_ψ > 0, k, m_g >= 0."""
+    try:
+        values = np.array(theta, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"theta must be 5 numbers {THETA_NAMES}, got {theta!r}") from None
+    if values.shape != (5,) or np.asarray(theta).dtype.kind not in "fiu":
+        raise ParameterError(f"theta must be 5 numbers {THETA_NAMES}, got {theta!r}")
+    if not np.all(np.isfinite(values)):
+        raise ParameterError(f"theta must be finite, got {values}")
+    for name, value, strictly in zip(THETA_NAMES, values, (True, True, True, False, False), strict=True):
+        if value < 0 or (strictly and value == 0):
+            unit = THETA_UNITS[THETA_NAMES.index(name)]
+            raise ParameterError(f"theta {name} = {value:g} {unit}: expected {'> 0' if strictly else '>= 0'}")
+    return values
+
+
 class CodoureyModel:
     """Codourey's reduced dynamics as CasADi SX Functions, callable with numpy arrays.
 
@@ -63,10 +81,9 @@ class CodoureyModel:
 
     def __init__(self, params: RobotParameters | None = None, theta: np.ndarray | None = None) -> None:
         self.params = params or RobotParameters()
-        self.theta = codourey_theta(self.params) if theta is None else np.asarray(theta, dtype=float).copy()
-        if self.theta.shape != (5,):
-            raise ValueError(f"theta must have shape (5,), got {self.theta.shape}")
+        self.theta = codourey_theta(self.params) if theta is None else _checked_theta(theta)
         self.theta.setflags(write=False)
+        self._kinematics = Kinematics(self.params.geometry)
         self._build()
 
     def _build(self) -> None:
@@ -147,25 +164,40 @@ class CodoureyModel:
         )
 
     # --- numpy interface -----------------------------------------------------------
+    # Each checks its inputs: CasADi would turn a NaN, a wrong shape or a q outside the
+    # workspace (where the unrolled Newton does not converge) into numbers without a word.
+
+    def _q(self, q) -> np.ndarray:
+        q = _as_vector(q, "joint angles q")
+        pose = np.asarray(self.forward_kinematics_fn(q)).ravel()
+        residual = self._kinematics.closure_residual(pose, q) if np.all(np.isfinite(pose)) else [np.inf]
+        if not np.max(np.abs(residual)) < 1e-9:
+            raise WorkspaceError(
+                f"Codourey model: q = {np.array2string(q, precision=6)} rad is not an assembly of the robot "
+                "its forward kinematics reaches (outside the workspace)"
+            )
+        return q
 
     def M(self, q) -> np.ndarray:
         """Joint-space inertia [kg·m²], shape (4, 4)."""
-        return np.asarray(self.mass_fn(q))
+        return np.asarray(self.mass_fn(self._q(q)))
 
     def C(self, q, qd) -> np.ndarray:
         """Coriolis matrix [kg·m²/s], shape (4, 4)."""
-        return np.asarray(self.coriolis_fn(q, qd))
+        return np.asarray(self.coriolis_fn(self._q(q), _as_vector(qd, "joint rates qd")))
 
     def G(self, q) -> np.ndarray:
         """Gravity torque [N·m], shape (4,)."""
-        return np.asarray(self.gravity_fn(q)).ravel()
+        return np.asarray(self.gravity_fn(self._q(q))).ravel()
 
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """τ = M q̈ + C q̇ + G [N·m], shape (4,)."""
+        q, qd, qdd = self._q(q), _as_vector(qd, "joint rates qd"), _as_vector(qdd, "joint accelerations qdd")
         return np.asarray(self.inverse_dynamics_fn(q, qd, qdd)).ravel()
 
     def regressor(self, q, qd, qdd) -> np.ndarray:
         """Y(q, q̇, q̈), shape (4, 5), with τ = Y θ."""
+        q, qd, qdd = self._q(q), _as_vector(qd, "joint rates qd"), _as_vector(qdd, "joint accelerations qdd")
         return np.asarray(self.regressor_fn(q, qd, qdd))
 
     def generate_c(self, directory: Path, name: str = "t3kr_codourey") -> Path:

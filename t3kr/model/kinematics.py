@@ -14,6 +14,7 @@ Notation (DESIGN §1.2), all in the base frame (z up, base plane z = 0):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,13 @@ N_CHAINS = 4
 SINGULAR_CONDITION = 1e3
 """cond(A) above which a pose counts as near a parallel (Type II) singularity: regular poses
 of the useful workspace have cond(A) between 35 and 100; 1e3 is reached at ψ ≈ ±88°."""
+
+WORKING_PSI = 0.5 * math.pi
+"""|ψ| below which a pose is in the working assembly mode [rad]."""
+
+CENTRAL_POSE = np.array([0.0, 0.0, -0.85, 0.0])
+"""Where forward kinematics starts without a guess (X = [x, y, z, ψ] [m, rad])."""
+CENTRAL_POSE.setflags(write=False)
 
 SERIAL_MARGIN = 1e-3
 """|(u_i × a_i)·f_i| / (L_a L_f) below which a chain counts as at a serial singularity."""
@@ -153,6 +161,7 @@ class Kinematics:
             WorkspaceError: a chain cannot reach the pose; the message names the chain.
         """
         pose = _as_vector(pose, "pose X")
+        self.check_mode(pose)
         geometry = self.geometry
         w = self.forearm_ends(pose) - self.actuator_positions
         w_radial = np.einsum("ij,ij->i", w, self.radial)
@@ -172,6 +181,22 @@ class Kinematics:
                 f"from the rear arm (|k/ρ| = {abs(ratio[chain - 1]):.4f} > 1)"
             )
         return -np.arctan2(w_z, w_radial) - np.arccos(ratio)
+
+    def in_working_mode(self, pose: np.ndarray) -> bool:
+        """Whether X is in the working assembly mode: the plate below the base, |ψ| < 90°."""
+        return bool(pose[2] < 0.0 and abs(pose[3]) <= WORKING_PSI)
+
+    def check_mode(self, pose: np.ndarray) -> None:
+        """Raise `WorkspaceError` unless X is in the working assembly mode (`in_working_mode`)."""
+        if not pose[2] < 0.0:
+            raise WorkspaceError(
+                f"pose X = {_format_pose(pose)} (m, rad) is not below the base: z must be < 0 m (the base plane)"
+            )
+        if not abs(pose[3]) <= WORKING_PSI:
+            raise WorkspaceError(
+                f"pose X = {_format_pose(pose)} (m, rad): ψ = {pose[3]:.4g} rad is outside the working mode "
+                f"(|ψ| < π/2; beyond the parallel singularity near ±88° is another assembly mode)"
+            )
 
     def check_regular(self, pose: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """A and diag(B) at (X, q), after checking that neither is near-singular.
@@ -214,30 +239,56 @@ class Kinematics:
             max_iterations: Newton iterations before giving up.
 
         Raises:
-            WorkspaceError: Newton did not converge (q is not an assembly of the robot).
-            SingularityError: the iterate reached a singular A.
+            WorkspaceError: Newton did not converge (q is not an assembly of the robot),
+                or only to a pose of another assembly mode (plate above the base, |ψ| > π/2,
+                an elbow-in arm); a guess that leads there is dropped for the central pose.
         """
         q = _as_vector(q, "joint angles q")
-        pose = np.array([0.0, 0.0, -0.85, 0.0]) if guess is None else _as_vector(guess, "guess").copy()
+        if guess is not None:
+            guess = _as_vector(guess, "guess")
+            pose = self._newton(q, guess.copy(), tolerance, max_iterations)
+            if pose is not None and self._is_assembly_of(pose, q):
+                return pose
+        # No guess, or it led to another assembly mode (or nowhere): from the central pose.
+        pose = self._newton(q, CENTRAL_POSE.copy(), tolerance, max_iterations)
+        if pose is not None and self._is_assembly_of(pose, q):
+            return pose
+        if pose is not None:
+            raise WorkspaceError(
+                f"forward kinematics of q = {_format_pose(q)} (rad) found X = {_format_pose(pose)}, which is not "
+                "an assembly in the working mode (plate below the base, |ψ| < π/2, elbow-out arms)"
+            )
+        raise WorkspaceError(
+            f"forward kinematics of q = {_format_pose(q)} (rad) did not converge in "
+            f"{max_iterations} iterations: no assembly of the robot near X = {_format_pose(CENTRAL_POSE)}"
+        )
+
+    def _is_assembly_of(self, pose: np.ndarray, q: np.ndarray) -> bool:
+        """Whether X is in the working mode and its (elbow-out) inverse kinematics gives back q."""
+        if not self.in_working_mode(pose):
+            return False
+        try:
+            return bool(np.max(np.abs(self.inverse(pose) - q)) < 1e-6)
+        except WorkspaceError:
+            return False
+
+    def _newton(self, q: np.ndarray, pose: np.ndarray, tolerance: float, max_iterations: int) -> np.ndarray | None:
+        """Newton on the closures from `pose`: the converged X (ψ wrapped to (−π, π]) or None."""
         length = self.geometry.forearm_length
         for _ in range(max_iterations):
             residual = self.closure_residual(pose, q)
             if np.max(np.abs(residual)) < tolerance * length:
+                pose[3] = math.remainder(pose[3], 2.0 * math.pi)
                 return pose
             a_matrix, _ = self.velocity_matrices(pose, q)
             try:
                 step = np.linalg.solve(a_matrix, residual)
             except np.linalg.LinAlgError:
-                raise SingularityError(
-                    f"forward kinematics of q = {_format_pose(q)} met a singular A at X = {_format_pose(pose)}"
-                ) from None
+                return None  # a singular iterate: no assembly from here
             pose = pose - step
             if not np.all(np.isfinite(pose)):
                 break
-        raise WorkspaceError(
-            f"forward kinematics of q = {_format_pose(q)} (rad) did not converge in "
-            f"{max_iterations} iterations: no assembly of the robot near X = {_format_pose(pose)}"
-        )
+        return None
 
     # --- differential kinematics ------------------------------------------------------
 

@@ -22,7 +22,7 @@ STANDARD_GRAVITY_G = 9.81
 
 def _require_positive(owner: object, name: str, strictly: bool = True) -> None:
     value = getattr(owner, name)
-    if not isinstance(value, (int, float)) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ParameterError(f"{type(owner).__name__}.{name} must be a finite number, got {value!r}")
     if (value <= 0.0) if strictly else (value < 0.0):
         bound = "> 0" if strictly else ">= 0"
@@ -197,6 +197,8 @@ class RobotParameters:
 
     def with_payload(self, mass: float) -> RobotParameters:
         """A copy carrying `mass` [kg] at the TCP (replacing any previous payload)."""
+        if isinstance(mass, bool) or not isinstance(mass, (int, float)) or not (math.isfinite(mass) and mass >= 0):
+            raise ParameterError(f"payload mass must be a finite number >= 0 kg, got {mass!r}")
         return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, payload_mass=float(mass)))
 
     def with_inertia_error(self, scale: float) -> RobotParameters:
@@ -210,7 +212,7 @@ class RobotParameters:
         Args:
             scale: factor on the inertias, > 0.
         """
-        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+        if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
             raise ParameterError(f"inertia scale must be a finite number > 0, got {scale!r}")
         return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, inertia_scale=float(scale)))
 

@@ -52,7 +52,7 @@ class T3KRPlant:
         self, params: RobotParameters | None = None, step: float = 1e-3, projection_interval: int = 10
     ) -> None:
         params = params or RobotParameters()
-        if not (np.isfinite(step) and step > 0):
+        if isinstance(step, bool) or not (isinstance(step, (int, float)) and np.isfinite(step) and step > 0):
             raise ParameterError(f"integration step must be > 0 s, got {step!r}")
         if not (isinstance(projection_interval, int) and projection_interval >= 1):
             raise ParameterError(f"projection_interval must be an integer >= 1, got {projection_interval!r}")
@@ -145,6 +145,8 @@ class T3KRPlant:
 
         The velocity is continuous: a grasp or release changes the inertia, not the state.
         """
+        if isinstance(mass, bool) or not isinstance(mass, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"payload mass must be a number >= 0 kg, got {mass!r}")
         if not (np.isfinite(mass) and mass >= 0):
             raise ParameterError(f"payload mass must be >= 0 kg, got {mass!r}")
         set_payload(self.closed_loop.model, self._bare_tcp_inertia, float(mass))
@@ -163,12 +165,17 @@ class T3KRPlant:
         """Integrate for `duration` [s] with joint torques τ [N·m], shape (4,), held.
 
         Raises:
+            ParameterError: `duration` is not a finite time > 0.
             DivergenceError: the state became non-finite, left the assembly or reached a
                 parallel singularity; the message gives the state before the failing step.
         """
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (4,) or not np.all(np.isfinite(tau)):
             raise DivergenceError(f"torque command must be 4 finite values [N·m], got {tau!r}")
+        if isinstance(duration, bool) or not (
+            isinstance(duration, (int, float, np.integer, np.floating)) and math.isfinite(duration) and duration > 0
+        ):
+            raise ParameterError(f"advance: duration must be a finite time > 0 s, got {duration!r}")
         self._require_state()
         steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         h = duration / steps

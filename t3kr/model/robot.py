@@ -78,7 +78,13 @@ class T3KR:
         Args:
             q: joint angles [rad], shape (4,).
             guess: a pose to start from; the last pose this object computed if None
-                (a warm start along a trajectory).
+                (a warm start along a trajectory). It only changes where Newton starts:
+                the answer is the working assembly mode's pose of q whatever the guess
+                (a guess leading to another mode is dropped), so no call changes a later one.
+
+        Raises:
+            WorkspaceError: q is not an assembly of the robot in the working mode.
+            SingularityError: the pose of q is at or near a singularity.
         """
         pose = self.kinematics.forward(q, self._last_pose if guess is None else guess)
         self.kinematics.check_regular(pose, np.asarray(q, dtype=float))
@@ -171,6 +177,8 @@ class T3KR:
 
     def with_payload(self, mass: float) -> T3KR:
         """A copy carrying `mass` [kg] at the TCP."""
+        if isinstance(mass, bool) or not isinstance(mass, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"payload mass must be a number >= 0 kg, got {mass!r}")
         if not (np.isfinite(mass) and mass >= 0):
             raise ParameterError(f"payload mass must be >= 0 kg, got {mass!r}")
         return T3KR(self.params.with_payload(mass))
