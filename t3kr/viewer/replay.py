@@ -36,11 +36,11 @@ t = 1.25 s (a link to a moment of a run; the browser test uses it).
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from t3kr.errors import ParameterError, ReplayError
+from t3kr.errors import OutputExistsError, ParameterError, ReplayError
+from t3kr.experiments.records import atomic_path, check_writable
 from t3kr.experiments.run import Run
 from t3kr.model.robot import T3KR
 from t3kr.serial.robot import SerialRobot
@@ -83,7 +83,8 @@ def write_replay(
         The path written.
 
     Raises:
-        FileExistsError: `out` exists and `overwrite` is False.
+        OutputExistsError: `out` exists and `overwrite` is False.
+        OutputError: `out` cannot be written (checked before the work).
         RunFileError: a run file is missing, unreadable, or lacks what a replay needs (the
             message names the file and the missing keys), or names a robot that cannot
             be loaded.
@@ -95,7 +96,8 @@ def write_replay(
     if out.suffix.lower() not in (".html", ".htm"):
         out = out.with_suffix(".html")
     if out.exists() and not overwrite:
-        raise FileExistsError(f"{out} exists; pass overwrite=True (or --overwrite) to replace it")
+        raise OutputExistsError(f"{out} exists; pass overwrite=True (or --overwrite) to replace it")
+    check_writable(out)
     fps = float(fps)
     if not (math.isfinite(fps) and fps > 0.0):
         raise ParameterError(f"fps = {fps!r} frames/s: expected a finite value > 0")
@@ -118,8 +120,6 @@ def write_replay(
     heading = heading_of(runs[0], visual) if is_serial_run(runs[0]) else f"T3KR scenario {runs[0].metadata['scenario']}"
     title = f"{heading}: " + ", ".join(entry.label for entry in entries)
     text = page_html(scene, title, legend_html(entries, visual))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".part")
-    partial.write_text(text, encoding="utf-8")
-    os.replace(partial, out)
+    with atomic_path(out, overwrite=overwrite) as partial:
+        partial.write_text(text, encoding="utf-8")
     return out

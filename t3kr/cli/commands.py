@@ -1,4 +1,4 @@
-"""The `t3kr` command line: `info`, `run`, `reproduce` (and more as the toolkit grows)."""
+"""The commands of `t3kr` and their parser (the error boundary is `t3kr.cli.main`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from t3kr.errors import T3KRError
+from t3kr.cli import options as types
+from t3kr.errors import DivergenceError, OutputExistsError
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -37,7 +38,7 @@ def _add_noise(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument(
         "--noise",
-        type=float,
+        type=types.NOISE,
         default=DEFAULT_NOISE_STD,
         help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})",
     )
@@ -51,11 +52,17 @@ def _progress(**kwargs):
 
 
 def _add_conditions(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--control-rate", type=float, default=1000.0, help="controller rate [Hz] (default 1000)")
+    parser.add_argument(
+        "--control-rate",
+        type=types.CONTROL_RATE,
+        default=1000.0,
+        help="controller rate [Hz] (default 1000; a run needing more than "
+        f"{types.MEMORY_BUDGET_BYTES / 1e9:.1f} GB is refused)",
+    )
     _add_noise(parser)
     parser.add_argument(
         "--inertia-error",
-        type=float,
+        type=types.INERTIA_ERROR,
         default=1.25,
         help="factor on the controllers' model inertias (default 1.25, the paper's 25%%)",
     )
@@ -64,7 +71,9 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="clip torques at 28.9 N·m × gear ratio (default: off, reported in every table)",
     )
-    parser.add_argument("--gear-ratio", type=float, default=1.0, help="reducer ratio N (default 1: Table 1 as written)")
+    parser.add_argument(
+        "--gear-ratio", type=types.GEAR_RATIO, default=1.0, help="reducer ratio N (default 1: Table 1 as written)"
+    )
     parser.add_argument(
         "--ff-model",
         choices=("pinocchio", "codourey", "identified"),
@@ -102,30 +111,28 @@ def _identified_theta(args: argparse.Namespace, out: Path):
 
 
 def _run(args: argparse.Namespace) -> int:
-    from t3kr.experiments.scenarios import Scenario
-
-    theta = _identified_theta(args, Path(args.out)) if args.ff_model == "identified" else None
-    scenario = Scenario(args.scenario, _conditions(args, identified_theta=theta))
-    from t3kr.experiments.scenarios import display_name
+    from t3kr.experiments.records import check_writable
+    from t3kr.experiments.scenarios import Scenario, display_name
     from t3kr.jobs.reproduce import load_gains
 
-    overrides = load_gains(args.gains).get(display_name(args.controller), {}) if args.gains else {}
-    if args.live:
-        from t3kr.viewer.live import LiveViewer, watch
-
-        with LiveViewer(reference=scenario.reference.pose, target=scenario.plan.task.target) as viewer:
-            print(f"live view: {viewer.url}", flush=True)
-            if sys.stdin.isatty():
-                input("open it in a browser, then press Enter to start the run (Ctrl-C cancels) ")
-            controller = watch(scenario.controller(args.controller, **overrides), viewer)
-            run = scenario.run(args.controller, seed=args.seed, controller=controller)
-        print("live view stopped")
-    else:
-        run = scenario.run(args.controller, seed=args.seed, **overrides)
+    display = display_name(args.controller)
+    types.check_budget(args.control_rate, runs=1)
     out = Path(args.out)
-    path = run.save(
-        out / f"s{args.scenario}_{run.metadata['controller'].lower()}_seed{args.seed}.npz", overwrite=args.overwrite
-    )
+    path = out / f"s{args.scenario}_{display.lower()}_seed{args.seed}.npz"
+    if path.exists() and not args.overwrite:
+        raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
+    check_writable(path)
+    overrides = load_gains(args.gains).get(display, {}) if args.gains else {}
+    theta = _identified_theta(args, out) if args.ff_model == "identified" else None
+    scenario = Scenario(args.scenario, _conditions(args, identified_theta=theta))
+    try:
+        run = _simulate(args, scenario, overrides)
+    except DivergenceError as error:
+        if error.run is None:
+            raise
+        error.run.save(path, overwrite=args.overwrite)
+        raise DivergenceError(f"{error} (the run up to then is saved in {path}: `t3kr replay` shows it)") from None
+    path = run.save(path, overwrite=args.overwrite)
     indices = run.indices()
     print(f"wrote {path}")
     print(f"  RMSE_x = {indices.rmse_x_mm:.4f} mm, RMSE_J = {indices.rmse_j_deg:.5f} deg")
@@ -137,20 +144,44 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _simulate(args: argparse.Namespace, scenario, overrides: dict):
+    if args.live:
+        from t3kr.viewer.live import LiveViewer, watch
+
+        with LiveViewer(reference=scenario.reference.pose, target=scenario.plan.task.target) as viewer:
+            print(f"live view: {viewer.url}", flush=True)
+            if sys.stdin.isatty():
+                input("open it in a browser, then press Enter to start the run (Ctrl-C cancels) ")
+            controller = watch(scenario.controller(args.controller, **overrides), viewer)
+            run = scenario.run(args.controller, seed=args.seed, controller=controller)
+        print("live view stopped")
+        return run
+    return scenario.run(args.controller, seed=args.seed, **overrides)
+
+
 def _reproduce(args: argparse.Namespace) -> int:
+    from t3kr.experiments.records import staging_path
     from t3kr.experiments.scenarios import display_name
     from t3kr.identification import load_theta
     from t3kr.jobs.reproduce import load_gains, reproduce
 
+    controllers = [display_name(name) for name in args.controllers]
+    rows = len(controllers) + (2 if args.ff_model == "identified" else 0)
+    types.check_budget(args.control_rate, runs=2 * rows * args.seeds)
     identified_theta = load_theta(Path(args.identified)) if args.ff_model == "identified" and args.identified else None
+    args.interrupted_note = (
+        f": the finished runs are kept in {staging_path(Path(args.out))}, marked incomplete; "
+        "the same command with --resume finishes it"
+    )
     results = reproduce(
         Path(args.out),
         seeds=args.seeds,
         conditions=_conditions(args, ff_model="pinocchio" if args.ff_model == "identified" else None),
         identified_theta=identified_theta,
         identify_model=args.ff_model == "identified" and identified_theta is None,
-        controllers=[display_name(name) for name in args.controllers],
+        controllers=controllers,
         overwrite=args.overwrite,
+        resume=args.resume,
         progress=_progress,
         gains=load_gains(args.gains) if args.gains else None,
     )
@@ -182,9 +213,17 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage block): `t3kr run: error: argument --seed: ...`."""
+
+    def error(self, message: str):
+        """Print the message as one line on stderr and exit with status 2."""
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the `t3kr` command."""
-    parser = argparse.ArgumentParser(prog="t3kr", description="T3KR control research toolkit")
+    parser = _Parser(prog="t3kr", description="T3KR control research toolkit")
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="print the model summary and a kinematics/dynamics check")
@@ -195,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--controller", default="irc", help="irc, ff-rise, ff-st-smc, ipid, computed-torque or pd (default irc)"
     )
-    run.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    run.add_argument("--seed", type=types.SEED, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
     run.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
     run.add_argument(
@@ -209,20 +248,22 @@ def build_parser() -> argparse.ArgumentParser:
     replay = commands.add_parser("replay", help="write a self-contained HTML replay (or a comparison) of run files")
     replay.add_argument("runs", nargs="+", help="run files (.npz); several give a comparison")
     replay.add_argument("-o", "--output", default="replay.html", help="HTML file to write (default replay.html)")
-    replay.add_argument("--fps", type=float, default=30.0, help="display rate of the animation (default 30)")
+    replay.add_argument("--fps", type=types.FPS, default=30.0, help="display rate of the animation (default 30)")
     replay.add_argument("--overwrite", action="store_true", help="replace the HTML file if it exists")
     replay.set_defaults(handler=_replay)
 
     identify = commands.add_parser("identify", help="identify the robot's dynamic parameters (IDIM-LS) on the plant")
     identify.add_argument("--out", default="identification", help="output folder (default identification)")
-    identify.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    identify.add_argument("--seed", type=types.SEED, default=0, help="noise seed (default 0)")
     _add_noise(identify)
     identify.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
     identify.set_defaults(handler=_identify)
 
     reproduce = commands.add_parser("reproduce", help="both scenarios, the paper's three controllers, several seeds")
     reproduce.add_argument("--out", default="results", help="output folder (default results)")
-    reproduce.add_argument("--seeds", type=int, default=3, help="noise seeds per scenario and controller (default 3)")
+    reproduce.add_argument(
+        "--seeds", type=types.SEEDS, default=3, help="noise seeds per scenario and controller (default 3)"
+    )
     reproduce.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     reproduce.add_argument(
         "--controllers",
@@ -231,21 +272,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD)",
     )
     reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
+    reproduce.add_argument(
+        "--resume",
+        action="store_true",
+        help="finish an interrupted reproduce (OUT.partial) with the same options, without redoing finished runs",
+    )
     _add_conditions(reproduce)
     reproduce.set_defaults(handler=_reproduce)
     return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the `t3kr` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.handler(args)
-    except (T3KRError, FileExistsError) as error:
-        print(f"t3kr {args.command}: error: {error}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
