@@ -104,3 +104,23 @@ def test_a_diverging_controller_is_a_row_of_the_table_not_a_crash(tmp_path):
     row = results["scenarios"]["1"]["IRC"]
     assert row["rmse_x_mm"] is None and "diverged at t =" in row["diverged"][0]
     assert "diverged" in (tmp_path / "out" / "table.md").read_text()
+    import csv
+
+    with (tmp_path / "out" / "table.csv").open() as handle:
+        rows = {row["controller"]: row for row in csv.DictReader(handle)}
+    assert rows["IRC"]["status"] == "diverged" and "diverged at t =" in rows["IRC"]["divergence"]
+    assert rows["IRC"]["rmse_x_mm"] == ""
+    assert (tmp_path / "out" / "runs" / "s1_irc_seed0.npz").is_file()  # the partial run, replayable
+
+
+def test_a_diverging_run_is_saved_up_to_its_divergence_and_replayable(tmp_path, capsys):
+    from t3kr.experiments.run import Run
+
+    # Saturated at 28.9 N·m with no reducer, IRC cannot follow the 4.2 G task.
+    assert main(["run", "--scenario", "1", "--saturation", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "diverged at t =" in err and "saved in" in err
+    run = Run.load(tmp_path / "s1_irc_seed0.npz")
+    diverged = run.metadata["diverged"]
+    assert run.t[-1] < diverged["time_s"] + 1e-9 and "diverged at t =" in diverged["message"]
+    assert main(["replay", str(tmp_path / "s1_irc_seed0.npz"), "-o", str(tmp_path / "r.html")]) == 0

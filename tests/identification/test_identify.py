@@ -23,7 +23,8 @@ def identified(tmp_path_factory):
 @pytest.mark.slow
 def test_identify_writes_parameters_figures_and_report(identified):
     out, result = identified
-    assert {p.name for p in out.iterdir()} == {"parameters.json", "validation.png", "payload.png", "report.md", "manifest.json"}
+    written = {p.name for p in out.iterdir()}
+    assert written == {"parameters.json", "validation.png", "payload.png", "report.md", "manifest.json"}
     content = json.loads((out / "parameters.json").read_text())
     assert content["names"] == list(THETA_NAMES) and content["units"] == list(THETA_UNITS)
     np.testing.assert_allclose(content["theta"], result.theta, rtol=0, atol=0)

@@ -1,0 +1,56 @@
+"""Ctrl-C during `t3kr reproduce`: the folder is marked incomplete, `--resume` finishes it.
+
+A short setting (one controller, two seeds, 250 Hz): the first run file appears after a
+few seconds; SIGINT then stops the process. The output folder must not exist, its
+`.partial` sibling must say it is incomplete, and `--resume` must finish it without
+redoing the finished runs, with the same tables as an uninterrupted call.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from t3kr.cli import main
+from t3kr.experiments.records import verify
+
+ARGS = ["reproduce", "--seeds", "2", "--controllers", "PD", "--control-rate", "250"]
+
+
+@pytest.mark.slow
+def test_sigint_leaves_an_incomplete_folder_that_resume_finishes(tmp_path, capsys):
+    out = tmp_path / "results"
+    staging = tmp_path / "results.partial"
+    command = [sys.executable, "-m", "t3kr.cli", *ARGS, "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 600
+    while not list(staging.glob("runs/*.npz")):
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, "no run file written in 600 s"
+        time.sleep(0.1)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=300)
+    assert process.returncode == 2, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "interrupted" in err and "--resume" in err
+    assert not out.exists()
+    manifest = json.loads((staging / "manifest.json").read_text())
+    assert manifest["complete"] is False and (staging / "INCOMPLETE.txt").is_file()
+    finished = {path.name: path.stat().st_mtime_ns for path in staging.glob("runs/*.npz")}
+    assert 1 <= len(finished) < 4
+
+    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=900)
+    assert resumed.returncode == 0, resumed.stderr
+    assert not staging.exists() and verify(out) == []
+    for name, mtime in finished.items():
+        assert (out / "runs" / name).stat().st_mtime_ns == mtime, f"{name} was run again"
+    assert len(list(out.glob("runs/*.npz"))) == 4
+
+    reference = tmp_path / "uninterrupted"
+    assert main([*ARGS, "--out", str(reference)]) == 0
+    capsys.readouterr()
+    for table in ("table.csv", "table.md"):
+        assert (out / table).read_text() == (reference / table).read_text()
