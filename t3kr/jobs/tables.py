@@ -60,7 +60,7 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
             if results.get("identified_theta")
             else ""
         )
-        + f", gear ratio {conditions['gear_ratio']:g}, "
+        + f", gear ratio {conditions['gear_ratio']:g}, plant engine: {conditions.get('plant', 'pinocchio')}, "
         f"torque saturation {'ON' if conditions['saturation'] else 'OFF'} "
         f"(actuator limit {conditions['torque_limit_nm']:g} N·m). Gains: "
         + (
