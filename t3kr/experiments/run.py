@@ -23,6 +23,7 @@ import json
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -79,7 +80,7 @@ class Indices:
     energy_work: float
     landing_error_mm: list[float]
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """The indices as a JSON-ready dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
@@ -116,7 +117,7 @@ class Run:
     payload: np.ndarray
     release_times: np.ndarray
     release_states: np.ndarray
-    metadata: dict
+    metadata: dict[str, Any]
 
     def __post_init__(self) -> None:
         for key in ARRAY_KEYS:

@@ -124,3 +124,15 @@ def test_a_diverging_run_is_saved_up_to_its_divergence_and_replayable(tmp_path, 
     diverged = run.metadata["diverged"]
     assert run.t[-1] < diverged["time_s"] + 1e-9 and "diverged at t =" in diverged["message"]
     assert main(["replay", str(tmp_path / "s1_irc_seed0.npz"), "-o", str(tmp_path / "r.html")]) == 0
+
+
+def test_version_is_the_installed_distributions(capsys):
+    from importlib.metadata import version
+
+    import t3kr
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.strip() == f"t3kr {version('t3kr')}"
+    assert t3kr.__version__ == version("t3kr")

@@ -41,3 +41,10 @@ def test_closed_loop_examples_run_and_write_a_replay(name, options, tmp_path, ca
     assert "| FF-RISE |" in out and "energy drift" in out
     assert replay.stat().st_size > 10_000
     assert list(tmp_path.glob("*.npz"))
+
+
+def test_plot_example_writes_its_figure(tmp_path, capsys):
+    out = tmp_path / "errors.png"
+    assert load("plot_tracking_errors").main(["--controllers", "irc", "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert "IRC: RMSE_x" in capsys.readouterr().out
