@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class T3KRError(Exception):
     """Base class of every error raised by this toolkit."""
@@ -33,7 +35,7 @@ class DivergenceError(T3KRError, RuntimeError):
     """
 
     time: float | None = None
-    run = None
+    run: Any = None  # a t3kr.experiments.run.Run (errors sit below every other layer)
 
 
 class RunFileError(T3KRError, OSError):

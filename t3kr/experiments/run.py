@@ -181,7 +181,7 @@ class Run:
         return cls(**read_run_file(Path(path), required))
 
 
-def read_run_file(path: Path, required: tuple[str, ...] = ARRAY_KEYS) -> dict:
+def read_run_file(path: Path, required: tuple[str, ...] = ARRAY_KEYS) -> dict[str, Any]:
     """The arrays and metadata of a run file, checked (see `Run.load`), as `Run` keywords."""
     from t3kr.experiments.run_file import read_arrays
 
@@ -207,7 +207,7 @@ def check_arrays(values: dict[str, np.ndarray], name: str) -> None:
     releases = values["release_times"]
     if releases.ndim != 1 or not np.all(np.isfinite(releases)):
         raise RunFileError(f"run {name}: release_times has shape {releases.shape}: expected (K,) finite times")
-    expected = {key: (n_samples, n) for key in JOINT_KEYS}
+    expected: dict[str, tuple[int | None, ...]] = {key: (n_samples, n) for key in JOINT_KEYS}
     expected.update(X_d=(n_samples, 4), X=(n_samples, 4), Xd=(n_samples, 4), payload=(n_samples,))
     expected["release_states"] = (releases.shape[0], 8)
     for key, shape in expected.items():

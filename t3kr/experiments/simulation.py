@@ -30,7 +30,7 @@ MAX_TRACKING_ERROR = 0.5
 """A joint error above this [rad] stops the run as diverged."""
 
 
-def _is_real(value) -> bool:
+def _is_real(value: object) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
@@ -218,10 +218,12 @@ def simulate(
                 apply_changes_at(instant)
                 upcoming = next_change()
             start = instant
-    return record(n_samples)
+    complete = record(n_samples)
+    assert complete is not None  # n_samples >= 2: JointReference requires it
+    return complete
 
 
-def _checked_cartesian(cartesian_reference, n_samples: int) -> np.ndarray | None:
+def _checked_cartesian(cartesian_reference: np.ndarray | None, n_samples: int) -> np.ndarray | None:
     if cartesian_reference is None:
         return None
     array = np.asarray(cartesian_reference, dtype=float)
@@ -235,7 +237,7 @@ def _checked_cartesian(cartesian_reference, n_samples: int) -> np.ndarray | None
     return array
 
 
-def _checked_time(value, duration: float, name: str) -> float:
+def _checked_time(value: object, duration: float, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ParameterError(f"simulate: {name} entry {value!r}: expected a time [s]")
     value = float(value)
@@ -244,7 +246,7 @@ def _checked_time(value, duration: float, name: str) -> float:
     return value
 
 
-def _checked_event(event, duration: float) -> tuple[float, float]:
+def _checked_event(event: Any, duration: float) -> tuple[float, float]:
     try:
         instant, mass = event
     except (TypeError, ValueError):
@@ -257,7 +259,7 @@ def _checked_event(event, duration: float) -> tuple[float, float]:
     return instant, float(mass)
 
 
-def _checked_torque(controller, tau, n: int) -> np.ndarray:
+def _checked_torque(controller: Controller, tau: object, n: int) -> np.ndarray:
     name = getattr(controller, "name", type(controller).__name__)
     try:
         array = np.asarray(tau, dtype=float)

@@ -93,11 +93,11 @@ def _one_run(folder: ResultFolder, name: str, runner: Scenario, label: str, seed
     if folder.done(name):
         return Run.load(folder.staging / name)
     try:
-        run = runner.run(label, seed=seed, **options)
+        run: Run = runner.run(label, seed=seed, **options)
     except DivergenceError as error:
-        run = getattr(error, "run", None)
-        if run is None:
+        if error.run is None:
             return None
+        run = error.run
     with folder.atomic(name) as temporary:
         run.save(temporary, overwrite=True)
     return run

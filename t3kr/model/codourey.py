@@ -52,7 +52,7 @@ def codourey_theta(params: RobotParameters) -> np.ndarray:
     return np.array([actuator_side, translating, rotating, arm_weight, weight_mass])
 
 
-def _checked_theta(theta) -> np.ndarray:
+def _checked_theta(theta: object) -> np.ndarray:
     """θ as a float array after checking it is physical: I_b, m_t, I_ψ > 0, k, m_g >= 0."""
     try:
         values = np.array(theta, dtype=float)
@@ -169,7 +169,7 @@ class CodoureyModel:
     # Each checks its inputs: CasADi would turn a NaN, a wrong shape or a q outside the
     # workspace (where the unrolled Newton does not converge) into numbers without a word.
 
-    def _q(self, q) -> np.ndarray:
+    def _q(self, q: np.ndarray) -> np.ndarray:
         q = _as_vector(q, "joint angles q")
         pose = np.asarray(self.forward_kinematics_fn(q)).ravel()
         residual = self._kinematics.closure_residual(pose, q) if np.all(np.isfinite(pose)) else [np.inf]
