@@ -17,6 +17,12 @@ import pytest
 from t3kr.cli import main
 from t3kr.experiments.records import verify
 
+
+def _finished(folder):
+    """The run files under their final names (a write in progress has a hidden temporary name)."""
+    return [path for path in folder.glob("runs/*.npz") if not path.name.startswith(".")]
+
+
 ARGS = ["reproduce", "--seeds", "2", "--controllers", "PD", "--control-rate", "250"]
 
 
@@ -27,7 +33,7 @@ def test_sigint_leaves_an_incomplete_folder_that_resume_finishes(tmp_path, capsy
     command = [sys.executable, "-m", "t3kr.cli", *ARGS, "--out", str(out)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 600
-    while not list(staging.glob("runs/*.npz")):
+    while not _finished(staging):
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "no run file written in 600 s"
         time.sleep(0.1)
@@ -39,7 +45,7 @@ def test_sigint_leaves_an_incomplete_folder_that_resume_finishes(tmp_path, capsy
     assert not out.exists()
     manifest = json.loads((staging / "manifest.json").read_text())
     assert manifest["complete"] is False and (staging / "INCOMPLETE.txt").is_file()
-    finished = {path.name: path.stat().st_mtime_ns for path in staging.glob("runs/*.npz")}
+    finished = {path.name: path.stat().st_mtime_ns for path in _finished(staging)}
     assert 1 <= len(finished) < 4
 
     resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=900)
@@ -47,7 +53,7 @@ def test_sigint_leaves_an_incomplete_folder_that_resume_finishes(tmp_path, capsy
     assert not staging.exists() and verify(out) == []
     for name, mtime in finished.items():
         assert (out / "runs" / name).stat().st_mtime_ns == mtime, f"{name} was run again"
-    assert len(list(out.glob("runs/*.npz"))) == 4
+    assert len(_finished(out)) == 4
 
     reference = tmp_path / "uninterrupted"
     assert main([*ARGS, "--out", str(reference)]) == 0
