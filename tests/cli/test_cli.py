@@ -136,3 +136,26 @@ def test_version_is_the_installed_distributions(capsys):
     assert stop.value.code == 0
     assert capsys.readouterr().out.strip() == f"t3kr {version('t3kr')}"
     assert t3kr.__version__ == version("t3kr")
+
+
+@pytest.mark.parametrize(
+    "failure",
+    [
+        OSError(28, "No space left on device"),
+        PermissionError(13, "Permission denied"),
+        NotADirectoryError(20, "Not a directory"),
+        MemoryError(),
+        KeyboardInterrupt(),
+    ],
+    ids=["disk full", "no permission", "not a directory", "out of memory", "interrupt"],
+)
+def test_any_file_system_failure_or_interrupt_is_one_line_and_exit_2(monkeypatch, capsys, failure):
+    import t3kr.cli.commands as commands
+
+    def fail(args):
+        raise failure
+
+    monkeypatch.setattr(commands, "_info", fail)
+    assert main(["info"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("t3kr info: ")
