@@ -115,6 +115,33 @@ class IdentificationResult:
         }
 
 
+def load_friction(path: Path) -> np.ndarray | None:
+    """Identified friction (F_c1..4 [N·m], b_1..4 [N·m·s/rad]) from a parameters.json, or None.
+
+    None when the identified plant had no friction (nothing was identified).
+
+    Raises:
+        IdentificationError: the file is missing or unreadable.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / PARAMETERS_FILE
+    try:
+        content = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raise IdentificationError(f"cannot read identified parameters from {path}: {error}") from error
+    conditions = content.get("conditions", {}) if isinstance(content, dict) else None
+    if not isinstance(conditions, dict):
+        raise IdentificationError(f"{path}: expected a JSON object with conditions, got {type(content).__name__}")
+    friction = conditions.get("friction")
+    if not isinstance(friction, dict):
+        return None
+    estimate = friction.get("estimate")
+    if not (isinstance(estimate, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in estimate)):
+        raise IdentificationError(f"{path}: friction estimate must be a list of numbers, got {estimate!r}")
+    return np.asarray(estimate, dtype=float)
+
+
 def load_theta(path: Path) -> np.ndarray:
     """θ from a parameters.json written by `identify` (or the folder holding it), shape (5,).
 

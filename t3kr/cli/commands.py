@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -10,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from t3kr.cli import options as types
+from t3kr.cli.conditions import _add_conditions, _add_noise, _conditions
 from t3kr.errors import DivergenceError, OutputExistsError
 
 
@@ -33,17 +35,6 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_noise(parser: argparse.ArgumentParser) -> None:
-    from t3kr.experiments.simulation import DEFAULT_NOISE_STD
-
-    parser.add_argument(
-        "--noise",
-        type=types.NOISE,
-        default=DEFAULT_NOISE_STD,
-        help=f"joint-angle noise std [rad] (default {DEFAULT_NOISE_STD:g})",
-    )
-
-
 def _progress(**kwargs):
     """A tqdm progress bar on stderr (silent when stderr is not a terminal)."""
     from tqdm import tqdm
@@ -51,70 +42,20 @@ def _progress(**kwargs):
     return tqdm(file=sys.stderr, disable=None, **kwargs)
 
 
-def _add_conditions(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--control-rate",
-        type=types.CONTROL_RATE,
-        default=1000.0,
-        help="controller rate [Hz] (default 1000; a run needing more than "
-        f"{types.MEMORY_BUDGET_BYTES / 1e9:.1f} GB is refused)",
-    )
-    _add_noise(parser)
-    parser.add_argument(
-        "--inertia-error",
-        type=types.INERTIA_ERROR,
-        default=1.25,
-        help="factor on the controllers' model inertias (default 1.25, the paper's 25%%)",
-    )
-    parser.add_argument(
-        "--saturation",
-        action="store_true",
-        help="clip torques at 28.9 N·m × gear ratio (default: off, reported in every table)",
-    )
-    parser.add_argument(
-        "--gear-ratio", type=types.GEAR_RATIO, default=1.0, help="reducer ratio N (default 1: Table 1 as written)"
-    )
-    parser.add_argument(
-        "--ff-model",
-        choices=("pinocchio", "codourey", "identified"),
-        default="pinocchio",
-        help="feedforward model of FF-RISE and FF-ST-SMC (default pinocchio); 'identified' uses the parameters "
-        "of `t3kr identify` (--identified DIR, else identified first), and for reproduce adds rows with it beside "
-        "the default ones",
-    )
-    parser.add_argument("--identified", help="folder written by `t3kr identify` (for --ff-model identified)")
-    parser.add_argument(
-        "--plant",
-        choices=("pinocchio", "mujoco"),
-        default="pinocchio",
-        help="engine of the simulated robot (default pinocchio); mujoco needs the extra: pip install -e '.[mujoco]'",
-    )
-    parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
+def _identified_model(args: argparse.Namespace, out: Path):
+    """(θ, friction or None) of the identified model: from --identified DIR, or identified now.
 
-
-def _conditions(args: argparse.Namespace, ff_model: str | None = None, identified_theta=None):
-    from t3kr.experiments.scenarios import Conditions
-
-    return Conditions(
-        control_rate=args.control_rate,
-        noise_std=args.noise,
-        inertia_error=args.inertia_error,
-        saturation=args.saturation,
-        gear_ratio=args.gear_ratio,
-        ff_model=ff_model or args.ff_model,
-        identified_theta=None if identified_theta is None else tuple(identified_theta),
-        plant=args.plant,
-    )
-
-
-def _identified_theta(args: argparse.Namespace, out: Path):
-    """θ of the identified model: read from --identified DIR, or identified now into out/identification."""
-    from t3kr.identification import identify, load_theta
+    Identified now into out/identification, on the plant of the conditions (preset and options).
+    """
+    from t3kr.identification import load_friction, load_theta
+    from t3kr.jobs.reproduce import identify_on
 
     if args.identified:
-        return load_theta(Path(args.identified))
+        return load_theta(Path(args.identified)), load_friction(Path(args.identified))
     print(f"identifying the robot's parameters into {out / 'identification'} ...", file=sys.stderr)
-    return identify(out / "identification", seed=0, noise_std=args.noise, overwrite=args.overwrite).theta
+    result = identify_on(_conditions(args, ff_model="pinocchio"), out / "identification", overwrite=args.overwrite)
+    friction = result.conditions["friction"]
+    return result.theta, (np.asarray(friction["estimate"]) if isinstance(friction, dict) else None)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -123,15 +64,18 @@ def _run(args: argparse.Namespace) -> int:
     from t3kr.jobs.reproduce import load_gains
 
     display = display_name(args.controller)
-    types.check_budget(args.control_rate, runs=1)
     out = Path(args.out)
     path = out / f"s{args.scenario}_{display.lower()}_seed{args.seed}.npz"
     if path.exists() and not args.overwrite:
         raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
     check_writable(path)
+    types.check_budget(_conditions(args, ff_model="pinocchio").control_rate, runs=1)  # the preset's rate unless given
     overrides = load_gains(args.gains).get(display, {}) if args.gains else {}
-    theta = _identified_theta(args, out) if args.ff_model == "identified" else None
-    scenario = Scenario(args.scenario, _conditions(args, identified_theta=theta))
+    theta, friction = _identified_model(args, out) if args.ff_model == "identified" else (None, None)
+    conditions = _conditions(args, identified_theta=theta)
+    if friction is not None:
+        conditions = dataclasses.replace(conditions, identified_friction=tuple(friction))
+    scenario = Scenario(args.scenario, conditions)
     try:
         run = _simulate(args, scenario, overrides)
     except DivergenceError as error:
@@ -145,7 +89,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"  RMSE_x = {indices.rmse_x_mm:.4f} mm, RMSE_J = {indices.rmse_j_deg:.5f} deg")
     print(
         f"  peak |τ| = {np.round(indices.peak_torque_nm, 1)} N·m (limit {scenario.torque_limit:g} N·m, "
-        f"saturation {'on' if args.saturation else 'off'})"
+        f"saturation {'on' if scenario.conditions.saturation else 'off'})"
     )
     print(f"  landing errors = {np.round(indices.landing_error_mm, 2)} mm")
     return 0
@@ -169,23 +113,26 @@ def _simulate(args: argparse.Namespace, scenario, overrides: dict):
 def _reproduce(args: argparse.Namespace) -> int:
     from t3kr.experiments.records import staging_path
     from t3kr.experiments.scenarios import display_name
-    from t3kr.identification import load_theta
+    from t3kr.identification import load_friction, load_theta
     from t3kr.jobs.reproduce import load_gains, reproduce
 
     controllers = [display_name(name) for name in args.controllers]
     rows = len(controllers) + (2 if args.ff_model == "identified" else 0)
-    types.check_budget(args.control_rate, runs=2 * rows * args.seeds)
+    conditions = _conditions(args, ff_model="pinocchio" if args.ff_model == "identified" else None)
+    types.check_budget(conditions.control_rate, runs=2 * rows * args.seeds)
     identified_theta = load_theta(Path(args.identified)) if args.ff_model == "identified" and args.identified else None
     args.interrupted_note = (
         f": the finished runs are kept in {staging_path(Path(args.out))}, marked incomplete; "
         "the same command with --resume finishes it"
     )
+    identified_friction = load_friction(Path(args.identified)) if identified_theta is not None else None
     results = reproduce(
         Path(args.out),
         seeds=args.seeds,
-        conditions=_conditions(args, ff_model="pinocchio" if args.ff_model == "identified" else None),
+        conditions=conditions,
         identified_theta=identified_theta,
         identify_model=args.ff_model == "identified" and identified_theta is None,
+        identified_friction=identified_friction,
         controllers=controllers,
         overwrite=args.overwrite,
         resume=args.resume,
@@ -201,11 +148,11 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from t3kr.identification import identify
+    from t3kr.experiments.presets import preset_conditions
+    from t3kr.jobs.reproduce import identify_on
 
-    result = identify(
-        Path(args.out), seed=args.seed, noise_std=args.noise, overwrite=args.overwrite, progress=_progress
-    )
+    conditions = preset_conditions(args.preset, **({} if args.noise is None else {"noise_std": args.noise}))
+    result = identify_on(conditions, Path(args.out), seed=args.seed, overwrite=args.overwrite, progress=_progress)
     print((Path(args.out) / "report.md").read_text())
     print(f"identified parameters in {Path(args.out) / 'parameters.json'} ({result.timing_s:.1f} s)")
     return 0
@@ -266,6 +213,13 @@ def build_parser() -> argparse.ArgumentParser:
     identify.add_argument("--out", default="identification", help="output folder (default identification)")
     identify.add_argument("--seed", type=types.SEED, default=0, help="noise seed (default 0)")
     _add_noise(identify)
+    identify.add_argument(
+        "--preset",
+        choices=("paper", "realistic"),
+        default="paper",
+        help="the plant to identify: 'paper' (no friction, N = 1) or 'realistic' (its reducer, friction and "
+        "encoders; Coulomb and viscous friction are then identified per actuator)",
+    )
     identify.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
     identify.set_defaults(handler=_identify)
 

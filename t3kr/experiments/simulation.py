@@ -1,9 +1,14 @@
 """Closed-loop simulation: a controller, a sensor and the ground-truth plant.
 
 Per control period k (period dt): the sensor reads the plant's joint angles with white
-noise, the measured velocity is the backward difference of the measured angles (the same
-for every controller), the controller computes a torque, optional saturation clips it,
-and the plant integrates with the torque held for one period. Payload changes (grasp,
+noise (and quantises them if it has a resolution), the measured velocity is the backward
+difference of the measured angles (the same for every controller), the controller computes
+a torque, optional saturation clips it, the drive (`Actuator`: delay, current-loop lag)
+turns it into the torque the plant receives, and the plant integrates. The controller is
+told the torque the plant received over the period (its mean), if it asks for it
+(`observe_applied`): the ultra-local estimator then subtracts the input actually applied,
+after saturation, delay and lag. External disturbances set a wrench on the plate over
+their windows. Payload changes (grasp,
 release) happen at their exact times inside a period: the plant's integration is split
 there. A run that leaves the valid state stops with a `DivergenceError` giving the time
 and the state.
@@ -20,6 +25,8 @@ import numpy as np
 
 from t3kr.control import Controller, JointReference
 from t3kr.errors import DivergenceError, ParameterError
+from t3kr.experiments.actuator import Actuator, DriveState
+from t3kr.experiments.disturbance import Disturbance, wrench_at
 from t3kr.experiments.run import Run
 
 DEFAULT_NOISE_STD = 1e-6
@@ -36,17 +43,29 @@ def _is_real(value: object) -> bool:
 
 @dataclass(frozen=True)
 class Sensor:
-    """Joint encoders with white noise.
+    """Joint encoders with white noise and an optional resolution.
 
     Attributes:
         noise_std: standard deviation of the noise on each measured angle [rad], >= 0.
+        quantum: resolution of the measured angle at the joint [rad], >= 0 (0: none); the
+            reading is rounded to the nearest multiple, after the noise. An encoder of b bits
+            per motor turn behind an N:1 reducer has quantum 2π/(2^b N).
     """
 
     noise_std: float = DEFAULT_NOISE_STD
+    quantum: float = 0.0
 
     def __post_init__(self) -> None:
         if not (_is_real(self.noise_std) and math.isfinite(self.noise_std) and self.noise_std >= 0):
             raise ParameterError(f"Sensor.noise_std must be >= 0 rad, got {self.noise_std!r}")
+        if not (math.isfinite(self.quantum) and self.quantum >= 0):
+            raise ParameterError(f"Sensor.quantum must be >= 0 rad, got {self.quantum!r}")
+
+    def quantise(self, angle: np.ndarray) -> np.ndarray:
+        """The reading of `angle` [rad]: the nearest multiple of `quantum` (unchanged if 0)."""
+        if self.quantum == 0.0:
+            return angle
+        return self.quantum * np.round(angle / self.quantum)
 
 
 @dataclass(frozen=True)
@@ -76,6 +95,9 @@ def simulate(
     cartesian_reference: np.ndarray | None = None,
     release_times: Sequence[float] | np.ndarray = (),
     metadata: dict[str, Any] | None = None,
+    actuator: Actuator | None = None,
+    disturbances: Sequence[Disturbance] = (),
+    estimator_input: str = "applied",
 ) -> Run:
     """Run `controller` on `plant` along `reference` and record everything.
 
@@ -92,6 +114,12 @@ def simulate(
         cartesian_reference: X_d, shape (N, 4), stored for Cartesian indices.
         release_times: times [s] at which the plant's TCP state is recorded (throws).
         metadata: scenario, controller and conditions, stored with the run.
+        actuator: delay and current-loop lag of the drive (ideal if None).
+        disturbances: wrenches on the plate over time windows.
+        estimator_input: "applied" tells the controller (`observe_applied(tau)`, if it has
+            it) the mean torque the plant received over each period; "commanded" does not,
+            so a model-free controller subtracts its own unclipped, undelayed command.
+            The run records the applied torque in `tau` either way.
 
     Raises:
         DivergenceError: the torque or the state became non-finite, or a joint error
@@ -105,13 +133,21 @@ def simulate(
         raise ParameterError(f"simulate: saturation must be a Saturation or None, got {type(saturation).__name__}")
     if not isinstance(rng, np.random.Generator):
         raise ParameterError(f"simulate: rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    if estimator_input not in ("applied", "commanded"):
+        raise ParameterError(f"estimator_input must be 'applied' or 'commanded', got {estimator_input!r}")
     dt = reference.dt
     n_samples, n = reference.q.shape
     duration = float(reference.t[-1])
     cartesian_reference = _checked_cartesian(cartesian_reference, n_samples)
     schedule = sorted(_checked_event(event, duration) for event in payload_schedule)
     releases = sorted(_checked_time(t, duration, "release_times") for t in release_times)
-    change_times = sorted({t for t, _ in schedule} | set(releases))
+    disturbances = tuple(disturbances)
+    disturbance_times = {d.start for d in disturbances} | {d.end for d in disturbances}
+    change_times = sorted({t for t, _ in schedule} | set(releases) | disturbance_times)
+    actuator = actuator or Actuator()
+    drive = DriveState(actuator, n)
+    sub_steps = max(1, int(np.ceil(dt / getattr(plant, "step_size", dt) - 1e-9))) if actuator.bandwidth_hz else 1
+    observe = getattr(controller, "observe_applied", None) if estimator_input == "applied" else None
 
     q_true = np.empty((n_samples, n))
     qd_true = np.empty((n_samples, n))
@@ -131,6 +167,8 @@ def simulate(
 
     def apply_changes_at(instant: float) -> None:
         nonlocal schedule_index, release_index
+        if disturbances:
+            plant.set_plate_wrench(wrench_at(disturbances, instant))
         while release_index < len(releases) and releases[release_index] <= instant + 1e-12:
             release_states[release_index, :4] = plant.pose
             release_states[release_index, 4:] = plant.pose_rate
@@ -162,60 +200,87 @@ def simulate(
             metadata=dict(metadata or {}),
         )
 
+    pending_changes = list(change_times)
+
     def next_change() -> float:
-        pending = [t for t, _ in schedule[schedule_index : schedule_index + 1]]
-        return min(releases[release_index : release_index + 1] + pending, default=math.inf)
+        while pending_changes and pending_changes[0] <= time_done + 1e-12:
+            pending_changes.pop(0)
+        return pending_changes[0] if pending_changes else math.inf
 
     apply_changes_at(0.0)
-    # Periods with a payload change or a release inside: their split points, found once.
+    time_done = 0.0
+    upcoming = next_change()
+    # Periods with a change inside (payload, release, disturbance edge): their split points, found
+    # once; with a drive lag, the plant's own steps too (the lagged torque changes within a period).
     splits: dict[int, list[float]] = {}
     for instant in change_times:
         for k in range(math.floor(instant / dt) - 1, math.floor(instant / dt) + 2):
             if 0 <= k < n_samples - 1 and k * dt < instant < (k + 1) * dt - 1e-12:
                 splits.setdefault(k, []).append(instant)
-    upcoming = next_change()
     q_reference = reference.q
+    quantise = sensor.quantise if sensor.quantum > 0 else None
     previous_measurement = q_reference[0] + noise[0]
+    if quantise is not None:
+        previous_measurement = quantise(previous_measurement)
     step = controller.step
     shape = (n,)
+    ideal_drive = actuator.is_ideal
     for k in range(n_samples):
         q_now, qd_now = plant.q, plant.qd
         q_true[k], qd_true[k] = q_now, qd_now
         pose[k], pose_rate[k] = plant.pose, plant.pose_rate
         payload[k] = plant.payload_mass
         measured = q_now + noise[k]
+        if quantise is not None:
+            measured = quantise(measured)
         q_meas[k] = measured
         measured_rate = (measured - previous_measurement) / dt
         previous_measurement = measured
-        tau = step(k, measured, measured_rate)
-        if type(tau) is not np.ndarray or tau.shape != shape or tau.dtype.kind != "f":  # named if wrong
-            tau = _checked_torque(controller, tau, n)
+        command = step(k, measured, measured_rate)
+        if type(command) is not np.ndarray or command.shape != shape or command.dtype.kind != "f":  # named if wrong
+            command = _checked_torque(controller, command, n)
         if limit is not None:
-            tau = np.clip(tau, -limit, limit)
-        torque[k] = tau
+            command = np.clip(command, -limit, limit)
         error = q_reference[k] - q_now
         # One dot product checks that τ is finite (NaN/inf propagate; a finite |τ|² does not).
-        if not (math.isfinite(tau @ tau) and error.max() < MAX_TRACKING_ERROR and error.min() > -MAX_TRACKING_ERROR):
+        if not (
+            math.isfinite(command @ command) and error.max() < MAX_TRACKING_ERROR and error.min() > -MAX_TRACKING_ERROR
+        ):
             time = k * dt
             raise _diverged(
                 f"{getattr(controller, 'name', 'controller')} diverged at t = {time:.4f} s: "
                 f"q = {np.array2string(q_now, precision=5)} rad, q̇ = {np.array2string(qd_now, precision=3)} rad/s, "
-                f"τ = {np.array2string(tau, precision=2)} N·m, max |e| = {np.abs(error).max():.3g} rad",
+                f"τ = {np.array2string(command, precision=2)} N·m, max |e| = {np.abs(error).max():.3g} rad",
                 time,
                 record(k),
             )
+        start, end = k * dt, (k + 1) * dt
+        instants = [*splits[k], end] if k in splits else [end]
+        if sub_steps > 1:
+            grid = [start + (end - start) * (i + 1) / sub_steps for i in range(sub_steps - 1)]
+            instants = sorted(set(instants) | {g for g in grid if all(abs(g - c) > 1e-12 for c in instants)})
+        if ideal_drive:
+            tau, means = command, None
+        else:
+            drive.command(command)
+            durations = np.diff([start, *instants])
+            means = drive.apply(durations)
+            tau = means[0] if actuator.bandwidth_hz is None else durations @ np.array(means) / dt
+        torque[k] = tau
+        if observe is not None:
+            observe(tau)
         if k == n_samples - 1:
             break
-        # Integrate to the next sample, stopping at payload changes and releases inside it.
-        start, end = k * dt, (k + 1) * dt
-        for instant in (*splits[k], end) if k in splits else (end,):
+        # Integrate to the next sample, stopping at the changes inside the period.
+        for index, instant in enumerate(instants):
             try:
-                plant.advance(tau, instant - start)
+                plant.advance(tau if means is None else means[index], instant - start)
             except DivergenceError as error:
                 name = getattr(controller, "name", "controller")
                 raise _diverged(f"{name} diverged at t = {start:.4f} s: {error}", start, record(k + 1)) from error
             if upcoming <= instant + 1e-12:
                 apply_changes_at(instant)
+                time_done = instant
                 upcoming = next_change()
             start = instant
     complete = record(n_samples)

@@ -41,6 +41,28 @@ SUMMARY_KEYS = (
 )
 
 
+def identify_on(conditions: Conditions, out: Path, seed: int = 0, overwrite: bool = False, progress=None):
+    """`t3kr.identification.identify` on the plant of `conditions` (reducer, friction, encoders).
+
+    Returns:
+        The `IdentificationResult` (its friction estimate, if any, in `conditions["friction"]`).
+    """
+    from t3kr.identification import identify
+    from t3kr.model.parameters import Drive, RobotParameters
+
+    params = RobotParameters(drive=Drive(gear_ratio=conditions.gear_ratio))
+    return identify(
+        out,
+        seed=seed,
+        noise_std=conditions.noise_std,
+        overwrite=overwrite,
+        progress=progress,
+        params=params,
+        friction=conditions.friction(),
+        quantum=conditions.sensor().quantum,
+    )
+
+
 def summarize(indices: list[dict], divergences: list[str] = ()) -> dict:
     """Mean (and `<key>_std` over seeds) of each index; lists are averaged per element.
 
@@ -117,6 +139,7 @@ def reproduce(
     identified_theta: np.ndarray | None = None,
     identify_model: bool = False,
     resume: bool = False,
+    identified_friction: np.ndarray | None = None,
 ) -> dict:
     """Run every scenario × controller × seed, write the results, return them.
 
@@ -141,7 +164,11 @@ def reproduce(
             FF-ST-SMC are also run with this identified model as their feedforward, in rows
             "FF-RISE (identified)" and "FF-ST-SMC (identified)".
         identify_model: identify θ first (`t3kr.identification.identify` into
-            `out/identification`) when `identified_theta` is not given.
+            `out/identification`, on the plant of `conditions`: its reducer, friction and
+            encoders) when `identified_theta` is not given; with friction in the plant, the
+            identified friction is compensated in the "(identified)" rows.
+        identified_friction: identified Coulomb and viscous friction (8 values, see
+            `Conditions.identified_friction`) for the "(identified)" rows, or None.
         resume: finish the interrupted call with the same options in `out.partial/`:
             the runs it finished are read back, not run again.
 
@@ -168,24 +195,29 @@ def reproduce(
         tool="t3kr reproduce",
         config=job_config(
             seeds, conditions, scenarios, controllers, gains, figures, replays, identified_theta, identify_model
-        ),
+        )
+        | {"identified_friction": None if identified_friction is None else np.asarray(identified_friction).tolist()},
         overwrite=overwrite,
         resume=resume,
     )
     staging = folder.staging
     if identify_model and identified_theta is None:
-        from t3kr.identification import identify, load_theta
+        from t3kr.identification import load_friction, load_theta
 
         if folder.done("identification/manifest.json") and not (staging / "identification.partial").exists():
-            identified_theta = load_theta(staging / "identification")
+            identified_theta = load_theta(staging / "identification")  # identified before an interruption
+            identified_friction = load_friction(staging / "identification")
         else:
-            identified_theta = identify(
-                staging / "identification", noise_std=conditions.noise_std, overwrite=True
-            ).theta
+            result = identify_on(conditions, staging / "identification", overwrite=True)
+            identified_theta = result.theta
+            friction = result.conditions["friction"]
+            identified_friction = np.asarray(friction["estimate"]) if isinstance(friction, dict) else None
     started = time.perf_counter()
     results: dict = {"scenarios": {}, "conditions": conditions.as_dict(), "gain_overrides": gains or {}}
     if identified_theta is not None:
         results["identified_theta"] = np.asarray(identified_theta, dtype=float).tolist()
+    if identified_friction is not None:
+        results["identified_friction"] = np.asarray(identified_friction, dtype=float).tolist()
     identified = [] if identified_theta is None else [name for name in ("FF-RISE", "FF-ST-SMC") if name in controllers]
     total = len(scenarios) * (len(controllers) + len(identified)) * seeds
     bar = progress(total=total, desc="runs") if progress else None
@@ -198,7 +230,12 @@ def reproduce(
         if identified:
             with_identified = Scenario(
                 number,
-                dataclasses.replace(conditions, ff_model="identified", identified_theta=tuple(identified_theta)),
+                dataclasses.replace(
+                    conditions,
+                    ff_model="identified",
+                    identified_theta=tuple(identified_theta),
+                    identified_friction=None if identified_friction is None else tuple(identified_friction),
+                ),
             )
             rows += [(f"{name} (identified)", name, with_identified) for name in identified]
         for label, name, runner in rows:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 
+from t3kr.experiments.presets import describe_plant
 from t3kr.experiments.records import ResultFolder
 
 
@@ -73,6 +74,8 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
             else "Table 2 (IRC-alg: Table 2 with its own α = 0.6, see studies/alpha_scan.py)"
         )
         + ". Mean ± std over the noise seeds.",
+        "",
+        describe_plant(conditions),
     ]
     folder.write_text("table.md", "\n".join(lines) + "\n")
     with folder.atomic("table.csv") as temporary, temporary.open("w", newline="") as handle:
