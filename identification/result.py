@@ -137,7 +137,7 @@ def load_friction(path: Path) -> np.ndarray | None:
     if not isinstance(friction, dict):
         return None
     estimate = friction.get("estimate")
-    if not (isinstance(estimate, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in estimate)):
+    if not (isinstance(estimate, list) and all(type(v) in (int, float) for v in estimate)):
         raise IdentificationError(f"{path}: friction estimate must be a list of numbers, got {estimate!r}")
     return np.asarray(estimate, dtype=float)
 
