@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class T3KRError(Exception):
     """Base class of every error raised by this toolkit."""
@@ -24,11 +26,28 @@ class ModelFileError(T3KRError, OSError):
 
 
 class DivergenceError(T3KRError, RuntimeError):
-    """A simulation left the valid state space (non-finite or out of the workspace)."""
+    """A simulation left the valid state space (non-finite or out of the workspace).
+
+    Attributes:
+        time: when the run diverged [s], if known.
+        run: the run recorded up to the divergence (a `Run` whose metadata["diverged"]
+            gives the time and the message), if the simulator had one.
+    """
+
+    time: float | None = None
+    run: Any = None  # a t3kr.experiments.run.Run (errors sit below every other layer)
 
 
 class RunFileError(T3KRError, OSError):
     """A saved run file is missing, unreadable, or lacks required keys."""
+
+
+class OutputError(T3KRError, OSError):
+    """An output file or folder cannot be written (not a folder, no permission, in the way)."""
+
+
+class OutputExistsError(OutputError, FileExistsError):
+    """An output file or folder already holds results and `overwrite` was not given."""
 
 
 class ReplayError(T3KRError, ValueError):

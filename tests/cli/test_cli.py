@@ -104,6 +104,26 @@ def test_a_diverging_controller_is_a_row_of_the_table_not_a_crash(tmp_path):
     row = results["scenarios"]["1"]["IRC"]
     assert row["rmse_x_mm"] is None and "diverged at t =" in row["diverged"][0]
     assert "diverged" in (tmp_path / "out" / "table.md").read_text()
+    import csv
+
+    with (tmp_path / "out" / "table.csv").open() as handle:
+        rows = {row["controller"]: row for row in csv.DictReader(handle)}
+    assert rows["IRC"]["status"] == "diverged" and "diverged at t =" in rows["IRC"]["divergence"]
+    assert rows["IRC"]["rmse_x_mm"] == ""
+    assert (tmp_path / "out" / "runs" / "s1_irc_seed0.npz").is_file()  # the partial run, replayable
+
+
+def test_a_diverging_run_is_saved_up_to_its_divergence_and_replayable(tmp_path, capsys):
+    from t3kr.experiments.run import Run
+
+    # Saturated at 28.9 N·m with no reducer, IRC cannot follow the 4.2 G task.
+    assert main(["run", "--scenario", "1", "--saturation", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "diverged at t =" in err and "saved in" in err
+    run = Run.load(tmp_path / "s1_irc_seed0.npz")
+    diverged = run.metadata["diverged"]
+    assert run.t[-1] < diverged["time_s"] + 1e-9 and "diverged at t =" in diverged["message"]
+    assert main(["replay", str(tmp_path / "s1_irc_seed0.npz"), "-o", str(tmp_path / "r.html")]) == 0
 
 
 def test_version_is_the_installed_distributions(capsys):
@@ -118,8 +138,31 @@ def test_version_is_the_installed_distributions(capsys):
     assert t3kr.__version__ == version("t3kr")
 
 
+@pytest.mark.parametrize(
+    "failure",
+    [
+        OSError(28, "No space left on device"),
+        PermissionError(13, "Permission denied"),
+        NotADirectoryError(20, "Not a directory"),
+        MemoryError(),
+        KeyboardInterrupt(),
+    ],
+    ids=["disk full", "no permission", "not a directory", "out of memory", "interrupt"],
+)
+def test_any_file_system_failure_or_interrupt_is_one_line_and_exit_2(monkeypatch, capsys, failure):
+    import t3kr.cli.commands as commands
+
+    def fail(args):
+        raise failure
+
+    monkeypatch.setattr(commands, "_info", fail)
+    assert main(["info"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("t3kr info: ")
+
+
 def test_presets_and_effect_options_reach_the_conditions():
-    from t3kr.cli import _conditions, build_parser
+    from t3kr.cli.commands import _conditions, build_parser
     from t3kr.experiments.presets import preset_conditions
 
     parser = build_parser()
