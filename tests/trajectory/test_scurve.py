@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from t3kr.errors import ParameterError
@@ -103,6 +103,8 @@ def test_peak_acceleration_reaches_limit_on_long_segments(limits, f0, f1, extra)
     curve = SCurve(length, limits, v_start=v0, v_end=v1)
     assert curve.peak_velocity == limits.velocity
     largest_change = limits.velocity - min(v0, v1)
+    # A change of a few ulps of v (v1 = 0.9999999999999999 V) is round-off, not a profile to check.
+    assume(largest_change == 0.0 or largest_change >= 1e-9 * limits.velocity)
     _, _, a, _ = curve.sample(np.linspace(0.0, curve.duration, N_SAMPLES))
     if largest_change >= limits.acceleration**2 / limits.jerk:
         np.testing.assert_allclose(np.max(np.abs(a)), limits.acceleration, rtol=0.01)
