@@ -9,7 +9,10 @@ import numpy as np
 from t3kr.experiments.campaign.statistics import columns
 
 MAX_FACTORS = 4
-"""Varied factors drawn against RMSE_x, those with the largest |Spearman ρ| first."""
+"""Varied factors drawn against RMSE_x, those that move it most first."""
+
+FACTOR_BINS = 5
+"""Quantile bins of a factor in `factor_effects`."""
 
 
 def _pyplot():
@@ -49,25 +52,49 @@ def ecdf_figure(table, path: Path, metric: str = "rmse_x_mm", label: str = "RMSE
     return path
 
 
-def main_factors(table, varied: list[str], metric: str = "rmse_x_mm") -> list[tuple[str, float]]:
-    """Numeric varied fields by decreasing max over controllers of |Spearman ρ(field, metric)|."""
-    from scipy import stats
+def _binned_effect(factor: np.ndarray, log_metric: np.ndarray) -> tuple[float, float]:
+    """The effect of `factor` on `log_metric`, both shape (n,), binned by quantiles of the factor.
 
+    Returns:
+        (η², spread): the share of the variance of `log_metric` between the bins, and the
+        standard deviation of the bin means [log10 units].
+    """
+    edges = np.quantile(factor, np.linspace(0.0, 1.0, FACTOR_BINS + 1)[1:-1])
+    bins = np.searchsorted(edges, factor, side="right")
+    means = np.array([log_metric[bins == b].mean() for b in np.unique(bins)])
+    counts = np.array([(bins == b).sum() for b in np.unique(bins)])
+    total = np.sum((log_metric - log_metric.mean()) ** 2)
+    between = np.sum(counts * (means - log_metric.mean()) ** 2)
+    return (float(between / total) if total > 0 else 0.0), float(np.sqrt(between / counts.sum()))
+
+
+def main_factors(table, varied: list[str], metric: str = "rmse_x_mm") -> list[tuple[str, float, str]]:
+    """Numeric varied fields, those that move `metric` most first.
+
+    A factor's effect on a controller is measured on log10 of the metric, binned by quantiles
+    of the factor (`FACTOR_BINS`): the spread of the bin means ranks the factors (so a V-shaped
+    effect, such as a signed model error, counts as much as a monotonic one), and η² (the share
+    of the controller's variance between the bins) is reported.
+
+    Returns:
+        [(field, η², the controller it moves most)], by decreasing spread.
+    """
     data = columns(table)
     ok = data["status"] == "ok"
     ranked = []
     for key in varied:
         values = data[key]
-        if values.dtype.kind not in "fiu" or np.unique(values[ok]).size < 3:
+        if values.dtype.kind not in "fiu" or np.unique(values[ok]).size < FACTOR_BINS:
             continue
-        strength = 0.0
+        best = (-1.0, 0.0, "")
         for controller in dict.fromkeys(data["controller"].tolist()):
             mine = ok & (data["controller"] == controller)
-            if mine.sum() >= 3:
-                rho = stats.spearmanr(values[mine].astype(float), data[metric][mine].astype(float)).statistic
-                strength = max(strength, abs(float(rho)) if np.isfinite(rho) else 0.0)
-        ranked.append((key, strength))
-    return sorted(ranked, key=lambda item: -item[1])
+            if mine.sum() >= 2 * FACTOR_BINS:
+                eta2, spread = _binned_effect(values[mine].astype(float), np.log10(data[metric][mine].astype(float)))
+                best = max(best, (spread, eta2, controller))
+        if best[2]:
+            ranked.append((best[0], key, best[1], best[2]))
+    return [(key, eta2, controller) for _, key, eta2, controller in sorted(ranked, key=lambda item: -item[0])]
 
 
 def factors_figure(table, varied: list[str], path: Path, metric: str = "rmse_x_mm") -> Path | None:
@@ -79,13 +106,14 @@ def factors_figure(table, varied: list[str], path: Path, metric: str = "rmse_x_m
     data = columns(table)
     ok = data["status"] == "ok"
     figure, panels = plt.subplots(1, len(factors), figsize=(3.6 * len(factors), 3.4), sharey=True, squeeze=False)
-    for axes, (key, strength) in zip(panels[0], factors, strict=True):
+    for axes, (key, eta2, moved) in zip(panels[0], factors, strict=True):
         for controller in dict.fromkeys(data["controller"].tolist()):
             mine = ok & (data["controller"] == controller)
             axes.scatter(data[key][mine], data[metric][mine], s=8, alpha=0.6, label=controller)
-        if key == "noise_std" or np.nanmin(data[key].astype(float)) > 0 and key.endswith("_std"):
+        positive = data[key][ok].astype(float)
+        if positive.min() > 0 and positive.max() / positive.min() > 50:
             axes.set_xscale("log")
-        axes.set_xlabel(f"{key} (|ρ| = {strength:.2f})")
+        axes.set_xlabel(f"{key} (η² = {eta2:.2f}, {moved})")
         axes.set_yscale("log")
         axes.grid(True, which="both", alpha=0.3)
     panels[0][0].set_ylabel("RMSE_x [mm]")

@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from t3kr.experiments.campaign.figures import ecdf_figure, factors_figure, main_factors
+from t3kr.experiments.campaign.figures import FACTOR_BINS, ecdf_figure, factors_figure, main_factors
 from t3kr.experiments.campaign.spec import CampaignSpec
 from t3kr.experiments.campaign.statistics import summarize
 
@@ -80,8 +80,9 @@ def markdown(summary: dict) -> str:
     ]
     if summary["main_factors"]:
         lines.append(
-            "Main factors (max over controllers of |Spearman ρ| with RMSE_x): "
-            + ", ".join(f"`{key}` {rho:.2f}" for key, rho in summary["main_factors"])
+            "Main factors, by how much they move log RMSE_x (η²: share of a controller's variance of log RMSE_x "
+            f"between {FACTOR_BINS} quantile bins of the factor, for the controller it moves most): "
+            + ", ".join(f"`{key}` {eta2:.2f} ({moved})" for key, eta2, moved in summary["main_factors"])
             + "."
         )
         lines.append("")
