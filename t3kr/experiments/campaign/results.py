@@ -4,7 +4,8 @@
 table: `pyarrow.parquet.read_table("DIR/runs.parquet")`). Each finished batch of runs is
 written to a hidden temporary file and renamed into a new part, so a crash or a killed worker
 loses at most the runs in flight, never a row already written; `--resume` reads the parts and
-runs only the (sample, controller) pairs they lack.
+runs only the (sample, controller) pairs they lack. A campaign that ends merges its parts
+into one (`compact`).
 
 Columns, one row per (sample, controller): see `BASE_COLUMNS`, then one column per varied field.
 """
@@ -108,8 +109,25 @@ def read_table(out: Path, table_schema: pa.Schema | None = None, controllers: tu
     table = pa.concat_tables(tables)
     rank = {name: position for position, name in enumerate(controllers)}
     keys = list(zip(table.column("sample").to_pylist(), table.column("controller").to_pylist(), strict=True))
-    order = sorted(range(len(keys)), key=lambda i: (keys[i][0], rank.get(keys[i][1], len(rank)), keys[i][1]))
+    first = {key: i for i, key in reversed(list(enumerate(keys)))}  # a pair twice: only after a stopped compaction
+    order = sorted(first.values(), key=lambda i: (keys[i][0], rank.get(keys[i][1], len(rank)), keys[i][1]))
     return table.take(order)
+
+
+def compact(out: Path, table_schema: pa.Schema | None = None) -> None:
+    """Merge the parts of DIR/runs.parquet into one (written before the others are removed).
+
+    A crash between the two steps leaves rows twice, in identical copies (runs are
+    deterministic); `read_table` keeps one of each pair.
+    """
+    folder = Path(out) / RUNS
+    parts = sorted(folder.glob("part-*.parquet"))
+    if len(parts) <= 1:
+        return
+    merged = append_rows(out, read_table(out, table_schema).to_pylist(), table_schema or pa.schema(BASE_COLUMNS))
+    for part in parts:
+        if part != merged:
+            part.unlink()
 
 
 def done_pairs(table: pa.Table) -> set[tuple[int, str]]:

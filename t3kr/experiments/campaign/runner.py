@@ -26,7 +26,14 @@ import numpy as np
 
 from t3kr.errors import DivergenceError
 from t3kr.experiments.campaign import CampaignError
-from t3kr.experiments.campaign.results import append_rows, done_pairs, prepare_folder, read_table, schema
+from t3kr.experiments.campaign.results import (
+    append_rows,
+    compact,
+    done_pairs,
+    prepare_folder,
+    read_table,
+    schema,
+)
 from t3kr.experiments.campaign.sampling import Sample, sample_conditions
 from t3kr.experiments.campaign.spec import CampaignSpec
 from t3kr.experiments.scenarios import MODEL_AND_RUN_FIELDS, Conditions, Scenario
@@ -241,6 +248,7 @@ def run_campaign(
         finally:
             if bar is not None:
                 bar.close()
+    compact(out, table_schema)
     table = read_table(out, table_schema, spec.controllers)
     summary = {}
     if write_report:
