@@ -3,7 +3,8 @@
 One concept per module: `simulation` (`simulate`: a plant, a controller, a reference, a
 sensor → a `Run`), `run` (the `Run` record, its indices, saving and loading), `scenarios`
 (the paper's Scenarios 1 and 2 and their `Conditions`), `gain_search` (the equal-budget
-gain search) and `figures` (the paper's figures from runs).
+gain search) and `figures` (the paper's figures from runs); the subpackage `campaign` runs
+Monte-Carlo campaigns on Dask (optional extra `[campaign]`, imported on its own).
 
 Layer: imports `t3kr.errors`, `t3kr.control`, `t3kr.model`, `t3kr.serial` and
 `t3kr.trajectory`; `t3kr.identification`, `t3kr.viewer`, `t3kr.jobs` and `t3kr.cli` build on it.
