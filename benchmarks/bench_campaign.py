@@ -1,16 +1,20 @@
-"""Campaign throughput: the issue's 1,000-run campaign, and 1 against 2 workers.
+"""Campaign throughput: 1 against 2 workers, and the issue's 1,000-run campaign.
 
-Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR]
+Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR] [--skip-full]
 
-1. The 1,000-run campaign of issue 13: Scenario 1, the paper's three controllers, 333
-   samples, the four per-group inertia errors uniform in ±25% and the noise log-uniform in
-   1e-7–1e-5 rad, on a LocalCluster of 2 workers (127.0.0.1). Wall time from the call to the
-   written report, the cluster's start included.
-2. Speed-up: the same spec with fewer samples on 1 and on 2 workers, each on a cluster
-   started (and warmed by one sample) before the clock starts, so the ratio is that of the
+The spec of issue 13: Scenario 1, the paper's three controllers, the four per-group inertia
+errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalClusters bound to
+127.0.0.1.
+
+1. Speed-up: `--speedup-samples` samples on 1 and on 2 workers, each on a cluster started and
+   warmed (every worker has run samples) before the clock starts, so the ratio is that of the
    runs, not of the start-up.
+2. The 1,000-run campaign (333 samples × 3) on 2 workers, wall time from the cluster's start
+   to the written report.
 
-Wall times on a shared machine: other jobs move them; the script prints the load average.
+Each line also gives the workers' CPU time (summed `process_time` of the worker processes):
+on a machine shared with other jobs the wall time moves with their load, the CPU time per run
+much less; the script prints the load average.
 """
 
 from __future__ import annotations
@@ -42,20 +46,29 @@ SPEC = {
 }
 
 
-def timed_campaign(spec: CampaignSpec, out: Path, workers: int) -> tuple[float, int]:
+def _worker_cpu(client) -> float:
+    """CPU time [s] used so far by the cluster's worker processes, summed."""
+    return sum(client.run(time.process_time).values())
+
+
+def measured_campaign(spec: CampaignSpec, out: Path, workers: int, warm: bool) -> dict:
+    """Wall time and worker CPU time of `spec` on a LocalCluster of `workers` processes.
+
+    With `warm`, the clock starts after the cluster is up and every worker has run one sample
+    (imports and scenario built); without, it includes the cluster's start.
+    """
     start = time.perf_counter()
-    result = run_campaign(spec, out, workers=workers)
-    return time.perf_counter() - start, result.table.num_rows
-
-
-def runs_per_second(spec: CampaignSpec, out: Path, workers: int) -> float:
-    """Runs per second on a started, warmed cluster of `workers` processes."""
     with dask_client(workers=workers) as client:
-        warm = dataclasses.replace(spec, samples=workers, seed=spec.seed + 1)
-        run_campaign(warm, out / "warm", client=client, write_report=False)
-        start = time.perf_counter()
-        result = run_campaign(spec, out / "timed", client=client, write_report=False)
-        return result.table.num_rows / (time.perf_counter() - start)
+        if warm:
+            warmup = dataclasses.replace(spec, samples=2 * workers, seed=spec.seed + 1)
+            run_campaign(warmup, out / "warm", client=client, write_report=False)
+            start = time.perf_counter()
+        cpu = _worker_cpu(client)
+        result = run_campaign(spec, out / "timed", client=client)
+        wall = time.perf_counter() - start
+        cpu = _worker_cpu(client) - cpu
+    runs = result.table.num_rows
+    return {"runs": runs, "wall_s": wall, "runs_per_s": runs / wall, "cpu_s": cpu, "cpu_s_per_run": cpu / runs}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -67,19 +80,24 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out = Path(args.out or tempfile.mkdtemp(prefix="bench_campaign_"))
     print(f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.1f}; folders in {out}")
+    spec = CampaignSpec.from_dict({**SPEC, "samples": args.speedup_samples})
+    rates = {}
+    for workers in (1, 2):
+        rates[workers] = measured_campaign(spec, out / f"w{workers}", workers, warm=True)
+        r = rates[workers]
+        print(
+            f"{r['runs']} runs, {workers} worker(s), warm: {r['wall_s']:.1f} s, {r['runs_per_s']:.2f} runs/s, "
+            f"worker CPU {r['cpu_s_per_run']:.3f} s per run; load average {os.getloadavg()[0]:.1f}"
+        )
+    print(f"speed-up 2 vs 1 workers: {rates[2]['runs_per_s'] / rates[1]['runs_per_s']:.2f}x (wall)")
     if not args.skip_full:
         spec = CampaignSpec.from_dict({**SPEC, "samples": args.samples})
-        elapsed, rows = timed_campaign(spec, out / "full", workers=2)
+        r = measured_campaign(spec, out / "full", workers=2, warm=False)
         print(
-            f"full campaign: {rows} runs on 2 workers in {elapsed:.1f} s ({rows / elapsed:.2f} runs/s), "
-            f"report in {out / 'full' / 'report.md'}; load average {os.getloadavg()[0]:.1f}"
+            f"full campaign: {r['runs']} runs on 2 workers in {r['wall_s']:.1f} s from the cluster's start to the "
+            f"report ({r['runs_per_s']:.2f} runs/s), worker CPU {r['cpu_s']:.0f} s ({r['cpu_s_per_run']:.3f} s per "
+            f"run, {r['cpu_s'] / r['wall_s']:.2f} cores used on average); load average {os.getloadavg()[0]:.1f}"
         )
-    spec = CampaignSpec.from_dict({**SPEC, "samples": args.speedup_samples})
-    rates = {workers: runs_per_second(spec, out / f"w{workers}", workers) for workers in (1, 2)}
-    print(
-        f"{spec.runs} runs: 1 worker {rates[1]:.2f} runs/s, 2 workers {rates[2]:.2f} runs/s, "
-        f"speed-up {rates[2] / rates[1]:.2f}x; load average {os.getloadavg()[0]:.1f}"
-    )
     return 0
 
 
