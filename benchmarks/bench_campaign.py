@@ -1,6 +1,7 @@
 """Campaign throughput: 1 against 2 workers, and the issue's 1,000-run campaign.
 
-Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR] [--skip-full]
+Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR]
+       [--skip-full] [--skip-speedup]
 
 The spec of issue 13: Scenario 1, the paper's three controllers, the four per-group inertia
 errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalClusters bound to
@@ -77,19 +78,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speedup-samples", type=int, default=40, help="samples of the 1-vs-2 runs (default 40)")
     parser.add_argument("--out", help="folder for the campaigns (default: a temporary one)")
     parser.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker measurement")
+    parser.add_argument("--skip-speedup", action="store_true", help="only the full campaign")
     args = parser.parse_args(argv)
     out = Path(args.out or tempfile.mkdtemp(prefix="bench_campaign_"))
     print(f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.1f}; folders in {out}")
-    spec = CampaignSpec.from_dict({**SPEC, "samples": args.speedup_samples})
-    rates = {}
-    for workers in (1, 2):
-        rates[workers] = measured_campaign(spec, out / f"w{workers}", workers, warm=True)
-        r = rates[workers]
-        print(
-            f"{r['runs']} runs, {workers} worker(s), warm: {r['wall_s']:.1f} s, {r['runs_per_s']:.2f} runs/s, "
-            f"worker CPU {r['cpu_s_per_run']:.3f} s per run; load average {os.getloadavg()[0]:.1f}"
-        )
-    print(f"speed-up 2 vs 1 workers: {rates[2]['runs_per_s'] / rates[1]['runs_per_s']:.2f}x (wall)")
+    if not args.skip_speedup:
+        spec = CampaignSpec.from_dict({**SPEC, "samples": args.speedup_samples})
+        rates = {}
+        for workers in (1, 2):
+            rates[workers] = measured_campaign(spec, out / f"w{workers}", workers, warm=True)
+            r = rates[workers]
+            print(
+                f"{r['runs']} runs, {workers} worker(s), warm: {r['wall_s']:.1f} s, {r['runs_per_s']:.2f} runs/s, "
+                f"worker CPU {r['cpu_s_per_run']:.3f} s per run; load average {os.getloadavg()[0]:.1f}"
+            )
+        print(f"speed-up 2 vs 1 workers: {rates[2]['runs_per_s'] / rates[1]['runs_per_s']:.2f}x (wall)")
     if not args.skip_full:
         spec = CampaignSpec.from_dict({**SPEC, "samples": args.samples})
         r = measured_campaign(spec, out / "full", workers=2, warm=False)

@@ -52,17 +52,17 @@ def ecdf_figure(table, path: Path, metric: str = "rmse_x_mm", label: str = "RMSE
     return path
 
 
-def _binned_effect(factor: np.ndarray, log_metric: np.ndarray) -> tuple[float, float]:
+def _binned_effect(factor: np.ndarray, log_metric: np.ndarray, bins: int = FACTOR_BINS) -> tuple[float, float]:
     """The effect of `factor` on `log_metric`, both shape (n,), binned by quantiles of the factor.
 
     Returns:
         (η², spread): the share of the variance of `log_metric` between the bins, and the
         standard deviation of the bin means [log10 units].
     """
-    edges = np.quantile(factor, np.linspace(0.0, 1.0, FACTOR_BINS + 1)[1:-1])
-    bins = np.searchsorted(edges, factor, side="right")
-    means = np.array([log_metric[bins == b].mean() for b in np.unique(bins)])
-    counts = np.array([(bins == b).sum() for b in np.unique(bins)])
+    edges = np.quantile(factor, np.linspace(0.0, 1.0, bins + 1)[1:-1])
+    index = np.searchsorted(edges, factor, side="right")
+    means = np.array([log_metric[index == b].mean() for b in np.unique(index)])
+    counts = np.array([(index == b).sum() for b in np.unique(index)])
     total = np.sum((log_metric - log_metric.mean()) ** 2)
     between = np.sum(counts * (means - log_metric.mean()) ** 2)
     return (float(between / total) if total > 0 else 0.0), float(np.sqrt(between / counts.sum()))
@@ -72,9 +72,9 @@ def main_factors(table, varied: list[str], metric: str = "rmse_x_mm") -> list[tu
     """Numeric varied fields, those that move `metric` most first.
 
     A factor's effect on a controller is measured on log10 of the metric, binned by quantiles
-    of the factor (`FACTOR_BINS`): the spread of the bin means ranks the factors (so a V-shaped
-    effect, such as a signed model error, counts as much as a monotonic one), and η² (the share
-    of the controller's variance between the bins) is reported.
+    of the factor (`FACTOR_BINS`, fewer below 10 runs): the spread of the bin means ranks the
+    factors (so a V-shaped effect, such as a signed model error, counts as much as a monotonic
+    one), and η² (the share of the controller's variance between the bins) is reported.
 
     Returns:
         [(field, η², the controller it moves most)], by decreasing spread.
@@ -84,13 +84,15 @@ def main_factors(table, varied: list[str], metric: str = "rmse_x_mm") -> list[tu
     ranked = []
     for key in varied:
         values = data[key]
-        if values.dtype.kind not in "fiu" or np.unique(values[ok]).size < FACTOR_BINS:
+        if values.dtype.kind not in "fiu" or np.unique(values[ok]).size < 2:
             continue
         best = (-1.0, 0.0, "")
         for controller in dict.fromkeys(data["controller"].tolist()):
             mine = ok & (data["controller"] == controller)
-            if mine.sum() >= 2 * FACTOR_BINS:
-                eta2, spread = _binned_effect(values[mine].astype(float), np.log10(data[metric][mine].astype(float)))
+            if mine.sum() >= 4:  # small campaigns: fewer bins, at least two runs in each
+                bins = min(FACTOR_BINS, int(mine.sum()) // 2)
+                log_metric = np.log10(data[metric][mine].astype(float))
+                eta2, spread = _binned_effect(values[mine].astype(float), log_metric, bins)
                 best = max(best, (spread, eta2, controller))
         if best[2]:
             ranked.append((best[0], key, best[1], best[2]))
