@@ -95,7 +95,7 @@ def parse_distribution(key: str, value: Any, numeric: bool) -> Distribution:
             raise ParameterError(f"vary.{key}: choice expects a non-empty list of values, got {parameters!r}")
         return Distribution(kind, tuple(parameters))
     if not numeric:
-        raise ParameterError(f"vary.{key}: {kind} needs a numeric field; use {{choice = [...]}} for this one")
+        raise ParameterError(f"vary.{key}: {kind} needs a real-valued (float) field; use {{choice = [...]}} for it")
     first, second = _numbers(key, kind, parameters)
     if kind == "normal" and not second > 0:
         raise ParameterError(f"vary.{key}: normal expects [mean, std] with std > 0, got {list(parameters)!r}")

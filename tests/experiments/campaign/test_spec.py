@@ -44,7 +44,7 @@ def test_every_conditions_field_can_be_varied_by_name():
         ({"vary": {"noise_std": {"uniform": [0, 1], "normal": [0, 1]}}}, "vary.noise_std: expected one of"),
         ({"vary": {"noise_std": {"uniform": [-1e-6, 1e-6]}}}, "vary.noise_std: uniform reaches -1e-06"),
         ({"vary": {"forearm_inertia_error": {"uniform": [-1.5, 0.25]}}}, "vary.forearm_inertia_error: .*> -1"),
-        ({"vary": {"ff_model": {"uniform": [0, 1]}}}, "vary.ff_model: uniform needs a numeric field"),
+        ({"vary": {"ff_model": {"uniform": [0, 1]}}}, "vary.ff_model: uniform needs a real-valued"),
         ({"vary": {"ff_model": {"choice": ["pinocchio", "mujoco"]}}}, "vary.ff_model: choice reaches 'mujoco'"),
         ({"vary": {"saturation": {"choice": [True, "yes"]}}}, "vary.saturation: expected true or false"),
         ({"fixed": {"control_rate": -5.0}}, "fixed.control_rate: control_rate must be > 0"),
