@@ -108,7 +108,10 @@ def preset_conditions(name: str | None) -> Conditions:
     for attribute in ("preset_conditions", "conditions", "preset"):
         function = getattr(presets, attribute, None)
         if callable(function):
-            return function(name or "paper")
+            try:
+                return function(name or "paper")
+            except ParameterError as error:
+                raise ParameterError(f"preset: {error}") from None
     table = getattr(presets, "PRESETS", {})
     if (name or "paper") not in table:
         raise ParameterError(f"preset: unknown preset {name!r}; valid: {', '.join(table) or 'paper'}")

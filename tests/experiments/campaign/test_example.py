@@ -18,3 +18,9 @@ def test_the_example_campaign_validates_and_its_first_sample_runs():
     rows = run_batch(short, batch)
     assert [row["controller"] for row in rows] == list(spec.controllers)
     assert all(row["status"] == "ok" and row["rmse_x_mm"] > 0 for row in rows)
+
+
+def test_the_realistic_example_reads_the_realistic_preset():
+    spec = load_spec(EXAMPLE.with_name("campaign_realistic.toml"))
+    assert spec.preset == "realistic" and spec.base_conditions().delay_periods == 1
+    assert spec.base_conditions().inertia_error == 1.0 and set(spec.vary) == set(load_spec(EXAMPLE).vary)
