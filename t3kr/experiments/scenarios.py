@@ -32,7 +32,7 @@ from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
 from t3kr.model.friction import FrictionCompensated, JointFriction
-from t3kr.model.parameters import Drive, RobotParameters
+from t3kr.model.parameters import INERTIA_ERROR_FIELDS, Drive, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
 from t3kr.trajectory.pick_and_throw import (
@@ -71,41 +71,6 @@ CONTROLLER_OPTIONS = {"IRC-alg": {"estimator": Algebraic(window=ALGEBRAIC_WINDOW
 FF_MODELS = ("pinocchio", "codourey", "identified")
 PLANTS = ("pinocchio", "mujoco")
 """Engines of the simulated robot: `T3KRPlant` (Pinocchio) or `t3kr.mujoco.MujocoPlant`."""
-
-MODEL_AND_RUN_FIELDS = frozenset(
-    {
-        "noise_std",
-        "inertia_error",
-        "saturation",
-        "ff_model",
-        "plant_step",
-        "plant",
-        "identified_theta",
-        "actuator_inertia_error",
-        "rear_arm_inertia_error",
-        "forearm_inertia_error",
-        "plate_inertia_error",
-        "preset",
-        "friction_coulomb",
-        "friction_viscous",
-        "friction_stribeck",
-        "friction_smoothing",
-        "passive_viscous",
-        "gear_efficiency",
-        "encoder_bits",
-        "delay_periods",
-        "current_bandwidth_hz",
-        "disturbance_force",
-        "disturbance_start",
-        "disturbance_duration",
-        "estimator_input",
-        "estimator_input_term",
-        "feedforward_offset",
-        "identified_friction",
-    }
-)
-"""Condition fields that shape neither the robot, nor the plan, nor the reference: a
-scenario's `with_conditions` shares those when only these fields change."""
 
 
 def display_name(name: str) -> str:
@@ -164,13 +129,10 @@ class Conditions:
         identified_friction: for ff_model = "identified", the identified Coulomb [N·m] and
             viscous [N·m·s/rad] friction of joints 1–4 (8 values, `t3kr identify` on a plant with
             friction), compensated in the feedforward; None: the model knows no friction.
-        actuator_inertia_error: relative signed error of the controllers' model on the rotor
-            inertia, on top of `inertia_error` (factor inertia_error·(1 + e), e > −1).
-        rear_arm_inertia_error: the same for the rear arms.
-        forearm_inertia_error: the same for the forearms' inertial contribution.
-        plate_inertia_error: relative error on the traveling plate's inertia (factor 1 + e).
-        duration: run only the first `duration` seconds of the task [s] (None: all of it);
-            releases after it are not made. For quick tests and campaigns.
+        actuator_inertia_error, rear_arm_inertia_error, forearm_inertia_error: relative signed
+            errors e > −1 of the model's rotors, rear arms and forearms, factor inertia_error·(1 + e).
+        plate_inertia_error: relative error of the model's plate inertia (factor 1 + e).
+        duration: run only the first `duration` seconds of the task [s] (None: all of it).
     """
 
     control_rate: float = 1000.0
@@ -268,12 +230,7 @@ class Conditions:
     @property
     def group_inertia_errors(self) -> dict[str, float]:
         """The per-group model errors, keyed as `RobotParameters.with_group_inertia_errors` takes them."""
-        return {
-            "actuators": self.actuator_inertia_error,
-            "rear_arms": self.rear_arm_inertia_error,
-            "forearms": self.forearm_inertia_error,
-            "plate": self.plate_inertia_error,
-        }
+        return {group: getattr(self, name) for group, name in INERTIA_ERROR_FIELDS.items()}
 
     @property
     def control_period(self) -> float:
@@ -326,44 +283,21 @@ class Scenario:
 
     def _truncate(self, duration: float) -> None:
         """Keep the reference up to `duration` [s], and the releases and payload changes before it."""
-        reference = self.reference
-        n = min(len(reference.t), max(2, int(math.floor(duration / self.conditions.control_period + 1e-9)) + 1))
-        joints = reference.joints
-        self.reference = dataclasses.replace(
-            reference,
-            joints=type(joints)(joints.t[:n], joints.q[:n], joints.qd[:n], joints.qdd[:n]),
-            pose=reference.pose[:n],
-            pose_rate=reference.pose_rate[:n],
-            pose_acceleration=reference.pose_acceleration[:n],
-        )
-        end = float(reference.t[n - 1])
+        self.reference = self.reference.head(int(math.floor(duration / self.conditions.control_period + 1e-9)) + 1)
+        end = float(self.reference.t[-1])
         self.release_times = self.release_times[self.release_times < end]
         self.payload_schedule = [(t, m) for t, m in self.payload_schedule if t < end]
 
-    def with_conditions(self, conditions: Conditions) -> Scenario:
-        """This scenario under other conditions, sharing what they do not change.
-
-        When `conditions` differ from this scenario's only in `MODEL_AND_RUN_FIELDS` (the
-        controllers' model and per-run settings), the robot, plan and reference are shared
-        and only the feedforward model is rebuilt (milliseconds instead of ~0.5 s); any
-        other difference builds a new scenario.
-        """
-        changed = {
-            field.name
-            for field in dataclasses.fields(Conditions)
-            if getattr(conditions, field.name) != getattr(self.conditions, field.name)
-        }
-        if not changed <= MODEL_AND_RUN_FIELDS:
-            return Scenario(self.number, conditions, self.params)
+    def with_model_conditions(self, conditions: Conditions) -> Scenario:
+        """A copy under `conditions` sharing the robot, plan and reference (which `conditions` must not change)."""
         derived = copy.copy(self)
         derived.conditions = conditions
         derived.model = derived._feedforward_model()
         return derived
 
     def _feedforward_model(self) -> T3KR | CodoureyModel:
-        uncertain = self.params.with_inertia_error(self.conditions.inertia_error).with_group_inertia_errors(
-            **self.conditions.group_inertia_errors
-        )
+        errors = self.conditions.group_inertia_errors
+        uncertain = self.params.with_inertia_error(self.conditions.inertia_error).with_group_inertia_errors(**errors)
         if self.conditions.ff_model == "pinocchio":
             return T3KR(uncertain)
         if self.conditions.ff_model == "codourey":

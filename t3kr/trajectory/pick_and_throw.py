@@ -177,6 +177,18 @@ class SampledReference:
         """Sample times [s], shape (N,)."""
         return self.joints.t
 
+    def head(self, n: int) -> SampledReference:
+        """The first `n` samples (at least 2, at most all of them)."""
+        n = min(len(self.t), max(2, n))
+        joints = self.joints
+        return dataclasses.replace(
+            self,
+            joints=type(joints)(joints.t[:n], joints.q[:n], joints.qd[:n], joints.qdd[:n]),
+            pose=self.pose[:n],
+            pose_rate=self.pose_rate[:n],
+            pose_acceleration=self.pose_acceleration[:n],
+        )
+
 
 def sample_reference(robot: T3KR, plan: PickAndThrowPlan, dt: float) -> SampledReference:
     """Sample a plan every `dt` [s] and map it to joint space (IK, J, J̇), with ψ = 0.

@@ -21,17 +21,25 @@ def test_duration_keeps_the_start_of_the_task_and_the_events_before_its_end(shor
     assert run.q.shape == (n, 4) and len(run.indices().landing_error_mm) == 1
 
 
-def test_with_conditions_shares_the_reference_when_only_the_model_changes(short):
-    other = short.with_conditions(Conditions(duration=0.5, forearm_inertia_error=-0.2, noise_std=1e-5))
+def test_with_model_conditions_shares_the_reference_and_rebuilds_the_model(short):
+    other = short.with_model_conditions(Conditions(duration=0.5, forearm_inertia_error=-0.2, noise_std=1e-5))
     assert other.reference is short.reference and other.robot is short.robot
     assert other.model is not short.model and other.model.params.inertias.forearm_inertia_error == -0.2
-    rebuilt = short.with_conditions(Conditions(duration=0.25))
-    assert rebuilt.reference is not short.reference and len(rebuilt.reference.t) == 251
+
+
+def test_the_campaign_shares_a_scenario_only_across_model_and_run_fields():
+    from t3kr.experiments.campaign.runner import scenario_for
+
+    first = scenario_for(1, Conditions(duration=0.25, plate_inertia_error=0.1, noise_std=1e-5, delay_periods=1))
+    second = scenario_for(1, Conditions(duration=0.25, plate_inertia_error=-0.2))
+    assert second.reference is first.reference and second.conditions.plate_inertia_error == -0.2
+    other = scenario_for(1, Conditions(duration=0.3))
+    assert other.reference is not first.reference and len(other.reference.t) == 301
 
 
 def test_group_errors_reach_the_feedforward_model_and_change_its_result(short):
     base = short.run("FF-RISE").indices().rmse_x_mm
-    lighter = short.with_conditions(Conditions(duration=0.5, rear_arm_inertia_error=-0.2)).run("FF-RISE")
+    lighter = short.with_model_conditions(Conditions(duration=0.5, rear_arm_inertia_error=-0.2)).run("FF-RISE")
     assert lighter.indices().rmse_x_mm != pytest.approx(base, rel=1e-3)
     assert lighter.metadata["conditions"]["rear_arm_inertia_error"] == -0.2
 

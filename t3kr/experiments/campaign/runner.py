@@ -36,7 +36,43 @@ from t3kr.experiments.campaign.results import (
 )
 from t3kr.experiments.campaign.sampling import Sample, sample_conditions
 from t3kr.experiments.campaign.spec import CampaignSpec
-from t3kr.experiments.scenarios import MODEL_AND_RUN_FIELDS, Conditions, Scenario
+from t3kr.experiments.scenarios import Conditions, Scenario
+
+MODEL_AND_RUN_FIELDS = frozenset(
+    {
+        "noise_std",
+        "inertia_error",
+        "saturation",
+        "ff_model",
+        "plant_step",
+        "plant",
+        "identified_theta",
+        "actuator_inertia_error",
+        "rear_arm_inertia_error",
+        "forearm_inertia_error",
+        "plate_inertia_error",
+        "preset",
+        "friction_coulomb",
+        "friction_viscous",
+        "friction_stribeck",
+        "friction_smoothing",
+        "passive_viscous",
+        "gear_efficiency",
+        "encoder_bits",
+        "delay_periods",
+        "current_bandwidth_hz",
+        "disturbance_force",
+        "disturbance_start",
+        "disturbance_duration",
+        "estimator_input",
+        "estimator_input_term",
+        "feedforward_offset",
+        "identified_friction",
+    }
+)
+"""Condition fields that shape neither the robot, nor the plan, nor the reference: samples that
+differ only in these share one scenario per worker (`Scenario.with_model_conditions`). A field
+not listed (e.g. one added to `Conditions` later) rebuilds the scenario: slower, never wrong."""
 
 _DIVERGENCE_TIME = re.compile(r"diverged at t = ([0-9.eE+-]+) s")
 
@@ -55,7 +91,7 @@ def scenario_for(number: int, conditions: Conditions) -> Scenario:
         hash(shared)
     except TypeError:  # a field value that cannot be a cache key: no sharing, still correct
         return Scenario(number, conditions)
-    return _shared_scenario(number, shared).with_conditions(conditions)
+    return _shared_scenario(number, shared).with_model_conditions(conditions)
 
 
 def _nan_row(sample: Sample, controller: str, status: str, error: str) -> dict:
@@ -245,6 +281,10 @@ def run_campaign(
                 computed += len(rows)
                 if bar is not None:
                     bar.update(len(rows))
+        except KeyboardInterrupt:
+            raise CampaignError(
+                f"interrupted; the {computed} runs finished in this call are in {out}: --resume continues"
+            ) from None
         finally:
             if bar is not None:
                 bar.close()
