@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from t3kr.errors import ParameterError
 
@@ -187,7 +188,8 @@ class Inertias:
 
     def exact(self) -> Inertias:
         """A copy without model errors: inertia_scale 1 and every group error 0."""
-        return dataclasses.replace(self, inertia_scale=1.0, **{name: 0.0 for name in INERTIA_ERROR_FIELDS.values()})
+        zeros: dict[str, Any] = {name: 0.0 for name in INERTIA_ERROR_FIELDS.values()}
+        return dataclasses.replace(self, inertia_scale=1.0, **zeros)
 
     @property
     def tcp_mass(self) -> float:
@@ -279,7 +281,7 @@ class RobotParameters:
             plate: relative error on the traveling plate's inertial contribution, > −1.
         """
         errors = {"actuators": actuators, "rear_arms": rear_arms, "forearms": forearms, "plate": plate}
-        values = {INERTIA_ERROR_FIELDS[group]: error for group, error in errors.items()}
+        values: dict[str, Any] = {INERTIA_ERROR_FIELDS[group]: error for group, error in errors.items()}
         return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, **values))
 
     def without_gravity(self) -> RobotParameters:

@@ -21,6 +21,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -123,7 +124,8 @@ def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...])
         else:
             try:
                 scenario = scenario or scenario_for(spec.scenario, sample.conditions)
-                run = scenario.run(controller, seed=sample.noise_seed, **spec.gains.get(controller, {}))
+                gains: dict[str, Any] = dict(spec.gains.get(controller, {}))
+                run = scenario.run(controller, seed=sample.noise_seed, **gains)
                 indices = run.indices()
                 row = _nan_row(sample, controller, "ok", "")
                 landing = [float(value) for value in indices.landing_error_mm]
@@ -257,7 +259,7 @@ def run_campaign(
         dashboard = getattr(active, "dashboard_link", "") or ""
         if on_start is not None:
             on_start(dashboard)
-        bar = (
+        bar: Any = (
             progress(
                 total=spec.runs,
                 initial=spec.runs - sum(len(c) for b in batches for _, c in b),
