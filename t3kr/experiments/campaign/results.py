@@ -20,7 +20,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from t3kr.errors import ParameterError
+from t3kr.errors import OutputExistsError, ParameterError
 from t3kr.experiments.campaign.spec import CampaignSpec, condition_fields
 
 RUNS = "runs.parquet"
@@ -57,14 +57,14 @@ def prepare_folder(out: Path, spec: CampaignSpec, resume: bool) -> None:
     """Create the campaign folder, or check it for `--resume`.
 
     Raises:
-        FileExistsError: `out` is not empty and `resume` is False.
+        OutputExistsError: (a FileExistsError) `out` is not empty and `resume` is False.
         ParameterError: `resume` on a folder of another campaign (its spec.json differs,
             naming the first differing key) or of none.
     """
     out = Path(out)
     if out.exists() and any(out.iterdir()):
         if not resume:
-            raise FileExistsError(
+            raise OutputExistsError(
                 f"{out} is not empty: pass --resume to continue the campaign in it, or choose a new folder"
             )
         try:
