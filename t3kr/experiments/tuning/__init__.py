@@ -1,0 +1,31 @@
+"""Fair tuning with Optuna: the same sampler and the same budget for every controller.
+
+One concept per module: `space` (every gain's log-scale bounds, Table 2's start),
+`training` (training and held-out conditions drawn from a campaign spec), `objective`
+(a gain set run on the training samples), `study` (storage, sampler, the exact budget),
+`parallel` (trials in this process or on Dask), `runner` (`tune`, ask-and-tell),
+`heldout` (the tuned gains against Table 2's on conditions drawn with another seed) and
+`figures` (the Pareto fronts).
+
+Optuna is the optional extra `tune` (`pip install 't3kr[tune]'`); nothing here imports it
+at import time.
+"""
+
+from t3kr.experiments.tuning.objective import Evaluation, evaluate
+from t3kr.experiments.tuning.runner import TuneSettings, tune
+from t3kr.experiments.tuning.space import GAIN_BOUNDS, Bounds, search_space, start_gains
+from t3kr.experiments.tuning.training import Sample, Spec, load_spec
+
+__all__ = [
+    "GAIN_BOUNDS",
+    "Bounds",
+    "Evaluation",
+    "Sample",
+    "Spec",
+    "TuneSettings",
+    "evaluate",
+    "load_spec",
+    "search_space",
+    "start_gains",
+    "tune",
+]

@@ -1,0 +1,89 @@
+"""The tuning objective: one gain set run on every training sample, its scores aggregated.
+
+`evaluate(controller, gains, samples)` is a pure function of its arguments (picklable, so
+Dask workers run it); the scenarios it needs are built once per process and cached.
+A run that diverges ends the evaluation: the trial is then told to Optuna as failed
+(`TrialState.FAIL`), never scored with a made-up large number.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from t3kr.errors import DivergenceError, ParameterError
+from t3kr.experiments.scenarios import Scenario
+from t3kr.experiments.tuning.training import Sample
+
+_SCENARIOS: OrderedDict = OrderedDict()
+SCENARIO_CACHE = 16
+"""Scenarios kept per process (each holds a reference and a model, a few MB)."""
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The scores of one gain set on the training samples.
+
+    Attributes:
+        rmse_x_mm: RMSE_x of each sample's run [mm] (those run before a divergence).
+        torque_noise_nm: the torque's high-frequency RMS of each run, over the joints [N·m].
+        diverged: None, or the divergence message (with the sample index).
+        seconds: wall time of the evaluation [s].
+    """
+
+    rmse_x_mm: tuple[float, ...]
+    torque_noise_nm: tuple[float, ...]
+    diverged: str | None
+    seconds: float
+
+    def aggregate(self, quantile: float | None = None) -> tuple[float, float]:
+        """(RMSE_x, torque noise) over the samples: the mean, or the given quantile in (0, 1]."""
+        if self.diverged is not None:
+            raise ParameterError("a diverged evaluation has no score")
+        reduce = np.mean if quantile is None else (lambda values: np.quantile(values, quantile))
+        return float(reduce(self.rmse_x_mm)), float(reduce(self.torque_noise_nm))
+
+
+def scenario_for(sample: Sample) -> Scenario:
+    """The scenario of a sample, built once per process (LRU of `SCENARIO_CACHE`)."""
+    key = (sample.scenario, sample.conditions)
+    if key in _SCENARIOS:
+        _SCENARIOS.move_to_end(key)
+        return _SCENARIOS[key]
+    scenario = Scenario(sample.scenario, sample.conditions)
+    _SCENARIOS[key] = scenario
+    while len(_SCENARIOS) > SCENARIO_CACHE:
+        _SCENARIOS.popitem(last=False)
+    return scenario
+
+
+def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]) -> Evaluation:
+    """Run `controller` with `gains` on every sample.
+
+    Args:
+        controller: display name ("IRC", "FF-RISE", ...).
+        gains: {gain field: value}, e.g. from `space.suggest`.
+        samples: the training samples.
+
+    Returns:
+        The per-sample scores; `diverged` set (and the remaining samples skipped) at the
+        first divergence.
+    """
+    started = time.perf_counter()
+    rmse, noise = [], []
+    for sample in samples:
+        try:
+            indices = scenario_for(sample).run(controller, seed=sample.noise_seed, **gains).indices()
+        except DivergenceError as error:
+            message = f"sample {sample.index}: {str(error).split(': q =')[0]}"
+            return Evaluation(tuple(rmse), tuple(noise), message, time.perf_counter() - started)
+        rmse.append(indices.rmse_x_mm)
+        noise.append(math.sqrt(float(np.mean(np.square(indices.torque_noise_nm)))))
+        if not math.isfinite(rmse[-1]):
+            return Evaluation(tuple(rmse), tuple(noise), f"sample {sample.index}: non-finite RMSE", 0.0)
+    return Evaluation(tuple(rmse), tuple(noise), None, time.perf_counter() - started)

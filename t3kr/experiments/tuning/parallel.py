@@ -1,0 +1,104 @@
+"""Where the trials run: in this process, or on Dask workers (a local cluster or a scheduler).
+
+The client (this process) owns the studies: it asks Optuna for a trial, submits the
+evaluation, and tells the result when it comes back. `Executor.submit` returns a future;
+`Executor.next_done` gives the next finished one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future
+
+from t3kr.errors import ParameterError
+from t3kr.experiments.tuning.study import MissingExtraError
+
+
+class InProcess:
+    """Evaluate each submitted call at once, here (one worker, no Dask)."""
+
+    workers = 1
+
+    def __init__(self) -> None:
+        self._done: deque = deque()
+
+    def submit(self, function: Callable, *args) -> Future:
+        """Run `function(*args)` now; its finished future."""
+        future: Future = Future()
+        try:
+            future.set_result(function(*args))
+        except Exception as error:  # noqa: BLE001  # re-raised by future.result() on the client
+            future.set_exception(error)
+        self._done.append(future)
+        return future
+
+    def next_done(self) -> Future:
+        """The oldest finished future not returned yet."""
+        return self._done.popleft()
+
+
+class DaskExecutor:
+    """Evaluate on the workers of a Dask client (`pure=False`: every trial is a new task).
+
+    Args:
+        client: a `distributed.Client`.
+    """
+
+    def __init__(self, client) -> None:
+        from distributed import as_completed
+
+        self.client = client
+        self.workers = max(1, len(client.scheduler_info().get("workers", {})))
+        self._pending = as_completed()
+
+    def submit(self, function: Callable, *args):
+        """Submit `function(*args)` to the cluster; its Dask future."""
+        future = self.client.submit(function, *args, pure=False)
+        self._pending.add(future)
+        return future
+
+    def next_done(self):
+        """The next finished future (blocks until one is)."""
+        return next(self._pending)
+
+
+@contextlib.contextmanager
+def executor(workers: int = 1, scheduler: str | None = None) -> Iterator:
+    """An executor for `workers` local processes, or for the Dask cluster at `scheduler`.
+
+    One worker and no scheduler evaluate in this process; otherwise a Dask `LocalCluster`
+    on 127.0.0.1 (processes, one thread each, dashboard on 127.0.0.1, its link printed on
+    stderr) or a `Client(scheduler)`: one code path for both (DESIGN §6.3).
+
+    Raises:
+        ParameterError: workers < 1.
+        MissingExtraError: Dask is needed and not installed.
+    """
+    if workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {workers!r}")
+    if workers == 1 and scheduler is None:
+        yield InProcess()
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as error:
+        raise MissingExtraError("parallel trials need Dask: pip install 'dask[distributed]'") from error
+    if scheduler is not None:
+        with Client(scheduler) as client:
+            yield DaskExecutor(client)
+        return
+    with (
+        LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
+        yield DaskExecutor(client)

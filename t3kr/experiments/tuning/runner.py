@@ -1,0 +1,223 @@
+"""`tune`: one Optuna study per controller, the same sampler and the same number of trials.
+
+The client owns the studies (ask-and-tell): it asks each study for a trial, submits its
+evaluation to the executor (this process or Dask workers), and tells the result back; a
+diverged evaluation is told `TrialState.FAIL`. The studies run side by side so that every
+worker stays busy; each stops at exactly `trials` evaluated trials, across resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from t3kr.errors import ParameterError
+from t3kr.experiments.scenarios import display_name
+from t3kr.experiments.tuning.objective import Evaluation, evaluate
+from t3kr.experiments.tuning.parallel import InProcess
+from t3kr.experiments.tuning.space import check_within, start_gains, suggest
+from t3kr.experiments.tuning.study import (
+    EVALUATED,
+    OBJECTIVES,
+    SAMPLERS,
+    best_trials,
+    evaluated_trials,
+    open_storage,
+    open_study,
+    require_optuna,
+    storage_url,
+)
+from t3kr.experiments.tuning.training import Sample
+
+
+@dataclass(frozen=True)
+class TuneSettings:
+    """What makes a tuning comparison: the same for every controller.
+
+    Attributes:
+        controllers: display names, one study each.
+        trials: evaluated trials per controller (Table 2's start included), >= 1.
+        sampler: "tpe", "cmaes", "random" or "nsga2".
+        objective: "rmse" (RMSE_x) or "pareto" (RMSE_x and the torque's high-frequency RMS).
+        quantile: aggregate the training samples by this quantile in (0, 1]; None: the mean.
+        max_torque_noise: a trial whose torque noise exceeds this [N·m] is infeasible; None: no constraint.
+        seed: the samplers' seed.
+    """
+
+    controllers: tuple[str, ...]
+    trials: int
+    sampler: str = "tpe"
+    objective: str = "rmse"
+    quantile: float | None = None
+    max_torque_noise: float | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "controllers", tuple(display_name(name) for name in self.controllers))
+        if not self.controllers or len(set(self.controllers)) != len(self.controllers):
+            raise ParameterError(f"--controllers must name distinct controllers, got {list(self.controllers)}")
+        if not (isinstance(self.trials, int) and self.trials >= 1):
+            raise ParameterError(f"--trials must be an integer >= 1, got {self.trials!r}")
+        if self.sampler not in SAMPLERS:
+            raise ParameterError(f"unknown sampler {self.sampler!r}; valid: {', '.join(SAMPLERS)}")
+        if self.objective not in OBJECTIVES:
+            raise ParameterError(f"unknown objective {self.objective!r}; valid: {', '.join(OBJECTIVES)}")
+        if self.quantile is not None and not 0 < self.quantile <= 1:
+            raise ParameterError(f"--quantile must be in (0, 1], got {self.quantile!r}")
+        if self.max_torque_noise is not None and not self.max_torque_noise > 0:
+            raise ParameterError(f"--max-torque-noise must be > 0 N·m, got {self.max_torque_noise!r}")
+
+
+def tune(
+    out: Path,
+    settings: TuneSettings,
+    samples: Sequence[Sample],
+    *,
+    storage: str | None = None,
+    resume: bool = False,
+    executor=None,
+    progress: Callable | None = None,
+    evaluate_fn: Callable[..., Evaluation] = evaluate,
+    spec: dict | None = None,
+) -> dict:
+    """Tune every controller of `settings` on the training `samples`; write the results to `out`.
+
+    Writes `out/gains.json` (per controller "tuned" and "table2" gain sets, readable by
+    `t3kr reproduce --gains`), `out/tuning.json` (settings, budgets, scores, timing) and
+    `out/trials.csv` (every trial).
+
+    Args:
+        out: output folder (created).
+        settings: controllers, trials, sampler, objective.
+        samples: the training conditions, all run by every trial.
+        storage: Optuna storage URL or journal file; `sqlite:///out/study.db` if None.
+        resume: continue the studies in the storage up to `settings.trials` each.
+        executor: where trials run (`parallel.executor(...)`); this process if None.
+        progress: a tqdm-like factory, or None.
+        evaluate_fn: (controller, gains, samples) → `Evaluation`; the simulator by default.
+        spec: description of the training spec, stored with the study and the results.
+
+    Returns:
+        The content of `tuning.json`.
+    """
+    optuna = require_optuna()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    url = storage_url(storage, out)
+    backend = open_storage(url)
+    executor = executor or InProcess()
+    keyed = {key: value for key, value in asdict(settings).items() if key not in ("controllers", "trials")}
+    study_settings = {**keyed, "samples": [asdict(sample) | {"conditions": repr(sample.conditions)}
+                                            for sample in samples]}
+    studies = {
+        name: open_study(backend, name, settings.sampler, settings.objective, settings.seed, start_gains(name),
+                         resume, study_settings, constrained=settings.max_torque_noise is not None)
+        for name in settings.controllers
+    }
+    to_launch = {name: settings.trials - len(evaluated_trials(study)) for name, study in studies.items()}
+    bar = progress(total=sum(max(0, n) for n in to_launch.values()), desc="trials") if progress else None
+    started = time.perf_counter()
+    in_flight: dict = {}
+
+    def launch() -> None:
+        name = max(to_launch, key=lambda key: to_launch[key])
+        trial = studies[name].ask()
+        gains = suggest(trial, name)
+        check_within(name, gains)
+        to_launch[name] -= 1
+        in_flight[executor.submit(evaluate_fn, name, gains, list(samples))] = (name, trial)
+
+    while in_flight or max(to_launch.values()) > 0:
+        while len(in_flight) < executor.workers and max(to_launch.values()) > 0:
+            launch()
+        future = executor.next_done()
+        name, trial = in_flight.pop(future)
+        try:
+            evaluation = future.result()
+        except BaseException:
+            studies[name].tell(trial, state=optuna.trial.TrialState.FAIL)
+            raise
+        _tell(studies[name], trial, evaluation, settings, optuna)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    results = _results(studies, settings, url, spec, time.perf_counter() - started)
+    _write(out, results, studies)
+    return results
+
+
+def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) -> None:
+    trial.set_user_attr(EVALUATED, True)
+    trial.set_user_attr("rmse_x_mm_per_sample", list(evaluation.rmse_x_mm))
+    trial.set_user_attr("torque_noise_nm_per_sample", list(evaluation.torque_noise_nm))
+    trial.set_user_attr("seconds", evaluation.seconds)
+    if evaluation.diverged is not None:
+        trial.set_user_attr("diverged", evaluation.diverged)
+        study.tell(trial, state=optuna.trial.TrialState.FAIL)
+        return
+    rmse, noise = evaluation.aggregate(settings.quantile)
+    trial.set_user_attr("rmse_x_mm", rmse)
+    trial.set_user_attr("torque_noise_nm", noise)
+    if settings.max_torque_noise is not None:
+        trial.set_user_attr("constraint", [noise - settings.max_torque_noise])
+    study.tell(trial, [rmse, noise] if settings.objective == "pareto" else rmse)
+
+
+def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None, seconds: float) -> dict:
+    optuna = require_optuna()
+    complete = optuna.trial.TrialState.COMPLETE
+    controllers = {}
+    for name, study in studies.items():
+        trials = evaluated_trials(study)
+        start = next((t for t in trials if t.user_attrs.get("start")), None)
+        best = best_trials(study, settings.max_torque_noise)
+        chosen = min(best, key=lambda t: t.values[0]) if best else None
+        controllers[name] = {
+            "table2": start_gains(name),
+            "tuned": dict(chosen.params) if chosen else None,
+            "train_rmse_x_mm": chosen.user_attrs["rmse_x_mm"] if chosen else None,
+            "train_torque_noise_nm": chosen.user_attrs["torque_noise_nm"] if chosen else None,
+            "table2_train_rmse_x_mm": start.user_attrs.get("rmse_x_mm") if start else None,
+            "table2_diverged": start.user_attrs.get("diverged") if start else None,
+            "best_trial": chosen.number if chosen else None,
+            "trials": len(trials),
+            "failed": sum(t.state != complete for t in trials),
+            "evaluation_seconds": sum(t.user_attrs.get("seconds", 0.0) for t in trials),
+            "pareto_front": [
+                {"rmse_x_mm": t.values[0], "torque_noise_nm": t.values[1], "gains": dict(t.params)}
+                for t in best
+            ]
+            if settings.objective == "pareto"
+            else None,
+        }
+    return {
+        "settings": asdict(settings),
+        "storage": url,
+        "training": spec,
+        "controllers": controllers,
+        "wall_seconds_this_session": seconds,
+    }
+
+
+def _write(out: Path, results: dict, studies: dict) -> None:
+    gains = {
+        name: {key: entry[key] for key in ("tuned", "table2", "train_rmse_x_mm", "trials", "failed")}
+        for name, entry in results["controllers"].items()
+        if entry["tuned"] is not None
+    }
+    (out / "gains.json").write_text(json.dumps(gains, indent=2))
+    (out / "tuning.json").write_text(json.dumps(results, indent=2))
+    lines = ["controller,trial,state,rmse_x_mm,torque_noise_nm,diverged,params"]
+    for name, study in studies.items():
+        for trial in evaluated_trials(study):
+            rmse = trial.user_attrs.get("rmse_x_mm", math.nan)
+            noise = trial.user_attrs.get("torque_noise_nm", math.nan)
+            diverged = trial.user_attrs.get("diverged", "").replace(",", ";")
+            params = " ".join(f"{key}={value:.6g}" for key, value in trial.params.items())
+            lines.append(f"{name},{trial.number},{trial.state.name},{rmse:.6g},{noise:.6g},{diverged},{params}")
+    (out / "trials.csv").write_text("\n".join(lines) + "\n")

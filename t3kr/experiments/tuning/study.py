@@ -1,0 +1,187 @@
+"""Optuna studies: storage, sampler, one study per controller, the exact budget across resumes.
+
+Optuna is imported inside the functions: the toolkit imports without the `tune` extra.
+
+Budget: a trial counts when it was evaluated (its user attribute "evaluated" is set, whether
+it completed or diverged and failed). On `--resume`, trials left RUNNING by a client that
+was stopped are told FAIL without that attribute, so they do not count, and the study
+continues until exactly `trials` trials have been evaluated. One client owns a study at a
+time (ask-and-tell; workers only compute).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from t3kr.errors import ParameterError, T3KRError
+
+SAMPLERS = ("tpe", "cmaes", "random", "nsga2")
+OBJECTIVES = ("rmse", "pareto")
+EVALUATED = "evaluated"
+"""User attribute of a trial that counts in the budget."""
+
+
+class MissingExtraError(T3KRError, ImportError):
+    """An optional dependency of the command is not installed (names the extra)."""
+
+
+def require_optuna():
+    """Import optuna (and check cmaes), or raise `MissingExtraError` naming the `tune` extra."""
+    try:
+        import optuna
+    except ImportError as error:
+        raise MissingExtraError("tuning needs Optuna: pip install 't3kr[tune]'") from error
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    return optuna
+
+
+def storage_url(storage: str | None, out: Path) -> str:
+    """The storage to use: `sqlite:///OUT/study.db` by default, else as given."""
+    return f"sqlite:///{Path(out).resolve() / 'study.db'}" if storage is None else storage
+
+
+def open_storage(storage: str):
+    """An Optuna storage from a URL (sqlite, postgresql, ...) or a journal file.
+
+    Args:
+        storage: a database URL, or `journal:PATH` / a path ending in `.log` or `.journal`
+            for a `JournalStorage` on a (shared) file system.
+    """
+    optuna = require_optuna()
+    path = storage.removeprefix("journal:")
+    if storage.startswith("journal:") or path.endswith((".log", ".journal")):
+        from optuna.storages.journal import JournalFileBackend
+
+        return optuna.storages.JournalStorage(JournalFileBackend(path))
+    if "://" not in storage:
+        raise ParameterError(f"--storage must be a database URL or a journal file (.log, journal:PATH), got {storage!r}")
+    return optuna.storages.RDBStorage(storage)
+
+
+def make_sampler(name: str, objective: str, seed: int, x0: dict[str, float], constrained: bool = False):
+    """The Optuna sampler `name`, seeded; the same call for every controller.
+
+    Args:
+        name: "tpe", "cmaes", "random" or "nsga2".
+        objective: "rmse" (one objective) or "pareto" (RMSE_x and torque noise).
+        seed: sampler seed.
+        x0: the start (Table 2), CMA-ES's initial mean.
+        constrained: trials carry a "constraint" user attribute (`--max-torque-noise`).
+
+    Raises:
+        ParameterError: an unknown name, or a sampler that cannot do the objective.
+    """
+    optuna = require_optuna()
+    constraints = _constraint if constrained else None
+    if name == "tpe":
+        return optuna.samplers.TPESampler(seed=seed, constraints_func=constraints)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    if name == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed, population_size=20, constraints_func=constraints)
+    if name == "cmaes":
+        if objective == "pareto" or constrained:
+            raise ParameterError("--sampler cmaes has one objective and no constraints: use tpe, nsga2 or random")
+        try:
+            import cmaes  # noqa: F401
+        except ImportError as error:
+            raise MissingExtraError("--sampler cmaes needs the cmaes package: pip install 't3kr[tune]'") from error
+        return optuna.samplers.CmaEsSampler(x0=x0, seed=seed, warn_independent_sampling=False)
+    raise ParameterError(f"unknown sampler {name!r}; valid: {', '.join(SAMPLERS)}")
+
+
+def _constraint(trial) -> list[float]:
+    return list(trial.user_attrs.get("constraint", [0.0]))
+
+
+def open_study(
+    storage,
+    controller: str,
+    sampler_name: str,
+    objective: str,
+    seed: int,
+    start: dict[str, float],
+    resume: bool,
+    settings: dict[str, Any],
+    constrained: bool = False,
+):
+    """Create (or, with `resume`, load) the study of one controller.
+
+    A new study gets `start` (Table 2) enqueued as its first trial. A loaded study must have
+    been made with the same `settings` (sampler, objective, training spec, ...).
+
+    Raises:
+        ParameterError: the study exists without `resume`, or with other settings.
+    """
+    optuna = require_optuna()
+    names = set(optuna.get_all_study_names(storage))
+    exists = controller in names
+    if exists and not resume:
+        raise ParameterError(f"a study {controller!r} exists in the storage: pass --resume to continue it")
+    finished = 0
+    if exists:
+        finished = len(evaluated_trials(optuna.load_study(study_name=controller, storage=storage)))
+    sampler = make_sampler(
+        sampler_name, objective, int(np.random.SeedSequence([seed, finished]).generate_state(1)[0]), start, constrained
+    )
+    directions = ["minimize", "minimize"] if objective == "pareto" else ["minimize"]
+    study = optuna.create_study(
+        storage=storage, study_name=controller, sampler=sampler, directions=directions, load_if_exists=exists
+    )
+    if exists:
+        stored = study.user_attrs.get("settings")
+        if stored != settings:
+            changed = sorted(key for key in settings if (stored or {}).get(key) != settings[key])
+            raise ParameterError(f"study {controller!r} was made with other settings ({', '.join(changed)}); "
+                                 "use another --out or --storage")
+        _fail_stale(study)
+    else:
+        study.set_user_attr("settings", settings)
+    states = optuna.trial.TrialState
+    has_start = any(trial.user_attrs.get("start") for trial in study.get_trials(deepcopy=False)
+                    if trial.user_attrs.get(EVALUATED) or trial.state == states.WAITING)
+    if not has_start:
+        study.enqueue_trial(start, user_attrs={"start": True})
+    return study
+
+
+def evaluated_trials(study) -> list:
+    """The trials that count in the budget (evaluated: completed, or diverged and failed)."""
+    return [trial for trial in study.get_trials(deepcopy=False) if trial.user_attrs.get(EVALUATED)]
+
+
+def _fail_stale(study) -> None:
+    """Tell FAIL the trials a stopped client left RUNNING (they do not count in the budget)."""
+    optuna = require_optuna()
+    for trial in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
+
+
+def best_trials(study, max_torque_noise: float | None = None) -> list:
+    """The best evaluated trial (one objective) or the Pareto front (two), feasible ones only."""
+    optuna = require_optuna()
+    complete = [
+        trial
+        for trial in evaluated_trials(study)
+        if trial.state == optuna.trial.TrialState.COMPLETE
+        and (max_torque_noise is None or trial.user_attrs["torque_noise_nm"] <= max_torque_noise)
+    ]
+    if not complete:
+        return []
+    if len(study.directions) == 1:
+        return [min(complete, key=lambda trial: trial.values[0])]
+    return pareto_front(complete)
+
+
+def pareto_front(trials: list) -> list:
+    """The non-dominated trials for (values[0], values[1]), both minimised, by the first value."""
+    ordered = sorted(trials, key=lambda trial: (trial.values[0], trial.values[1]))
+    front, best_second = [], float("inf")
+    for trial in ordered:
+        if trial.values[1] < best_second:
+            front.append(trial)
+            best_second = trial.values[1]
+    return front
