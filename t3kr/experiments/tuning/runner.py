@@ -111,11 +111,22 @@ def tune(
     backend = open_storage(url)
     executor = executor or InProcess()
     keyed = {key: value for key, value in asdict(settings).items() if key not in ("controllers", "trials")}
-    study_settings = {**keyed, "samples": [asdict(sample) | {"conditions": repr(sample.conditions)}
-                                            for sample in samples]}
+    study_settings = {
+        **keyed,
+        "samples": [asdict(sample) | {"conditions": repr(sample.conditions)} for sample in samples],
+    }
     studies = {
-        name: open_study(backend, name, settings.sampler, settings.objective, settings.seed, start_gains(name),
-                         resume, study_settings, constrained=settings.max_torque_noise is not None)
+        name: open_study(
+            backend,
+            name,
+            settings.sampler,
+            settings.objective,
+            settings.seed,
+            start_gains(name),
+            resume,
+            study_settings,
+            constrained=settings.max_torque_noise is not None,
+        )
         for name in settings.controllers
     }
     to_launch = {name: settings.trials - len(evaluated_trials(study)) for name, study in studies.items()}
@@ -189,8 +200,7 @@ def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None,
             "failed": sum(t.state != complete for t in trials),
             "evaluation_seconds": sum(t.user_attrs.get("seconds", 0.0) for t in trials),
             "pareto_front": [
-                {"rmse_x_mm": t.values[0], "torque_noise_nm": t.values[1], "gains": dict(t.params)}
-                for t in best
+                {"rmse_x_mm": t.values[0], "torque_noise_nm": t.values[1], "gains": dict(t.params)} for t in best
             ]
             if settings.objective == "pareto"
             else None,

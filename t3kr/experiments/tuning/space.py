@@ -8,11 +8,11 @@ spans at least two decades around Table 2's value and holds every value we have 
 
 | gain | unit | low | high | Table 2 | why these bounds |
 |---|---|---|---|---|---|
-| λ (lam) | 1/s | 10 | 3000 | 150 / 200 | e2 = ė1 + λe1: below 10/s the position error is barely weighted; 3000/s is a 0.3 ms time constant, a third of the 1 kHz period |
+| λ (lam) | 1/s | 10 | 3000 | 150 / 200 | e2 = ė1 + λe1: 3000/s is a 0.3 ms time constant |
 | Λ (Lambda) | 1/s | 1e-3 | 10 | 0.3 | RISE integral weight of e2: four decades around 0.3 |
-| K_s (Ks) | N·m·s/rad (RISE) | 1 | 1000 | 22 | the loop stiffness (K_s + 1)λ reaches 3e6 N·m/rad, past what a 1 kHz loop can hold |
-| β (beta) | N·m | 1e-3 | 100 | 2.5 | the sgn(e2) term: 100 N·m is the order of the peak torques of Scenario 1 |
-| α (alpha) | 1/(kg·m²) | 0.1 | 10 | 1.6 | IRC's 1/α is the assumed inertia: 0.1–10 kg·m² covers M's eigenvalues (0.6–2.7) by a factor 4 each side |
+| K_s (Ks) | N·m·s/rad | 1 | 1000 | 22 | (K_s + 1)λ up to 3e6 N·m/rad, past a 1 kHz loop |
+| β (beta) | N·m | 1e-3 | 100 | 2.5 | the sgn(e2) term, up to the peak torques of S1 |
+| α (alpha) | 1/(kg·m²) | 0.1 | 10 | 1.6 | 1/α covers M's eigenvalues (0.6–2.7 kg·m²) ×4 |
 | K1 | N·m·s/rad | 1 | 3000 | 18.2 | ST-SMC's proportional term on s = ė1 + λe1 |
 | K2 | N·m·(s/rad)^½ | 1e-3 | 100 | 0.23 | the super-twisting |s|^½ sgn(s) term |
 | K3 | N·m/s | 1e-3 | 100 | 2.5 | the integral of sgn(s) |
@@ -112,7 +112,8 @@ def check_within(controller: str, gains: dict[str, float]) -> None:
         if value not in space[name]:
             bounds = space[name]
             raise ParameterError(
-                f"{display_name(controller)}.{name} = {value!r} is outside its search bounds [{bounds.low:g}, {bounds.high:g}]"
+                f"{display_name(controller)}.{name} = {value!r} is outside its search bounds "
+                f"[{bounds.low:g}, {bounds.high:g}]"
             )
 
 

@@ -57,7 +57,9 @@ def open_storage(storage: str):
 
         return optuna.storages.JournalStorage(JournalFileBackend(path))
     if "://" not in storage:
-        raise ParameterError(f"--storage must be a database URL or a journal file (.log, journal:PATH), got {storage!r}")
+        raise ParameterError(
+            f"--storage must be a database URL or a journal file (.log, journal:PATH), got {storage!r}"
+        )
     return optuna.storages.RDBStorage(storage)
 
 
@@ -135,14 +137,19 @@ def open_study(
         stored = study.user_attrs.get("settings")
         if stored != settings:
             changed = sorted(key for key in settings if (stored or {}).get(key) != settings[key])
-            raise ParameterError(f"study {controller!r} was made with other settings ({', '.join(changed)}); "
-                                 "use another --out or --storage")
+            raise ParameterError(
+                f"study {controller!r} was made with other settings ({', '.join(changed)}); "
+                "use another --out or --storage"
+            )
         _fail_stale(study)
     else:
         study.set_user_attr("settings", settings)
     states = optuna.trial.TrialState
-    has_start = any(trial.user_attrs.get("start") for trial in study.get_trials(deepcopy=False)
-                    if trial.user_attrs.get(EVALUATED) or trial.state == states.WAITING)
+    has_start = any(
+        trial.user_attrs.get("start")
+        for trial in study.get_trials(deepcopy=False)
+        if trial.user_attrs.get(EVALUATED) or trial.state == states.WAITING
+    )
     if not has_start:
         study.enqueue_trial(start, user_attrs={"start": True})
     return study

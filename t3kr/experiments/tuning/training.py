@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 
 from t3kr.errors import ParameterError
 from t3kr.experiments.scenarios import Conditions
@@ -85,15 +85,20 @@ class Spec:
             raise ParameterError(f"spec {self.source}: samples must be an integer >= 1, got {self.samples!r}")
         for key in [*self.vary, *self.fixed]:
             if key not in fields:
-                raise ParameterError(f"spec {self.source}: unknown condition {key!r}; valid: {', '.join(sorted(fields))}")
+                raise ParameterError(
+                    f"spec {self.source}: unknown condition {key!r}; valid: {', '.join(sorted(fields))}"
+                )
         for key, law in self.vary.items():
             if not (isinstance(law, dict) and len(law) == 1 and next(iter(law)) in DISTRIBUTIONS):
                 raise ParameterError(
-                    f"spec {self.source}: [vary] {key} must be one of {{{' | '.join(DISTRIBUTIONS)} = [...]}}, got {law!r}"
+                    f"spec {self.source}: [vary] {key} must be {{<distribution> = [...]}} with a distribution "
+                    f"among {', '.join(DISTRIBUTIONS)}, got {law!r}"
                 )
             kind, values = next(iter(law.items()))
             if not isinstance(values, list) or (kind != "choice" and len(values) != 2) or not values:
-                raise ParameterError(f"spec {self.source}: [vary] {key} = {{{kind} = ...}} needs a list, got {values!r}")
+                raise ParameterError(
+                    f"spec {self.source}: [vary] {key} = {{{kind} = ...}} needs a list, got {values!r}"
+                )
             if kind == "loguniform" and not 0 < values[0] < values[1]:
                 raise ParameterError(f"spec {self.source}: [vary] {key} loguniform needs 0 < a < b, got {values!r}")
         self.draw(1)  # impossible values (e.g. a negative noise) fail here, naming the field
