@@ -182,6 +182,56 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tune(args: argparse.Namespace) -> int:
+    from t3kr.experiments.tuning.runner import TuneSettings
+    from t3kr.jobs.tune import run_tuning
+
+    settings = TuneSettings(
+        controllers=tuple(args.controllers),
+        trials=args.trials,
+        sampler=args.sampler,
+        objective=args.objective,
+        quantile=args.quantile,
+        max_torque_noise=args.max_torque_noise,
+        seed=args.seed,
+    )
+    result = run_tuning(
+        Path(args.out),
+        Path(args.train),
+        settings,
+        storage=args.storage,
+        resume=args.resume,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        heldout_samples=args.heldout_samples,
+        heldout_seed=args.heldout_seed,
+        progress=_progress,
+    )
+    print(result["report"])
+    print(f"tuned gains in {Path(args.out) / 'gains.json'} (use with `t3kr reproduce --gains`)")
+    return 0
+
+
+def _add_tune(commands) -> None:
+    tune = commands.add_parser("tune", help="tune every controller alike (Optuna), evaluate on held-out conditions")
+    tune.add_argument("--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC"], help="one study each")
+    tune.add_argument("--trials", type=int, default=50, help="trials per controller, Table 2 first (default 50)")
+    tune.add_argument("--train", required=True, help="campaign spec (TOML) of the training conditions")
+    tune.add_argument("--out", default="tuning", help="output folder (default tuning)")
+    tune.add_argument("--sampler", choices=("tpe", "cmaes", "random", "nsga2"), default="tpe", help="(default tpe)")
+    tune.add_argument("--objective", choices=("rmse", "pareto"), default="rmse", help="(default rmse)")
+    tune.add_argument("--quantile", type=float, help="score a trial by this quantile of RMSE_x (default: the mean)")
+    tune.add_argument("--max-torque-noise", type=float, help="constraint on the torque's high-frequency RMS [N·m]")
+    tune.add_argument("--storage", help="Optuna storage URL or journal file (default sqlite:///OUT/study.db)")
+    tune.add_argument("--resume", action="store_true", help="continue the studies to exactly --trials each")
+    tune.add_argument("--workers", type=int, default=1, help="local Dask worker processes (default 1: in-process)")
+    tune.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:port)")
+    tune.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
+    tune.add_argument("--heldout-samples", type=int, default=20, help="held-out conditions (default 20; 0: none)")
+    tune.add_argument("--heldout-seed", type=int, help="their seed (default: the training seed + 1000)")
+    tune.set_defaults(handler=_tune)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the `t3kr` command."""
     parser = argparse.ArgumentParser(prog="t3kr", description="T3KR control research toolkit")
@@ -233,6 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
     _add_conditions(reproduce)
     reproduce.set_defaults(handler=_reproduce)
+    _add_tune(commands)
     return parser
 
 

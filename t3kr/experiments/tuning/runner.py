@@ -199,6 +199,12 @@ def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None,
             "trials": len(trials),
             "failed": sum(t.state != complete for t in trials),
             "evaluation_seconds": sum(t.user_attrs.get("seconds", 0.0) for t in trials),
+            "trial_points": [
+                [t.user_attrs["rmse_x_mm"], t.user_attrs["torque_noise_nm"]] for t in trials if t.state == complete
+            ],
+            "table2_point": [start.user_attrs["rmse_x_mm"], start.user_attrs["torque_noise_nm"]]
+            if start and "rmse_x_mm" in start.user_attrs
+            else None,
             "pareto_front": [
                 {"rmse_x_mm": t.values[0], "torque_noise_nm": t.values[1], "gains": dict(t.params)} for t in best
             ]

@@ -183,12 +183,12 @@ def best_trials(study, max_torque_noise: float | None = None) -> list:
     return pareto_front(complete)
 
 
-def pareto_front(trials: list) -> list:
-    """The non-dominated trials for (values[0], values[1]), both minimised, by the first value."""
-    ordered = sorted(trials, key=lambda trial: (trial.values[0], trial.values[1]))
+def pareto_front(items: list, key=lambda trial: trial.values) -> list:
+    """The non-dominated items for key(item) = (a, b), both minimised, ordered by a."""
+    ordered = sorted(items, key=lambda item: tuple(key(item)))
     front, best_second = [], float("inf")
-    for trial in ordered:
-        if trial.values[1] < best_second:
-            front.append(trial)
-            best_second = trial.values[1]
+    for item in ordered:
+        if key(item)[1] < best_second:
+            front.append(item)
+            best_second = key(item)[1]
     return front

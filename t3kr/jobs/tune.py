@@ -1,0 +1,181 @@
+"""`t3kr tune`: fair tuning (one Optuna study per controller) and its held-out evaluation.
+
+Writes into the output folder: `study.db` (the default storage), `gains.json` (readable by
+`t3kr reproduce --gains`), `tuning.json`, `trials.csv`, `pareto.png`, and, for the held-out
+evaluation, `heldout.csv`, `heldout.json` and `report.md`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from t3kr.errors import ParameterError
+from t3kr.experiments.tuning.figures import plot_pareto
+from t3kr.experiments.tuning.heldout import describe, heldout_rows, paired
+from t3kr.experiments.tuning.parallel import executor
+from t3kr.experiments.tuning.runner import TuneSettings, tune
+from t3kr.experiments.tuning.study import pareto_front, require_optuna
+from t3kr.experiments.tuning.training import load_spec
+
+
+def run_tuning(
+    out: Path,
+    train: Path,
+    settings: TuneSettings,
+    *,
+    storage: str | None = None,
+    resume: bool = False,
+    workers: int = 1,
+    scheduler: str | None = None,
+    heldout_samples: int = 20,
+    heldout_seed: int | None = None,
+    progress: Callable | None = None,
+) -> dict:
+    """Tune, then evaluate Table 2's and the tuned gains on held-out conditions.
+
+    Args:
+        out: output folder; must be empty (or absent) unless `resume`.
+        train: campaign spec (TOML) of the training conditions (its `samples` per trial).
+        settings: controllers, trials, sampler, objective.
+        storage: Optuna storage (default `sqlite:///out/study.db`).
+        resume: continue the studies of `storage` to `settings.trials` each.
+        workers: local worker processes (1: in this process).
+        scheduler: address of an existing Dask scheduler (instead of local workers).
+        heldout_samples: held-out samples (0: no held-out evaluation).
+        heldout_seed: their seed (default: the training seed + 1000).
+        progress: a tqdm-like factory, or None.
+
+    Returns:
+        {"tuning": ..., "heldout": ...}, also written as JSON.
+    """
+    require_optuna()
+    out = Path(out)
+    if out.exists() and any(out.iterdir()) and not resume:
+        raise FileExistsError(f"output folder {out} is not empty; pass --resume to continue its studies")
+    if heldout_samples < 0:
+        raise ParameterError(f"--heldout-samples must be >= 0, got {heldout_samples!r}")
+    spec = load_spec(train)
+    heldout_seed = spec.seed + 1000 if heldout_seed is None else heldout_seed
+    if heldout_samples and heldout_seed == spec.seed:
+        raise ParameterError(f"--heldout-seed {heldout_seed} is the training seed: held-out conditions must differ")
+    with executor(workers, scheduler) as pool:
+        results = tune(
+            out, settings, spec.draw(), storage=storage, resume=resume, executor=pool, progress=progress,
+            spec=spec.as_dict(),
+        )  # fmt: skip
+        _pareto(out, results)
+        heldout = None
+        if heldout_samples:
+            started = time.perf_counter()
+            gain_sets = {}
+            for name, entry in results["controllers"].items():
+                gain_sets[f"{name} Table 2"] = (name, entry["table2"])
+                if entry["tuned"] is not None:
+                    gain_sets[f"{name} tuned"] = (name, entry["tuned"])
+            rows = heldout_rows(pool, gain_sets, spec.draw(seed=heldout_seed, samples=heldout_samples))
+            heldout = _statistics(rows, list(results["controllers"]), gain_sets)
+            heldout.update(seed=heldout_seed, samples=heldout_samples, seconds=time.perf_counter() - started)
+            _write_rows(out / "heldout.csv", rows)
+            (out / "heldout.json").write_text(json.dumps(heldout, indent=2))
+    report = _report(results, heldout)
+    (out / "report.md").write_text(report)
+    return {"tuning": results, "heldout": heldout, "report": report}
+
+
+def _pareto(out: Path, results: dict) -> None:
+    points = {
+        name: {
+            "trials": entry["trial_points"],
+            "front": [(p["rmse_x_mm"], p["torque_noise_nm"]) for p in entry["pareto_front"] or []],
+            "table2": entry["table2_point"],
+            "chosen": (entry["train_rmse_x_mm"], entry["train_torque_noise_nm"]) if entry["tuned"] else None,
+        }
+        for name, entry in results["controllers"].items()
+    }
+    if results["settings"]["objective"] != "pareto":  # the front of the single-objective trials, for the eye
+        for entry in points.values():
+            entry["front"] = [tuple(point) for point in pareto_front(entry["trials"], key=tuple)]
+    settings = results["settings"]
+    title = f"{settings['sampler']}, {settings['trials']} trials per controller, objective {settings['objective']}"
+    plot_pareto(points, out / "pareto.png", title)
+
+
+def _statistics(rows: list[dict], controllers: list[str], gain_sets: dict) -> dict:
+    labels = list(gain_sets)
+    comparisons = []
+    reference = controllers[0]
+    for name in controllers:
+        if f"{name} tuned" in labels:
+            comparisons.append((f"{name} tuned", f"{name} Table 2"))
+    for kind in ("tuned", "Table 2"):
+        for name in controllers[1:]:
+            if f"{name} {kind}" in labels and f"{reference} {kind}" in labels:
+                comparisons.append((f"{name} {kind}", f"{reference} {kind}"))
+    return {
+        "describe": {label: describe(rows, label) for label in labels},
+        "paired": [paired(rows, candidate, base) for candidate, base in comparisons],
+    }
+
+
+def _write_rows(path: Path, rows: list[dict]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _report(results: dict, heldout: dict | None) -> str:
+    settings, training = results["settings"], results["training"] or {}
+    aggregate = "mean" if settings["quantile"] is None else f"quantile {settings['quantile']}"
+    lines = [
+        "# Fair tuning",
+        "",
+        f"Sampler {settings['sampler']} (seed {settings['seed']}), {settings['trials']} trials per controller "
+        f"(Table 2 first), objective {settings['objective']} "
+        f"({aggregate} of RMSE_x over "
+        f"{training.get('samples', '?')} training samples, seed {training.get('seed', '?')}, "
+        f"vary {training.get('vary', {})}, fixed {training.get('fixed', {})})"
+        + (f", torque noise <= {settings['max_torque_noise']} N·m" if settings["max_torque_noise"] else "")
+        + f". Study time this session: {results['wall_seconds_this_session']:.0f} s.",
+        "",
+        "| controller | trials (failed) | train RMSE_x [mm] Table 2 → tuned | tuned gains |",
+        "|---|---|---|---|",
+    ]
+    for name, entry in results["controllers"].items():
+        table2 = entry["table2_train_rmse_x_mm"]
+        tuned = entry["train_rmse_x_mm"]
+        gains = ", ".join(f"{k}={v:.4g}" for k, v in (entry["tuned"] or {}).items()) or "none feasible"
+        lines.append(
+            f"| {name} | {entry['trials']} ({entry['failed']}) | "
+            f"{'diverged' if table2 is None else f'{table2:.4f}'} → {'—' if tuned is None else f'{tuned:.4f}'} "
+            f"| {gains} |"
+        )
+    if heldout:
+        lines += [
+            "",
+            f"Held-out: {heldout['samples']} samples drawn with seed {heldout['seed']} ({heldout['seconds']:.0f} s).",
+            "",
+            "| gains | median RMSE_x [mm] | IQR [mm] | p90 [mm] | diverged | median torque noise [N·m] |",
+            "|---|---|---|---|---|---|",
+        ]
+        for label, row in heldout["describe"].items():
+            lines.append(
+                f"| {label} | {row['median_mm']:.4f} | {row['iqr_mm'][0]:.4f}–{row['iqr_mm'][1]:.4f} "
+                f"| {row['p90_mm']:.4f} | {100 * row['divergence_rate']:.0f} % | {row['median_torque_noise_nm']:.3f} |"
+            )
+        lines += [
+            "",
+            "| candidate | reference | median ratio [95% CI] | win rate | Wilcoxon p |",
+            "|---|---|---|---|---|",
+        ]
+        for row in heldout["paired"]:
+            lines.append(
+                f"| {row['candidate']} | {row['reference']} | {row['median_ratio']:.3f} "
+                f"[{row['ci95'][0]:.3f}, {row['ci95'][1]:.3f}] | {100 * row['win_rate']:.0f} % "
+                f"| {row['wilcoxon_p']:.2g} |"
+            )
+    return "\n".join(lines) + "\n"
