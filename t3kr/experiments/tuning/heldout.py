@@ -61,7 +61,9 @@ def _values(rows: list[dict], label: str, key: str = "rmse_x_mm") -> np.ndarray:
 def describe(rows: list[dict], label: str) -> dict:
     """Median, IQR, 90th percentile of RMSE_x [mm] (diverged runs as +∞), divergence rate, median torque noise."""
     values = _values(rows, label)
-    q25, median, q75, p90 = np.quantile(values, [0.25, 0.5, 0.75, 0.9])
+    with np.errstate(invalid="ignore"):  # +inf (divergences) between two order statistics
+        quantiles = np.quantile(values, [0.25, 0.5, 0.75, 0.9])
+    q25, median, q75, p90 = np.where(np.isnan(quantiles), np.inf, quantiles)
     return {
         "median_mm": float(median),
         "iqr_mm": [float(q25), float(q75)],
@@ -88,9 +90,10 @@ def paired(rows: list[dict], candidate: str, reference: str, resamples: int = 20
     ratio = np.where(np.isnan(ratio), 1.0, ratio)  # both diverged: a tie
     median = float(np.median(ratio))
     if ratio.size > 1 and np.ptp(ratio[np.isfinite(ratio)] if np.isfinite(ratio).any() else [0.0]) > 0:
-        interval = stats.bootstrap(
-            (ratio,), np.median, n_resamples=resamples, method="percentile", rng=np.random.default_rng(seed)
-        ).confidence_interval
+        with np.errstate(invalid="ignore"):  # +inf ratios (divergences) are valid medians
+            interval = stats.bootstrap(
+                (ratio,), np.median, n_resamples=resamples, method="percentile", rng=np.random.default_rng(seed)
+            ).confidence_interval
         low, high = float(interval.low), float(interval.high)
     else:
         low = high = median

@@ -29,6 +29,7 @@ from t3kr.experiments.tuning.study import (
     open_storage,
     open_study,
     require_optuna,
+    scores,
     storage_url,
 )
 from t3kr.experiments.tuning.training import Sample
@@ -163,19 +164,20 @@ def tune(
 
 
 def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) -> None:
-    trial.set_user_attr(EVALUATED, True)
-    trial.set_user_attr("rmse_x_mm_per_sample", list(evaluation.rmse_x_mm))
-    trial.set_user_attr("torque_noise_nm_per_sample", list(evaluation.torque_noise_nm))
-    trial.set_user_attr("seconds", evaluation.seconds)
+    record = {
+        "rmse_x_mm_per_sample": list(evaluation.rmse_x_mm),
+        "torque_noise_nm_per_sample": list(evaluation.torque_noise_nm),
+        "seconds": evaluation.seconds,
+        "diverged": evaluation.diverged,
+    }
     if evaluation.diverged is not None:
-        trial.set_user_attr("diverged", evaluation.diverged)
+        trial.set_user_attr(EVALUATED, record)
         study.tell(trial, state=optuna.trial.TrialState.FAIL)
         return
     rmse, noise = evaluation.aggregate(settings.quantile)
-    trial.set_user_attr("rmse_x_mm", rmse)
-    trial.set_user_attr("torque_noise_nm", noise)
+    trial.set_user_attr(EVALUATED, {**record, "rmse_x_mm": rmse, "torque_noise_nm": noise})
     if settings.max_torque_noise is not None:
-        trial.set_user_attr("constraint", [noise - settings.max_torque_noise])
+        trial.set_constraint("torque_noise_nm", noise - settings.max_torque_noise)
     study.tell(trial, [rmse, noise] if settings.objective == "pareto" else rmse)
 
 
@@ -191,19 +193,19 @@ def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None,
         controllers[name] = {
             "table2": start_gains(name),
             "tuned": dict(chosen.params) if chosen else None,
-            "train_rmse_x_mm": chosen.user_attrs["rmse_x_mm"] if chosen else None,
-            "train_torque_noise_nm": chosen.user_attrs["torque_noise_nm"] if chosen else None,
-            "table2_train_rmse_x_mm": start.user_attrs.get("rmse_x_mm") if start else None,
-            "table2_diverged": start.user_attrs.get("diverged") if start else None,
+            "train_rmse_x_mm": scores(chosen)["rmse_x_mm"] if chosen else None,
+            "train_torque_noise_nm": scores(chosen)["torque_noise_nm"] if chosen else None,
+            "table2_train_rmse_x_mm": scores(start).get("rmse_x_mm") if start else None,
+            "table2_diverged": scores(start)["diverged"] if start else None,
             "best_trial": chosen.number if chosen else None,
             "trials": len(trials),
             "failed": sum(t.state != complete for t in trials),
-            "evaluation_seconds": sum(t.user_attrs.get("seconds", 0.0) for t in trials),
+            "evaluation_seconds": sum(scores(t)["seconds"] for t in trials),
             "trial_points": [
-                [t.user_attrs["rmse_x_mm"], t.user_attrs["torque_noise_nm"]] for t in trials if t.state == complete
+                [scores(t)["rmse_x_mm"], scores(t)["torque_noise_nm"]] for t in trials if t.state == complete
             ],
-            "table2_point": [start.user_attrs["rmse_x_mm"], start.user_attrs["torque_noise_nm"]]
-            if start and "rmse_x_mm" in start.user_attrs
+            "table2_point": [scores(start)["rmse_x_mm"], scores(start)["torque_noise_nm"]]
+            if start and "rmse_x_mm" in scores(start)
             else None,
             "pareto_front": [
                 {"rmse_x_mm": t.values[0], "torque_noise_nm": t.values[1], "gains": dict(t.params)} for t in best
@@ -231,9 +233,9 @@ def _write(out: Path, results: dict, studies: dict) -> None:
     lines = ["controller,trial,state,rmse_x_mm,torque_noise_nm,diverged,params"]
     for name, study in studies.items():
         for trial in evaluated_trials(study):
-            rmse = trial.user_attrs.get("rmse_x_mm", math.nan)
-            noise = trial.user_attrs.get("torque_noise_nm", math.nan)
-            diverged = trial.user_attrs.get("diverged", "").replace(",", ";")
+            rmse = scores(trial).get("rmse_x_mm", math.nan)
+            noise = scores(trial).get("torque_noise_nm", math.nan)
+            diverged = (scores(trial)["diverged"] or "").replace(",", ";")
             params = " ".join(f"{key}={value:.6g}" for key, value in trial.params.items())
             lines.append(f"{name},{trial.number},{trial.state.name},{rmse:.6g},{noise:.6g},{diverged},{params}")
     (out / "trials.csv").write_text("\n".join(lines) + "\n")

@@ -2,7 +2,7 @@
 
 Optuna is imported inside the functions: the toolkit imports without the `tune` extra.
 
-Budget: a trial counts when it was evaluated (its user attribute "evaluated" is set, whether
+Budget: a trial counts when it was evaluated (its user attribute "evaluation" is set, whether
 it completed or diverged and failed). On `--resume`, trials left RUNNING by a client that
 was stopped are told FAIL without that attribute, so they do not count, and the study
 continues until exactly `trials` trials have been evaluated. One client owns a study at a
@@ -20,8 +20,9 @@ from t3kr.errors import ParameterError, T3KRError
 
 SAMPLERS = ("tpe", "cmaes", "random", "nsga2")
 OBJECTIVES = ("rmse", "pareto")
-EVALUATED = "evaluated"
-"""User attribute of a trial that counts in the budget."""
+EVALUATED = "evaluation"
+"""User attribute of a trial that counts in the budget: its scores, {"rmse_x_mm": …, "torque_noise_nm": …,
+"rmse_x_mm_per_sample": […], "torque_noise_nm_per_sample": […], "seconds": …, "diverged": message or None}."""
 
 
 class MissingExtraError(T3KRError, ImportError):
@@ -70,20 +71,20 @@ def make_sampler(name: str, objective: str, seed: int, x0: dict[str, float], con
         name: "tpe", "cmaes", "random" or "nsga2".
         objective: "rmse" (one objective) or "pareto" (RMSE_x and torque noise).
         seed: sampler seed.
-        x0: the start (Table 2), CMA-ES's initial mean.
-        constrained: trials carry a "constraint" user attribute (`--max-torque-noise`).
+        x0: the start (Table 2); unused (it is the first trial of every study, enqueued).
+        constrained: trials carry a constraint (`--max-torque-noise`, `Trial.set_constraint`), which
+            TPE and NSGA-II use; CMA-ES cannot.
 
     Raises:
         ParameterError: an unknown name, or a sampler that cannot do the objective.
     """
     optuna = require_optuna()
-    constraints = _constraint if constrained else None
     if name == "tpe":
-        return optuna.samplers.TPESampler(seed=seed, constraints_func=constraints)
+        return optuna.samplers.TPESampler(seed=seed)
     if name == "random":
         return optuna.samplers.RandomSampler(seed=seed)
     if name == "nsga2":
-        return optuna.samplers.NSGAIISampler(seed=seed, population_size=20, constraints_func=constraints)
+        return optuna.samplers.NSGAIISampler(seed=seed, population_size=20)
     if name == "cmaes":
         if objective == "pareto" or constrained:
             raise ParameterError("--sampler cmaes has one objective and no constraints: use tpe, nsga2 or random")
@@ -91,12 +92,8 @@ def make_sampler(name: str, objective: str, seed: int, x0: dict[str, float], con
             import cmaes  # noqa: F401
         except ImportError as error:
             raise MissingExtraError("--sampler cmaes needs the cmaes package: pip install 't3kr[tune]'") from error
-        return optuna.samplers.CmaEsSampler(x0=x0, seed=seed, warn_independent_sampling=False)
+        return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
     raise ParameterError(f"unknown sampler {name!r}; valid: {', '.join(SAMPLERS)}")
-
-
-def _constraint(trial) -> list[float]:
-    return list(trial.user_attrs.get("constraint", [0.0]))
 
 
 def open_study(
@@ -160,6 +157,11 @@ def evaluated_trials(study) -> list:
     return [trial for trial in study.get_trials(deepcopy=False) if trial.user_attrs.get(EVALUATED)]
 
 
+def scores(trial) -> dict:
+    """The scores an evaluated trial was told with (see `EVALUATED`)."""
+    return trial.user_attrs[EVALUATED]
+
+
 def _fail_stale(study) -> None:
     """Tell FAIL the trials a stopped client left RUNNING (they do not count in the budget)."""
     optuna = require_optuna()
@@ -174,7 +176,7 @@ def best_trials(study, max_torque_noise: float | None = None) -> list:
         trial
         for trial in evaluated_trials(study)
         if trial.state == optuna.trial.TrialState.COMPLETE
-        and (max_torque_noise is None or trial.user_attrs["torque_noise_nm"] <= max_torque_noise)
+        and (max_torque_noise is None or scores(trial)["torque_noise_nm"] <= max_torque_noise)
     ]
     if not complete:
         return []

@@ -1,0 +1,227 @@
+import json
+import math
+
+import numpy as np
+import pytest
+
+optuna = pytest.importorskip("optuna")
+
+from t3kr.errors import ParameterError  # noqa: E402
+from t3kr.experiments.tuning import GAIN_BOUNDS, Evaluation, Spec, TuneSettings, search_space, start_gains, tune  # noqa: E402
+from t3kr.experiments.tuning.space import check_within  # noqa: E402
+from t3kr.experiments.tuning.study import EVALUATED, open_storage, storage_url  # noqa: E402
+from t3kr.jobs.reproduce import load_gains  # noqa: E402
+
+PAPER = ("IRC", "FF-RISE", "FF-ST-SMC")
+SAMPLES = Spec(samples=2, vary={"noise_std": {"loguniform": [1e-7, 1e-5]}}).draw()
+
+
+def toy_objective(controller, gains, samples):
+    """A bowl in log-gains with its minimum at 2× Table 2; α > 4 "diverges"."""
+    start = start_gains(controller)
+    distance = sum((math.log(value / (2.0 * start[name]))) ** 2 for name, value in gains.items())
+    if gains.get("alpha", 0.0) > 4.0:
+        return Evaluation((), (), "sample 0: toy divergence", 0.0)
+    rmse = tuple(0.01 + distance + 1e-3 * sample.index for sample in samples)
+    return Evaluation(rmse, tuple(1.0 + 0.1 * math.log(gains["lam"]) for _ in samples), None, 0.0)
+
+
+def journal(out):
+    """A journal-file storage: SQLite's commits cost ~15 ms each on a shared disk; the default is tested below."""
+    return str(out / "study.log")
+
+
+def run(out, settings, samples=SAMPLES, evaluate_fn=toy_objective, storage="journal", **options):
+    storage = journal(out) if storage == "journal" else storage
+    return tune(out, settings, samples, evaluate_fn=evaluate_fn, storage=storage, **options)
+
+
+def studies(out, storage=None):
+    storage = open_storage(storage or journal(out))
+    return {name: optuna.load_study(study_name=name, storage=storage) for name in optuna.get_all_study_names(storage)}
+
+
+def evaluated(study):
+    return [trial for trial in study.get_trials() if trial.user_attrs.get(EVALUATED)]
+
+
+@pytest.mark.parametrize("sampler", ["tpe", "random", "cmaes"])
+def test_every_controller_gets_the_same_budget_and_sampler(tmp_path, sampler):
+    run(tmp_path, TuneSettings(PAPER, 6, sampler=sampler))
+    found = studies(tmp_path)
+    assert set(found) == set(PAPER)
+    assert {len(evaluated(study)) for study in found.values()} == {6}
+    assert {study.user_attrs["settings"]["sampler"] for study in found.values()} == {sampler}
+    for name, study in found.items():  # Table 2 is every study's first trial
+        assert study.trials[0].params == pytest.approx(start_gains(name))
+
+
+def test_a_tiny_study_improves_on_its_start(tmp_path):
+    result = run(tmp_path, TuneSettings(("IRC", "FF-ST-SMC"), 25))
+    for entry in result["controllers"].values():
+        assert entry["train_rmse_x_mm"] < entry["table2_train_rmse_x_mm"]
+
+
+def test_gains_file_is_readable_by_reproduce(tmp_path):
+    run(tmp_path, TuneSettings(PAPER, 3))
+    gains = load_gains(tmp_path / "gains.json")
+    assert set(gains) == set(PAPER)
+    assert set(gains["IRC"]) == {"lam", "Lambda", "Ks", "beta", "alpha"}
+
+
+def test_a_diverged_trial_is_recorded_as_failed(tmp_path):
+    def diverging(controller, gains, samples):
+        return toy_objective(controller, {**gains, "alpha": 5.0}, samples) if gains["lam"] > 150 else \
+            toy_objective(controller, gains, samples)  # fmt: skip
+
+    result = run(tmp_path, TuneSettings(("IRC",), 8, sampler="random"), evaluate_fn=diverging)
+    trials = evaluated(studies(tmp_path)["IRC"])
+    failed = [trial for trial in trials if trial.state == optuna.trial.TrialState.FAIL]
+    assert failed and all(trial.params["lam"] > 150 and "toy divergence" in trial.user_attrs[EVALUATED]["diverged"]
+                          for trial in failed)  # fmt: skip
+    assert all(trial.values is None for trial in failed)
+    assert result["controllers"]["IRC"]["failed"] == len(failed)
+    assert len(trials) == 8  # a failed trial counts in the budget
+    assert "FAIL" in (tmp_path / "trials.csv").read_text()
+
+
+def test_resume_continues_the_same_study_to_an_exact_total(tmp_path):  # with the default SQLite storage
+    sqlite = storage_url(None, tmp_path)
+    run(tmp_path, TuneSettings(PAPER, 3), storage=None)
+    assert (tmp_path / "study.db").is_file()
+    first = {name: [trial.params for trial in evaluated(study)] for name, study in studies(tmp_path, sqlite).items()}
+    with pytest.raises(ParameterError, match="--resume"):
+        run(tmp_path, TuneSettings(PAPER, 5), storage=None)
+    study = studies(tmp_path, sqlite)["IRC"]
+    study.ask()  # a trial left RUNNING by a stopped client: not evaluated, not counted
+    run(tmp_path, TuneSettings(PAPER, 5), storage=None, resume=True)
+    for name, study in studies(tmp_path, sqlite).items():
+        trials = evaluated(study)
+        assert len(trials) == 5
+        assert [trial.params for trial in trials[:3]] == first[name]
+    assert studies(tmp_path, sqlite)["IRC"].trials[3].state == optuna.trial.TrialState.FAIL  # the stale one
+    with pytest.raises(ParameterError, match="sampler"):
+        run(tmp_path, TuneSettings(PAPER, 6, sampler="random"), storage=None, resume=True)
+
+
+def test_a_journal_file_storage_works(tmp_path):
+    path = tmp_path / "shared" / "study.journal"
+    path.parent.mkdir()
+    run(tmp_path / "out", TuneSettings(("IRC",), 3), storage=str(path))
+    assert path.stat().st_size > 0
+    assert len(evaluated(optuna.load_study(study_name="IRC", storage=open_storage(str(path))))) == 3
+
+
+def test_bounds_are_respected_and_hold_table2():
+    for name in (*PAPER, "IRC-alg"):
+        space = search_space(name)
+        assert set(space) == set(start_gains(name))
+        check_within(name, start_gains(name))
+    with pytest.raises(ParameterError, match="alpha = 20.0 is outside"):
+        check_within("IRC", {"alpha": 20.0})
+
+
+def test_trials_stay_within_the_bounds(tmp_path):
+    run(tmp_path, TuneSettings(PAPER, 12, sampler="random"))
+    for study in studies(tmp_path).values():
+        for trial in evaluated(study):
+            for key, value in trial.params.items():
+                assert GAIN_BOUNDS[key].low <= value <= GAIN_BOUNDS[key].high
+                distribution = trial.distributions[key]
+                assert distribution.log and distribution.low == GAIN_BOUNDS[key].low
+
+
+def test_pareto_objective_and_constraint(tmp_path):
+    result = run(tmp_path / "p", TuneSettings(("IRC",), 10, objective="pareto"))
+    front = result["controllers"]["IRC"]["pareto_front"]
+    assert front and all(len(studies(tmp_path / "p")["IRC"].directions) == 2 for _ in front)
+    noises = [point["torque_noise_nm"] for point in front]
+    assert noises == sorted(noises, reverse=True)  # ordered by RMSE: noise decreases along the front
+    limit = 1.5
+    settings = TuneSettings(("IRC",), 10, max_torque_noise=limit)
+    result = run(tmp_path / "c", settings)
+    assert result["controllers"]["IRC"]["train_torque_noise_nm"] <= limit
+    with pytest.raises(ParameterError, match="cmaes"):
+        run(tmp_path / "x", TuneSettings(("IRC",), 2, sampler="cmaes", objective="pareto"), SAMPLES,
+             evaluate_fn=toy_objective)  # fmt: skip
+
+
+def test_quantile_objective(tmp_path):
+    result = run(tmp_path, TuneSettings(("IRC",), 1, quantile=1.0))
+    start = toy_objective("IRC", start_gains("IRC"), SAMPLES)
+    assert result["controllers"]["IRC"]["train_rmse_x_mm"] == pytest.approx(max(start.rmse_x_mm))
+
+
+def test_spec_draws_depend_only_on_seed_and_index():
+    spec = Spec(samples=3, vary={"inertia_error": {"uniform": [0.75, 1.25]}})
+    assert spec.draw()[:2] == Spec(samples=2, vary=spec.vary).draw()
+    assert spec.draw(seed=1) != spec.draw()
+    with pytest.raises(ParameterError, match="unknown condition 'inertia'"):
+        Spec(vary={"inertia": {"uniform": [0, 1]}})
+    with pytest.raises(ParameterError, match="noise_std"):
+        Spec(vary={"noise_std": {"normal": [-1.0, 0.1]}})
+
+
+def test_paired_statistics_by_hand():
+    from t3kr.experiments.tuning.heldout import describe, paired
+
+    rows = [{"label": "a", "sample": i, "rmse_x_mm": v, "torque_noise_nm": 1.0} for i, v in enumerate([1.0, 2.0, 4.0])]
+    rows += [{"label": "b", "sample": i, "rmse_x_mm": v, "torque_noise_nm": 1.0} for i, v in
+             enumerate([2.0, 1.0, math.inf])]  # fmt: skip
+    stats = paired(rows, "b", "a")
+    assert stats["median_ratio"] == pytest.approx(2.0)  # ratios 2, 0.5, +inf (a divergence is a loss)
+    assert stats["win_rate"] == pytest.approx(1 / 3)
+    assert describe(rows, "b")["divergence_rate"] == pytest.approx(1 / 3)
+    np.testing.assert_allclose(describe(rows, "a")["median_mm"], 2.0)
+
+
+@pytest.mark.slow
+def test_dask_workers_evaluate_the_trials(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from t3kr.experiments.tuning.parallel import DaskExecutor
+
+    def objective(controller, gains, samples):  # local: pickled by value to the workers
+        return toy_objective(controller, gains, samples)
+
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    with cluster, distributed.Client(cluster, timeout=60) as client:
+        executor = DaskExecutor(client)
+        assert executor.workers == 2
+        run(tmp_path, TuneSettings(("IRC", "FF-RISE"), 4), evaluate_fn=objective, executor=executor)
+    assert {len(evaluated(study)) for study in studies(tmp_path).values()} == {4}
+
+
+def test_tune_without_optuna_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    import sys
+
+    from t3kr.cli import main
+
+    monkeypatch.setitem(sys.modules, "optuna", None)
+    spec = tmp_path / "train.toml"
+    spec.write_text("scenario = 1\nsamples = 1\n")
+    assert main(["tune", "--train", str(spec), "--out", str(tmp_path / "out")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert "\n" not in error and "t3kr[tune]" in error
+
+
+@pytest.mark.slow
+def test_tune_command_on_the_simulator(tmp_path, capsys):
+    from t3kr.cli import main
+
+    spec = tmp_path / "train.toml"
+    spec.write_text("scenario = 1\nsamples = 1\nseed = 0\n[vary]\nnoise_std = {loguniform = [1e-7, 1e-5]}\n")
+    out = tmp_path / "out"
+    args = ["tune", "--controllers", "FF-RISE", "--trials", "3", "--train", str(spec), "--out", str(out)]
+    assert main([*args, "--heldout-samples", "2"]) == 0
+    assert "FF-RISE tuned" in capsys.readouterr().out
+    tuning = json.loads((out / "tuning.json").read_text())["controllers"]["FF-RISE"]
+    assert tuning["trials"] == 3 and tuning["train_rmse_x_mm"] < tuning["table2_train_rmse_x_mm"]
+    heldout = json.loads((out / "heldout.json").read_text())
+    assert heldout["describe"]["FF-RISE tuned"]["samples"] == 2
+    for name in ("gains.json", "pareto.png", "report.md", "heldout.csv", "study.db"):
+        assert (out / name).is_file()
+    assert main([*args]) == 2  # a non-empty folder without --resume
+    assert main([*args[:4], "4", *args[5:], "--resume", "--heldout-samples", "0"]) == 0
+    assert json.loads((out / "tuning.json").read_text())["controllers"]["FF-RISE"]["trials"] == 4
