@@ -25,8 +25,9 @@ from t3kr.model.urdf import (
 PAYLOAD_JOINT = "psi"
 """The payload sits at the origin of the TCP body, the child of this joint."""
 
-INERTIAL_JOINT_PREFIXES = ("actuator_", "elbow_")
-"""Joints whose bodies (rear arms, forearms) carry the model-only inertia scale."""
+INERTIAL_JOINT_GROUPS = (("actuator_", "rear_arms"), ("elbow_", "forearms"), ("subplate_", "plate"), ("psi", "plate"))
+"""Joint-name prefix → the body group whose model-only inertia factor its body carries
+(`Inertias.inertia_factor`); the rotor inertia (armature) is the "actuators" group."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -68,23 +69,21 @@ def build_closed_loop_model(
         ModelFileError: a missing or malformed file, or one Pinocchio cannot parse.
     """
     inertias = params.inertias
-    # Payload and inertia scale are applied to the built model, not written in the URDF.
-    urdf_params = dataclasses.replace(
-        params, inertias=dataclasses.replace(inertias, payload_mass=0.0, inertia_scale=1.0)
-    )
+    # Payload and inertia errors are applied to the built model, not written in the URDF.
+    urdf_params = dataclasses.replace(params, inertias=dataclasses.replace(inertias.exact(), payload_mass=0.0))
     # Files given by path are read each time (they may change); generated trees are cached.
     parse = _parsed_tree if urdf_path is None else _parsed_tree.__wrapped__
     tree, closures, source = parse(urdf_params, urdf_path, closures_path)
     model = pin.Model(tree)  # a copy: the caller's payload and scale must not reach the cache
     model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
-    scale = inertias.inertia_scale
-    if scale != 1.0:
-        for joint_id in range(1, model.njoints):
-            if model.names[joint_id].startswith(INERTIAL_JOINT_PREFIXES):
+    for joint_id in range(1, model.njoints):
+        for prefix, group in INERTIAL_JOINT_GROUPS:
+            scale = inertias.inertia_factor(group)
+            if model.names[joint_id].startswith(prefix) and scale != 1.0:
                 body = model.inertias[joint_id]
                 model.inertias[joint_id] = pin.Inertia(scale * body.mass, body.lever, scale * body.inertia)
     closed = ClosedLoopModel(model, closures, source)
-    model.armature[closed.actuated] = scale * params.reflected_actuator_inertia
+    model.armature[closed.actuated] = inertias.inertia_factor("actuators") * params.reflected_actuator_inertia
     if not model.existJointName(PAYLOAD_JOINT):
         raise ModelFileError(f"{source} has no joint '{PAYLOAD_JOINT}' to carry the payload")
     if inertias.payload_mass > 0.0:

@@ -36,15 +36,19 @@ THETA_UNITS = ("kg·m²", "kg", "kg·m²", "N·m", "kg")
 def codourey_theta(params: RobotParameters) -> np.ndarray:
     """θ = (I_b, m_t, I_ψ, k, m_g) of the Codourey model for `params` (units in THETA_UNITS)."""
     inertias, geometry = params.inertias, params.geometry
-    scale = inertias.inertia_scale
+    f_act, f_arm = inertias.inertia_factor("actuators"), inertias.inertia_factor("rear_arms")
+    f_fa, f_plate = inertias.inertia_factor("forearms"), inertias.inertia_factor("plate")
     share, gravity_share = inertias.forearm_inertia_share, inertias.forearm_gravity_share
     mf, la = inertias.forearm_mass, geometry.arm_length
     half = 0.5 * geometry.subplate_distance
     plate = inertias.plate_mass + inertias.payload_mass
-    actuator_side = scale * (params.reflected_actuator_inertia + inertias.arm_inertia + share * mf * la**2)
-    translating = plate + 4.0 * scale * (1.0 - share) * mf
+    actuator_side = (
+        f_act * params.reflected_actuator_inertia + f_arm * inertias.arm_inertia + f_fa * share * mf * la**2
+    )
+    translating = f_plate * inertias.plate_mass + inertias.payload_mass + 4.0 * f_fa * (1.0 - share) * mf
     rotating = (
-        inertias.tcp_inertia_z + 2.0 * inertias.subplate_mass * half**2 + 4.0 * scale * (1.0 - share) * mf * half**2
+        f_plate * (inertias.tcp_inertia_z + 2.0 * inertias.subplate_mass * half**2)
+        + 4.0 * f_fa * (1.0 - share) * mf * half**2
     )
     arm_weight = params.gravity * (0.5 * inertias.arm_mass * la + gravity_share * mf * la)
     weight_mass = plate + 4.0 * (1.0 - gravity_share) * mf

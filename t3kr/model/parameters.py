@@ -80,6 +80,15 @@ class Geometry:
         return (1, -1, -1, 1)
 
 
+INERTIA_ERROR_FIELDS = {
+    "actuators": "actuator_inertia_error",
+    "rear_arms": "rear_arm_inertia_error",
+    "forearms": "forearm_inertia_error",
+    "plate": "plate_inertia_error",
+}
+"""Body group → the `Inertias` field of its relative model error."""
+
+
 @dataclass(frozen=True)
 class Inertias:
     """Masses and inertias of the moving bodies (Table 1, plus our split of the plate).
@@ -104,6 +113,13 @@ class Inertias:
         inertia_scale: factor on the inertial (not gravitational) contribution of the
             actuators, rear arms and forearms; 1 for the robot itself, 1.25 for a model
             with the paper's 25% inertia error. Weight terms always use the true masses.
+        actuator_inertia_error: relative signed error e on the rotor inertia of a model,
+            on top of `inertia_scale`: the factor is inertia_scale·(1 + e), e > −1
+            (−0.25 = 25% too light). 0 for the robot itself.
+        rear_arm_inertia_error: the same for the rear arms' inertial contribution.
+        forearm_inertia_error: the same for the forearms' inertial contribution.
+        plate_inertia_error: relative error on the inertial contribution of the traveling
+            plate (sub-plates and TCP body; `inertia_scale` does not apply to it).
     """
 
     arm_mass: float = 3.28
@@ -118,8 +134,16 @@ class Inertias:
     lumped_forearms: bool = False
     payload_mass: float = 0.0
     inertia_scale: float = 1.0
+    actuator_inertia_error: float = 0.0
+    rear_arm_inertia_error: float = 0.0
+    forearm_inertia_error: float = 0.0
+    plate_inertia_error: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in INERTIA_ERROR_FIELDS.values():
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > -1.0):
+                raise ParameterError(f"Inertias.{name} must be a finite relative error > -1, got {value!r}")
         for name in (
             "inertia_scale",
             "arm_mass",
@@ -141,6 +165,23 @@ class Inertias:
                 f"Inertias.subplate_mass ({self.subplate_mass} kg) leaves no mass for the TCP "
                 f"body: two sub-plates must weigh less than plate_mass ({self.plate_mass} kg)"
             )
+
+    def inertia_factor(self, group: str) -> float:
+        """Factor on the inertial contribution of a body group ("actuators", "rear_arms",
+        "forearms" or "plate"): inertia_scale·(1 + error), the plate's 1 + error only."""
+        if group not in INERTIA_ERROR_FIELDS:
+            raise ParameterError(f"unknown inertia group {group!r}; valid: {', '.join(INERTIA_ERROR_FIELDS)}")
+        scale = 1.0 if group == "plate" else self.inertia_scale
+        return scale * (1.0 + getattr(self, INERTIA_ERROR_FIELDS[group]))
+
+    @property
+    def is_exact(self) -> bool:
+        """True when no inertia carries a model error (the robot itself)."""
+        return self.inertia_scale == 1.0 and all(getattr(self, name) == 0.0 for name in INERTIA_ERROR_FIELDS.values())
+
+    def exact(self) -> Inertias:
+        """A copy without model errors: inertia_scale 1 and every group error 0."""
+        return dataclasses.replace(self, inertia_scale=1.0, **{name: 0.0 for name in INERTIA_ERROR_FIELDS.values()})
 
     @property
     def tcp_mass(self) -> float:
@@ -213,6 +254,25 @@ class RobotParameters:
         if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
             raise ParameterError(f"inertia scale must be a finite number > 0, got {scale!r}")
         return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, inertia_scale=float(scale)))
+
+    def with_group_inertia_errors(
+        self, actuators: float = 0.0, rear_arms: float = 0.0, forearms: float = 0.0, plate: float = 0.0
+    ) -> RobotParameters:
+        """A copy whose model inertias carry a relative signed error per body group.
+
+        The errors multiply on top of `inertia_scale` (which keeps its meaning): the
+        actuators' factor is inertia_scale·(1 + actuators), and so on; the plate's is
+        1 + plate. As with `with_inertia_error`, weight terms keep the true masses.
+
+        Args:
+            actuators: relative error on the rotor inertia, > −1 (e.g. in [−0.25, 0.25]).
+            rear_arms: relative error on the rear arms' inertia and mass (inertial part), > −1.
+            forearms: relative error on the forearms' inertial contribution, > −1.
+            plate: relative error on the traveling plate's inertial contribution, > −1.
+        """
+        errors = {"actuators": actuators, "rear_arms": rear_arms, "forearms": forearms, "plate": plate}
+        values = {INERTIA_ERROR_FIELDS[group]: error for group, error in errors.items()}
+        return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, **values))
 
     def without_gravity(self) -> RobotParameters:
         """A copy with gravity switched off."""

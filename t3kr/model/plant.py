@@ -56,10 +56,10 @@ class T3KRPlant:
             raise ParameterError(f"integration step must be > 0 s, got {step!r}")
         if not (isinstance(projection_interval, int) and projection_interval >= 1):
             raise ParameterError(f"projection_interval must be an integer >= 1, got {projection_interval!r}")
-        if params.inertias.inertia_scale != 1.0:
+        if not params.inertias.is_exact:
             raise ParameterError(
-                "the plant is the robot itself: its inertia_scale must be 1, got "
-                f"{params.inertias.inertia_scale} (use the scale for controller models only)"
+                "the plant is the robot itself: its inertia_scale must be 1 and its group inertia errors 0, got "
+                f"{params.inertias} (use them for controller models only)"
             )
         self.params = params
         self.step_size = float(step)

@@ -50,10 +50,8 @@ class T3KR:
         self.kinematics = Kinematics(self.params.geometry)
         self.closed_loop = build_closed_loop_model(self.params)
         self.assembly = Assembly(self.closed_loop.model, self.kinematics)
-        if self.params.inertias.inertia_scale != 1.0:
-            true_weights = dataclasses.replace(
-                self.params, inertias=dataclasses.replace(self.params.inertias, inertia_scale=1.0)
-            )
+        if not self.params.inertias.is_exact:
+            true_weights = dataclasses.replace(self.params, inertias=self.params.inertias.exact())
             self._gravity_model = build_closed_loop_model(true_weights)
         else:
             self._gravity_model = self.closed_loop
