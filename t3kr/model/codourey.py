@@ -42,9 +42,7 @@ def codourey_theta(params: RobotParameters) -> np.ndarray:
     mf, la = inertias.forearm_mass, geometry.arm_length
     half = 0.5 * geometry.subplate_distance
     plate = inertias.plate_mass + inertias.payload_mass
-    actuator_side = (
-        f_act * params.reflected_actuator_inertia + f_arm * inertias.arm_inertia + f_fa * share * mf * la**2
-    )
+    actuator_side = f_act * params.reflected_actuator_inertia + f_arm * inertias.arm_inertia + f_fa * share * mf * la**2
     translating = f_plate * inertias.plate_mass + inertias.payload_mass + 4.0 * f_fa * (1.0 - share) * mf
     rotating = (
         f_plate * (inertias.tcp_inertia_z + 2.0 * inertias.subplate_mass * half**2)

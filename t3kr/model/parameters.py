@@ -167,8 +167,14 @@ class Inertias:
             )
 
     def inertia_factor(self, group: str) -> float:
-        """Factor on the inertial contribution of a body group ("actuators", "rear_arms",
-        "forearms" or "plate"): inertia_scale·(1 + error), the plate's 1 + error only."""
+        """Factor on the inertial contribution of a body group.
+
+        Args:
+            group: "actuators", "rear_arms", "forearms" or "plate".
+
+        Returns:
+            inertia_scale·(1 + error) for the first three, 1 + error for the plate.
+        """
         if group not in INERTIA_ERROR_FIELDS:
             raise ParameterError(f"unknown inertia group {group!r}; valid: {', '.join(INERTIA_ERROR_FIELDS)}")
         scale = 1.0 if group == "plate" else self.inertia_scale

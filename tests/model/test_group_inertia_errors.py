@@ -24,9 +24,7 @@ def test_group_factors_multiply_the_scale_except_on_the_plate():
 
 def test_zero_errors_change_nothing():
     params = RobotParameters().with_inertia_error(1.25)
-    np.testing.assert_array_equal(
-        codourey_theta(params.with_group_inertia_errors()), codourey_theta(params)
-    )
+    np.testing.assert_array_equal(codourey_theta(params.with_group_inertia_errors()), codourey_theta(params))
 
 
 def test_codourey_and_pinocchio_agree_with_group_errors_on_lumped_forearms():
