@@ -11,6 +11,7 @@ model the feedforward controllers get.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -63,6 +64,24 @@ FF_MODELS = ("pinocchio", "codourey", "identified")
 PLANTS = ("pinocchio", "mujoco")
 """Engines of the simulated robot: `T3KRPlant` (Pinocchio) or `t3kr.mujoco.MujocoPlant`."""
 
+MODEL_AND_RUN_FIELDS = frozenset(
+    {
+        "noise_std",
+        "inertia_error",
+        "saturation",
+        "ff_model",
+        "plant_step",
+        "plant",
+        "identified_theta",
+        "actuator_inertia_error",
+        "rear_arm_inertia_error",
+        "forearm_inertia_error",
+        "plate_inertia_error",
+    }
+)
+"""Condition fields that shape neither the robot, nor the plan, nor the reference: a
+scenario's `with_conditions` shares those when only these fields change."""
+
 
 def display_name(name: str) -> str:
     """The display name of a controller given by either name ("irc" → "IRC")."""
@@ -94,6 +113,13 @@ class Conditions:
         plant: the engine of the simulated robot, "pinocchio" (`T3KRPlant`, RK4 of
             `plant_step`) or "mujoco" (`t3kr.mujoco.MujocoPlant` at its default settings,
             recorded in each run's conditions as "plant_settings"; needs the `mujoco` extra).
+        actuator_inertia_error: relative signed error of the controllers' model on the rotor
+            inertia, on top of `inertia_error` (factor inertia_error·(1 + e), e > −1).
+        rear_arm_inertia_error: the same for the rear arms.
+        forearm_inertia_error: the same for the forearms' inertial contribution.
+        plate_inertia_error: relative error on the traveling plate's inertia (factor 1 + e).
+        duration: run only the first `duration` seconds of the task [s] (None: all of it);
+            releases after it are not made. For quick tests and campaigns.
     """
 
     control_rate: float = 1000.0
@@ -105,8 +131,16 @@ class Conditions:
     plant_step: float = 1e-3
     identified_theta: tuple[float, ...] | None = None
     plant: str = "pinocchio"
+    actuator_inertia_error: float = 0.0
+    rear_arm_inertia_error: float = 0.0
+    forearm_inertia_error: float = 0.0
+    plate_inertia_error: float = 0.0
+    duration: float | None = None
 
     def __post_init__(self) -> None:
+        if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
+            raise ParameterError(f"duration must be > 0 s or None, got {self.duration!r}")
+        RobotParameters().with_inertia_error(self.inertia_error).with_group_inertia_errors(**self.group_inertia_errors)
         if not (math.isfinite(self.control_rate) and self.control_rate > 0):
             raise ParameterError(f"control_rate must be > 0 Hz, got {self.control_rate!r}")
         if self.ff_model not in FF_MODELS:
@@ -119,6 +153,16 @@ class Conditions:
             raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
         Sensor(self.noise_std)
         Drive(gear_ratio=self.gear_ratio)
+
+    @property
+    def group_inertia_errors(self) -> dict[str, float]:
+        """The per-group model errors, keyed as `RobotParameters.with_group_inertia_errors` takes them."""
+        return {
+            "actuators": self.actuator_inertia_error,
+            "rear_arms": self.rear_arm_inertia_error,
+            "forearms": self.forearm_inertia_error,
+            "plate": self.plate_inertia_error,
+        }
 
     @property
     def control_period(self) -> float:
@@ -158,10 +202,52 @@ class Scenario:
         self.robot = T3KR(self.params)
         self.plan: PickAndThrowPlan = plan_pick_and_throw(scenario_task(number))
         self.reference: SampledReference = sample_reference(self.robot, self.plan, self.conditions.control_period)
+        self.release_times = self.plan.release_times
+        self.payload_schedule = self.plan.payload_schedule()
+        if self.conditions.duration is not None:
+            self._truncate(self.conditions.duration)
         self.model = self._feedforward_model()
 
+    def _truncate(self, duration: float) -> None:
+        """Keep the reference up to `duration` [s], and the releases and payload changes before it."""
+        reference = self.reference
+        n = min(len(reference.t), max(2, int(math.floor(duration / self.conditions.control_period + 1e-9)) + 1))
+        joints = reference.joints
+        self.reference = dataclasses.replace(
+            reference,
+            joints=type(joints)(joints.t[:n], joints.q[:n], joints.qd[:n], joints.qdd[:n]),
+            pose=reference.pose[:n],
+            pose_rate=reference.pose_rate[:n],
+            pose_acceleration=reference.pose_acceleration[:n],
+        )
+        end = float(reference.t[n - 1])
+        self.release_times = self.release_times[self.release_times < end]
+        self.payload_schedule = [(t, m) for t, m in self.payload_schedule if t < end]
+
+    def with_conditions(self, conditions: Conditions) -> Scenario:
+        """This scenario under other conditions, sharing what they do not change.
+
+        When `conditions` differ from this scenario's only in `MODEL_AND_RUN_FIELDS` (the
+        controllers' model and per-run settings), the robot, plan and reference are shared
+        and only the feedforward model is rebuilt (milliseconds instead of ~0.5 s); any
+        other difference builds a new scenario.
+        """
+        changed = {
+            field.name
+            for field in dataclasses.fields(Conditions)
+            if getattr(conditions, field.name) != getattr(self.conditions, field.name)
+        }
+        if not changed <= MODEL_AND_RUN_FIELDS:
+            return Scenario(self.number, conditions, self.params)
+        derived = copy.copy(self)
+        derived.conditions = conditions
+        derived.model = derived._feedforward_model()
+        return derived
+
     def _feedforward_model(self):
-        uncertain = self.params.with_inertia_error(self.conditions.inertia_error)
+        uncertain = self.params.with_inertia_error(self.conditions.inertia_error).with_group_inertia_errors(
+            **self.conditions.group_inertia_errors
+        )
         if self.conditions.ff_model == "pinocchio":
             return T3KR(uncertain)
         if self.conditions.ff_model == "codourey":
@@ -226,9 +312,9 @@ class Scenario:
             self.reference.joints,
             sensor=Sensor(conditions.noise_std),
             rng=np.random.default_rng(seed),
-            payload_schedule=self.plan.payload_schedule(),
+            payload_schedule=self.payload_schedule,
             saturation=Saturation(self.torque_limit) if conditions.saturation else None,
             cartesian_reference=self.reference.pose,
-            release_times=self.plan.release_times,
+            release_times=self.release_times,
             metadata=metadata,
         )

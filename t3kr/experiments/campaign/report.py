@@ -1,0 +1,113 @@
+"""A campaign's outputs beside its runs: DIR/summary.json, DIR/report.md and the figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from t3kr.experiments.campaign.figures import ecdf_figure, factors_figure, main_factors
+from t3kr.experiments.campaign.spec import CampaignSpec
+from t3kr.experiments.campaign.statistics import summarize
+
+ECDF_FIGURE = "ecdf_rmse_x.png"
+FACTORS_FIGURE = "rmse_x_vs_factors.png"
+
+
+def _number(value, digits: int = 4) -> str:
+    if value is None:
+        return "—"
+    return f"{value:.{digits}g}"
+
+
+def _percent(value) -> str:
+    return "—" if value is None else f"{100 * value:.1f} %"
+
+
+def markdown(summary: dict) -> str:
+    """The report's text from a summary (as `write_outputs` builds it)."""
+    spec = summary["spec"]
+    reference = spec["reference"]
+    lines = [
+        f"# Campaign: scenario {spec['scenario']}, {summary['samples']} samples × "
+        f"{len(spec['controllers'])} controllers",
+        "",
+    ]
+    if spec.get("description"):
+        lines += [spec["description"], ""]
+    lines += [
+        f"{summary['rows']} runs ({summary['computed']} computed in this call, {summary['elapsed_s']:.0f} s); "
+        f"seed {spec['seed']}, preset {spec['preset'] or 'paper (defaults)'}.",
+        "",
+        "Varied: "
+        + (", ".join(f"`{key}` {json.dumps(value)}" for key, value in spec["vary"].items()) or "nothing")
+        + ".",
+        "Fixed: " + (", ".join(f"`{key}` = {value!r}" for key, value in spec["fixed"].items()) or "nothing") + ".",
+        "Gains: " + ("Table 2 (the paper's)" if not spec["gains"] else json.dumps(spec["gains"])) + ".",
+        "",
+    ]
+    for metric, unit in (("rmse_x_mm", "RMSE_x [mm]"), ("rmse_j_deg", "RMSE_J [deg]")):
+        lines += [
+            f"## {unit}",
+            "",
+            "| controller | runs | median | IQR | 90th pct | diverged | failed | median ratio to "
+            f"{reference} [95% CI] | win rate vs {reference} | Wilcoxon p |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        paired = summary["paired"][metric]
+        for controller, row in summary["per_controller"][metric].items():
+            pair = paired.get(controller)
+            ratio = (
+                f"{_number(pair['median_ratio'], 3)} [{_number(pair['ratio_ci_low'], 3)}, "
+                f"{_number(pair['ratio_ci_high'], 3)}]"
+                if pair
+                else "(reference)"
+            )
+            lines.append(
+                f"| {controller} | {row['runs']} | {_number(row['median'])} | {_number(row['iqr'])} | "
+                f"{_number(row['p90'])} | {_percent(row['divergence_rate'])} | {_percent(row['failure_rate'])} | "
+                f"{ratio} | {_percent(pair['win_rate']) if pair else '—'} | "
+                f"{_number(pair['wilcoxon_p'], 3) if pair else '—'} |"
+            )
+        lines.append("")
+    lines += [
+        "Median, IQR and 90th percentile over the runs that finished; ratio = controller / reference on the same "
+        "sample (below 1: better), median with a percentile-bootstrap 95% interval; a run that did not finish "
+        "counts as a loss; Wilcoxon signed-rank test of the paired differences, two-sided.",
+        "",
+    ]
+    if summary["main_factors"]:
+        lines.append(
+            "Main factors (max over controllers of |Spearman ρ| with RMSE_x): "
+            + ", ".join(f"`{key}` {rho:.2f}" for key, rho in summary["main_factors"])
+            + "."
+        )
+        lines.append("")
+    lines += [f"![ECDF of RMSE_x]({ECDF_FIGURE})", ""]
+    if summary["figures"].get("factors"):
+        lines += [f"![RMSE_x against the main factors]({FACTORS_FIGURE})", ""]
+    return "\n".join(lines)
+
+
+def write_outputs(out: Path, spec: CampaignSpec, table, elapsed_s: float, computed: int) -> dict:
+    """Write summary.json, report.md, and the two figures into `out`; return the summary."""
+    out = Path(out)
+    varied = list(spec.vary)
+    figures = {"ecdf": ecdf_figure(table, out / ECDF_FIGURE).name}
+    factors = factors_figure(table, varied, out / FACTORS_FIGURE)
+    if factors is not None:
+        figures["factors"] = factors.name
+    summary = {
+        "spec": spec.as_dict(),
+        "conditions": spec.base_conditions().as_dict(),
+        "samples": spec.samples,
+        "rows": table.num_rows,
+        "computed": computed,
+        "elapsed_s": elapsed_s,
+        **summarize(table, spec.reference, spec.bootstrap_resamples),
+        "main_factors": main_factors(table, varied),
+        "figures": figures,
+    }
+    summary = json.loads(json.dumps(summary, default=str))
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "report.md").write_text(markdown(summary))
+    return summary

@@ -1,0 +1,239 @@
+"""Run a campaign on Dask: batches of samples per task, rows appended as batches finish.
+
+    >>> spec = load_spec("examples/campaign.toml")
+    >>> result = run_campaign(spec, "out", workers=2)          # a LocalCluster on 127.0.0.1
+    >>> result = run_campaign(spec, "out", client=Client("tcp://10.0.0.5:8786"))
+
+One code path for a local cluster and an existing one (DESIGN §6.3): tasks run `run_batch`
+on `samples_per_task` samples (every controller of each), each worker process caches the
+scenario it builds; the client appends each finished batch to DIR/runs.parquet, so
+`resume=True` continues an interrupted campaign without recomputing a row.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import functools
+import math
+import re
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from t3kr.errors import DivergenceError
+from t3kr.experiments.campaign.results import append_rows, done_pairs, prepare_folder, read_table, schema
+from t3kr.experiments.campaign.sampling import Sample, sample_conditions
+from t3kr.experiments.campaign.spec import CampaignSpec
+from t3kr.experiments.scenarios import MODEL_AND_RUN_FIELDS, Conditions, Scenario
+
+_DIVERGENCE_TIME = re.compile(r"diverged at t = ([0-9.eE+-]+) s")
+
+
+@functools.lru_cache(maxsize=8)
+def _shared_scenario(number: int, shared: Conditions) -> Scenario:
+    """The scenario a worker process builds once per (number, conditions that shape the reference)."""
+    return Scenario(number, shared)
+
+
+def scenario_for(number: int, conditions: Conditions) -> Scenario:
+    """Scenario `number` under `conditions`, built from this process's cached one when possible."""
+    defaults = Conditions()
+    shared = dataclasses.replace(conditions, **{key: getattr(defaults, key) for key in MODEL_AND_RUN_FIELDS})
+    return _shared_scenario(number, shared).with_conditions(conditions)
+
+
+def _nan_row(sample: Sample, controller: str, status: str, error: str) -> dict:
+    time_match = _DIVERGENCE_TIME.search(error) if status == "diverged" else None
+    return {
+        "sample": sample.index,
+        "controller": controller,
+        "status": status,
+        "diverged_at_s": float(time_match.group(1)) if time_match else math.nan,
+        "error": error,
+        "rmse_x_mm": math.nan,
+        "rmse_j_deg": math.nan,
+        "peak_torque_nm": math.nan,
+        "rms_torque_nm": math.nan,
+        "torque_noise_nm": math.nan,
+        "max_landing_error_mm": math.nan,
+        "landing_error_mm": [],
+        "noise_seed": sample.noise_seed,
+    }
+
+
+def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...]) -> list[dict]:
+    """Rows of `controllers` on one sample: same conditions, same noise seed for each."""
+    rows = []
+    scenario = None
+    for controller in controllers:
+        if sample.conditions is None:
+            row = _nan_row(sample, controller, "failed", sample.error)
+        else:
+            try:
+                scenario = scenario or scenario_for(spec.scenario, sample.conditions)
+                run = scenario.run(controller, seed=sample.noise_seed, **spec.gains.get(controller, {}))
+                indices = run.indices()
+                row = _nan_row(sample, controller, "ok", "")
+                landing = [float(value) for value in indices.landing_error_mm]
+                row.update(
+                    rmse_x_mm=indices.rmse_x_mm,
+                    rmse_j_deg=indices.rmse_j_deg,
+                    peak_torque_nm=float(np.max(indices.peak_torque_nm)),
+                    rms_torque_nm=float(np.mean(indices.rms_torque_nm)),
+                    torque_noise_nm=float(np.mean(indices.torque_noise_nm)),
+                    max_landing_error_mm=max(landing) if landing else math.nan,
+                    landing_error_mm=landing,
+                )
+            except DivergenceError as error:
+                row = _nan_row(sample, controller, "diverged", str(error).splitlines()[0])
+            except Exception as error:  # noqa: BLE001 - any other failure is a row, not a lost campaign
+                row = _nan_row(sample, controller, "failed", f"{type(error).__name__}: {error}".splitlines()[0])
+        row.update(sample.values)
+        rows.append(row)
+    return rows
+
+
+def run_batch(spec: CampaignSpec, batch: list[tuple[int, tuple[str, ...]]]) -> list[dict]:
+    """One task: rows of every (sample index, controllers) of `batch` (runs on a worker)."""
+    rows = []
+    for index, controllers in batch:
+        rows.extend(run_sample(spec, sample_conditions(spec, index), controllers))
+    return rows
+
+
+def plan_batches(spec: CampaignSpec, done: set[tuple[int, str]]) -> list[list[tuple[int, tuple[str, ...]]]]:
+    """The tasks still to run: pending controllers per sample, `samples_per_task` samples per task."""
+    pending = []
+    for index in range(spec.samples):
+        controllers = tuple(name for name in spec.controllers if (index, name) not in done)
+        if controllers:
+            pending.append((index, controllers))
+    size = spec.samples_per_task
+    return [pending[start : start + size] for start in range(0, len(pending), size)]
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    """What `run_campaign` leaves behind.
+
+    Attributes:
+        out: the campaign folder.
+        table: every row (a `pyarrow.Table`, sorted by sample and controller).
+        summary: the statistics written to DIR/summary.json.
+        computed: runs computed by this call (the rest were there before `resume`).
+        elapsed_s: wall time of this call [s].
+        dashboard: the Dask dashboard's link, or "".
+    """
+
+    out: Path
+    table: object
+    summary: dict
+    computed: int
+    elapsed_s: float
+    dashboard: str
+
+
+@contextlib.contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator:
+    """A Dask client: to `scheduler` if given, else to a new `LocalCluster` of `workers` processes.
+
+    The local cluster binds its scheduler, workers and dashboard to 127.0.0.1, one thread
+    per worker (Pinocchio and numpy hold the GIL), and is closed on exit.
+    """
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler, timeout="30s") as client:
+            yield client
+        return
+    import os
+
+    workers = workers or os.cpu_count() or 1
+    with (
+        LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        yield client
+
+
+def run_campaign(
+    spec: CampaignSpec,
+    out: Path,
+    *,
+    client=None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Callable[..., object] | None = None,
+    on_start: Callable[[str], None] | None = None,
+    write_report: bool = True,
+) -> CampaignResult:
+    """Run every (sample, controller) of `spec` not yet in `out`, then write the statistics.
+
+    Args:
+        spec: the campaign.
+        out: campaign folder; must be new or empty unless `resume`.
+        client: a `distributed.Client` to use (else one is made from `workers`/`scheduler`).
+        workers: worker processes of the local cluster (default: the machine's cores).
+        scheduler: address of an existing Dask scheduler ("tcp://host:port").
+        resume: continue the campaign already in `out` (same spec): its rows are kept.
+        progress: a tqdm-like factory, called as progress(total=, initial=, desc=, unit=).
+        on_start: called with the dashboard link once the client is connected.
+        write_report: write summary.json, report.md and the figures at the end.
+
+    Raises:
+        FileExistsError: `out` is not empty and `resume` is False.
+        ParameterError: `resume` on a folder of another spec.
+    """
+    from distributed import as_completed
+
+    start = time.perf_counter()
+    out = Path(out)
+    prepare_folder(out, spec, resume)
+    table_schema = schema(spec)
+    batches = plan_batches(spec, done_pairs(read_table(out, table_schema)))
+    computed = 0
+    dashboard = ""
+    context = contextlib.nullcontext(client) if client is not None else dask_client(workers, scheduler)
+    with context as active:
+        dashboard = getattr(active, "dashboard_link", "") or ""
+        if on_start is not None:
+            on_start(dashboard)
+        bar = (
+            progress(
+                total=spec.runs,
+                initial=spec.runs - sum(len(c) for b in batches for _, c in b),
+                desc="campaign",
+                unit="run",
+            )
+            if progress
+            else None
+        )
+        futures = [active.submit(run_batch, spec, batch, pure=False) for batch in batches]
+        try:
+            for future in as_completed(futures):
+                rows = future.result()
+                append_rows(out, rows, table_schema)
+                computed += len(rows)
+                if bar is not None:
+                    bar.update(len(rows))
+        finally:
+            if bar is not None:
+                bar.close()
+    table = read_table(out, table_schema)
+    summary = {}
+    if write_report:
+        from t3kr.experiments.campaign.report import write_outputs
+
+        summary = write_outputs(out, spec, table, elapsed_s=time.perf_counter() - start, computed=computed)
+    return CampaignResult(out, table, summary, computed, time.perf_counter() - start, dashboard)
