@@ -189,6 +189,28 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _campaign(args: argparse.Namespace) -> int:
+    from t3kr.experiments.campaign import require_campaign_extra
+
+    require_campaign_extra()
+    from t3kr.experiments.campaign import load_spec, run_campaign
+
+    spec = load_spec(Path(args.spec))
+    result = run_campaign(
+        spec,
+        Path(args.out),
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        progress=_progress,
+        on_start=lambda link: print(f"Dask dashboard: {link or '(none: install bokeh)'}", flush=True),
+    )
+    print((Path(args.out) / "report.md").read_text())
+    table, elapsed = result.table, result.elapsed_s
+    print(f"campaign in {args.out}: {table.num_rows} runs, {result.computed} computed in this call ({elapsed:.1f} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the `t3kr` command."""
     parser = argparse.ArgumentParser(prog="t3kr", description="T3KR control research toolkit")
@@ -240,6 +262,14 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
     _add_conditions(reproduce)
     reproduce.set_defaults(handler=_reproduce)
+
+    campaign = commands.add_parser("campaign", help="compare controllers over sampled conditions (needs [campaign])")
+    campaign.add_argument("spec", help="campaign file (TOML), e.g. examples/campaign.toml")
+    campaign.add_argument("--out", required=True, help="campaign folder (new or empty, unless --resume)")
+    campaign.add_argument("--workers", type=int, help="local worker processes (default: the machine's cores)")
+    campaign.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    campaign.add_argument("--resume", action="store_true", help="continue the campaign in --out (same spec)")
+    campaign.set_defaults(handler=_campaign)
     return parser
 
 

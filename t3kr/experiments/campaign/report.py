@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from t3kr.experiments.campaign.figures import ecdf_figure, factors_figure, main_factors
@@ -16,6 +17,8 @@ FACTORS_FIGURE = "rmse_x_vs_factors.png"
 def _number(value, digits: int = 4) -> str:
     if value is None:
         return "—"
+    if value in ("inf", math.inf):
+        return "∞"
     return f"{value:.{digits}g}"
 
 
@@ -88,6 +91,17 @@ def markdown(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def _json_ready(value):
+    """`value` with +inf as the string "inf" (strict JSON has no infinity)."""
+    if isinstance(value, dict):
+        return {key: _json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(item) for item in value]
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return value
+
+
 def write_outputs(out: Path, spec: CampaignSpec, table, elapsed_s: float, computed: int) -> dict:
     """Write summary.json, report.md, and the two figures into `out`; return the summary."""
     out = Path(out)
@@ -107,7 +121,7 @@ def write_outputs(out: Path, spec: CampaignSpec, table, elapsed_s: float, comput
         "main_factors": main_factors(table, varied),
         "figures": figures,
     }
-    summary = json.loads(json.dumps(summary, default=str))
+    summary = json.loads(json.dumps(_json_ready(summary), default=str))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "report.md").write_text(markdown(summary))
     return summary

@@ -93,15 +93,21 @@ def append_rows(out: Path, rows: list[dict], table_schema: pa.Schema) -> Path:
     return folder / name
 
 
-def read_table(out: Path, table_schema: pa.Schema | None = None) -> pa.Table:
-    """Every row written so far, sorted by (sample, controller); an empty table if none."""
+def read_table(out: Path, table_schema: pa.Schema | None = None, controllers: tuple[str, ...] = ()) -> pa.Table:
+    """Every row written so far; an empty table if none.
+
+    Rows are sorted by sample, then by controller in the order of `controllers` (else by name).
+    """
     folder = Path(out) / RUNS
     parts = sorted(path for path in folder.glob("part-*.parquet")) if folder.is_dir() else []
     tables = [pq.read_table(path, schema=table_schema) for path in parts]
     if not tables:
         return (table_schema or pa.schema(BASE_COLUMNS)).empty_table()
     table = pa.concat_tables(tables)
-    return table.sort_by([("sample", "ascending"), ("controller", "ascending")])
+    rank = {name: position for position, name in enumerate(controllers)}
+    keys = list(zip(table.column("sample").to_pylist(), table.column("controller").to_pylist(), strict=True))
+    order = sorted(range(len(keys)), key=lambda i: (keys[i][0], rank.get(keys[i][1], len(rank)), keys[i][1]))
+    return table.take(order)
 
 
 def done_pairs(table: pa.Table) -> set[tuple[int, str]]:

@@ -230,7 +230,7 @@ def run_campaign(
         finally:
             if bar is not None:
                 bar.close()
-    table = read_table(out, table_schema)
+    table = read_table(out, table_schema, spec.controllers)
     summary = {}
     if write_report:
         from t3kr.experiments.campaign.report import write_outputs

@@ -22,6 +22,10 @@ import numpy as np
 NOT_FINISHED = 1e300
 """Stand-in for the metric of a run that did not finish, worse than any real value."""
 
+RATIO_NOT_FINISHED = 1e12
+"""Stand-in for the ratio of a candidate that did not finish (shown as inf): large enough to
+sort above any real ratio, small enough for the bootstrap's arithmetic."""
+
 
 def columns(table) -> dict[str, np.ndarray]:
     """The table's columns as numpy arrays (a `pyarrow.Table` or a mapping of sequences)."""
@@ -32,6 +36,13 @@ def columns(table) -> dict[str, np.ndarray]:
 
 def _finite(value: float) -> float | None:
     return float(value) if value is not None and math.isfinite(value) else None
+
+
+def _ratio(value: float) -> float | None:
+    """A ratio for the result: +inf for a candidate that did not finish, None if undefined."""
+    if value is None or math.isnan(value):
+        return None
+    return math.inf if value >= RATIO_NOT_FINISHED / 10 else float(value)
 
 
 def controller_statistics(table, metric: str = "rmse_x_mm") -> dict[str, dict]:
@@ -105,10 +116,6 @@ def _bootstrap_median(ratios: np.ndarray, resamples: int, seed: int, confidence:
     return float(interval.low), float(interval.high)
 
 
-def _display(ratio: float) -> float:
-    return math.inf if ratio >= NOT_FINISHED / 10 else ratio
-
-
 def paired_statistics(
     table,
     reference: str,
@@ -130,7 +137,8 @@ def paired_statistics(
     Returns:
         {candidate: {"pairs", "median_ratio", "ratio_ci_low", "ratio_ci_high", "win_rate",
         "wilcoxon_p", "both_unfinished"}}; a ratio below 1 means the candidate is better;
-        None where undefined (no pair, or a test with no non-zero difference).
+        +inf for a ratio set by a candidate that did not finish; None where undefined (no
+        pair, or a test with no non-zero difference).
     """
     from scipy import stats
 
@@ -143,7 +151,10 @@ def paired_statistics(
         unfinished = (ours >= NOT_FINISHED) & (theirs >= NOT_FINISHED)
         wins = np.where(ours < theirs, 1.0, np.where(ours > theirs, 0.0, 0.5))
         ours, theirs = ours[~unfinished], theirs[~unfinished]
-        ratios = np.where(ours >= NOT_FINISHED, NOT_FINISHED, np.where(theirs >= NOT_FINISHED, 0.0, ours / theirs))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            ratios = np.where(
+                ours >= NOT_FINISHED, RATIO_NOT_FINISHED, np.where(theirs >= NOT_FINISHED, 0.0, ours / theirs)
+            )
         low, high = _bootstrap_median(ratios, resamples, seed, confidence)
         differences = ours - theirs
         p_value = None
@@ -155,9 +166,9 @@ def paired_statistics(
             p_value = float(stats.wilcoxon(differences, zero_method="wilcox", alternative="two-sided").pvalue)
         result[candidate] = {
             "pairs": int(wins.size),
-            "median_ratio": _finite(_display(float(np.median(ratios)))) if ratios.size else None,
-            "ratio_ci_low": _finite(_display(low)),
-            "ratio_ci_high": _finite(_display(high)),
+            "median_ratio": _ratio(float(np.median(ratios))) if ratios.size else None,
+            "ratio_ci_low": _ratio(low),
+            "ratio_ci_high": _ratio(high),
             "win_rate": float(wins.mean()) if wins.size else None,
             "wilcoxon_p": p_value,
             "both_unfinished": int(unfinished.sum()),
