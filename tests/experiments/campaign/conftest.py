@@ -35,7 +35,12 @@ def tiny_spec_file(tmp_path: Path) -> Path:
     return path
 
 
-def comparable(table) -> list[dict]:
+@pytest.fixture(scope="session")
+def tiny_text() -> str:
+    return TINY
+
+
+def _comparable(table) -> list[dict]:
     """Rows with NaN replaced by a marker, so two tables compare with ==."""
     rows = table.to_pylist()
     for row in rows:
@@ -43,3 +48,8 @@ def comparable(table) -> list[dict]:
             if isinstance(value, float) and math.isnan(value):
                 row[key] = "nan"
     return rows
+
+
+@pytest.fixture(scope="session")
+def comparable():
+    return _comparable
