@@ -196,15 +196,19 @@ def _campaign(args: argparse.Namespace) -> int:
     from t3kr.experiments.campaign import load_spec, run_campaign
 
     spec = load_spec(Path(args.spec))
-    result = run_campaign(
-        spec,
-        Path(args.out),
-        workers=args.workers,
-        scheduler=args.scheduler,
-        resume=args.resume,
-        progress=_progress,
-        on_start=lambda link: print(f"Dask dashboard: {link or '(none: install bokeh)'}", flush=True),
-    )
+    try:
+        result = run_campaign(
+            spec,
+            Path(args.out),
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=_progress,
+            on_start=lambda link: print(f"Dask dashboard: {link or '(none: install bokeh)'}", flush=True),
+        )
+    except KeyboardInterrupt:
+        print(f"t3kr campaign: interrupted; the finished runs are in {args.out}: --resume continues", file=sys.stderr)
+        return 130
     print((Path(args.out) / "report.md").read_text())
     table, elapsed = result.table, result.elapsed_s
     print(f"campaign in {args.out}: {table.num_rows} runs, {result.computed} computed in this call ({elapsed:.1f} s)")

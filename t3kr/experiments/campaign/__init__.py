@@ -26,6 +26,13 @@ class MissingExtraError(T3KRError, ImportError):
     """An optional dependency of campaigns is not installed (names it and the extra)."""
 
 
+class CampaignError(T3KRError, RuntimeError):
+    """A campaign stopped before its end (a lost worker, an unreachable scheduler).
+
+    The rows already written are kept, and `--resume` continues from them.
+    """
+
+
 def require_campaign_extra() -> None:
     """Check the `campaign` extra is installed.
 
@@ -62,6 +69,7 @@ def __getattr__(name: str):
 
 
 __all__ = [
+    "CampaignError",
     "CampaignResult",
     "CampaignSpec",
     "MissingExtraError",

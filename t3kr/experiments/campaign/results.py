@@ -77,6 +77,8 @@ def prepare_folder(out: Path, spec: CampaignSpec, resume: bool) -> None:
                     f"--resume: the spec's {key!r} is {current.get(key)!r}, the campaign in {out} ran with "
                     f"{stored.get(key)!r}; resume with the same spec or start a new folder"
                 )
+        for stale in (out / RUNS).glob(".part-*.tmp"):  # a part being written when the campaign stopped
+            stale.unlink()
         return
     (out / RUNS).mkdir(parents=True, exist_ok=True)
     (out / SPEC).write_text(json.dumps(spec.as_dict(), indent=2) + "\n")

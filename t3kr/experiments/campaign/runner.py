@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from t3kr.errors import DivergenceError
+from t3kr.experiments.campaign import CampaignError
 from t3kr.experiments.campaign.results import append_rows, done_pairs, prepare_folder, read_table, schema
 from t3kr.experiments.campaign.sampling import Sample, sample_conditions
 from t3kr.experiments.campaign.spec import CampaignSpec
@@ -43,6 +44,10 @@ def scenario_for(number: int, conditions: Conditions) -> Scenario:
     """Scenario `number` under `conditions`, built from this process's cached one when possible."""
     defaults = Conditions()
     shared = dataclasses.replace(conditions, **{key: getattr(defaults, key) for key in MODEL_AND_RUN_FIELDS})
+    try:
+        hash(shared)
+    except TypeError:  # a field value that cannot be a cache key: no sharing, still correct
+        return Scenario(number, conditions)
     return _shared_scenario(number, shared).with_conditions(conditions)
 
 
@@ -222,7 +227,13 @@ def run_campaign(
         futures = [active.submit(run_batch, spec, batch, pure=False) for batch in batches]
         try:
             for future in as_completed(futures):
-                rows = future.result()
+                try:
+                    rows = future.result()
+                except Exception as error:  # a worker lost for good (KilledWorker), a broken connection
+                    raise CampaignError(
+                        f"a task of the campaign failed ({type(error).__name__}: {error}); the {computed} runs "
+                        f"finished in this call are in {out / 'runs.parquet'}: --resume continues"
+                    ) from error
                 append_rows(out, rows, table_schema)
                 computed += len(rows)
                 if bar is not None:
