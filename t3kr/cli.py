@@ -74,6 +74,12 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
         "the default ones",
     )
     parser.add_argument("--identified", help="folder written by `t3kr identify` (for --ff-model identified)")
+    parser.add_argument(
+        "--plant",
+        choices=("pinocchio", "mujoco"),
+        default="pinocchio",
+        help="engine of the simulated robot (default pinocchio); mujoco needs the extra: pip install -e '.[mujoco]'",
+    )
     parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
 
 
@@ -88,6 +94,7 @@ def _conditions(args: argparse.Namespace, ff_model: str | None = None, identifie
         gear_ratio=args.gear_ratio,
         ff_model=ff_model or args.ff_model,
         identified_theta=None if identified_theta is None else tuple(identified_theta),
+        plant=args.plant,
     )
 
 
@@ -232,6 +239,32 @@ def _add_tune(commands) -> None:
     tune.set_defaults(handler=_tune)
 
 
+def _campaign(args: argparse.Namespace) -> int:
+    from t3kr.experiments.campaign import require_campaign_extra
+
+    require_campaign_extra()
+    from t3kr.experiments.campaign import load_spec, run_campaign
+
+    spec = load_spec(Path(args.spec))
+    try:
+        result = run_campaign(
+            spec,
+            Path(args.out),
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=_progress,
+            on_start=lambda link: print(f"Dask dashboard: {link or '(none: install bokeh)'}", flush=True),
+        )
+    except KeyboardInterrupt:
+        print(f"t3kr campaign: interrupted; the finished runs are in {args.out}: --resume continues", file=sys.stderr)
+        return 130
+    print((Path(args.out) / "report.md").read_text())
+    table, elapsed = result.table, result.elapsed_s
+    print(f"campaign in {args.out}: {table.num_rows} runs, {result.computed} computed in this call ({elapsed:.1f} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the `t3kr` command."""
     parser = argparse.ArgumentParser(prog="t3kr", description="T3KR control research toolkit")
@@ -283,6 +316,14 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
     _add_conditions(reproduce)
     reproduce.set_defaults(handler=_reproduce)
+
+    campaign = commands.add_parser("campaign", help="compare controllers over sampled conditions (needs [campaign])")
+    campaign.add_argument("spec", help="campaign file (TOML), e.g. examples/campaign.toml")
+    campaign.add_argument("--out", required=True, help="campaign folder (new or empty, unless --resume)")
+    campaign.add_argument("--workers", type=int, help="local worker processes (default: the machine's cores)")
+    campaign.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    campaign.add_argument("--resume", action="store_true", help="continue the campaign in --out (same spec)")
+    campaign.set_defaults(handler=_campaign)
     _add_tune(commands)
     return parser
 
