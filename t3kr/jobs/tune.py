@@ -19,7 +19,7 @@ from t3kr.experiments.tuning.heldout import describe, heldout_rows, paired
 from t3kr.experiments.tuning.parallel import executor
 from t3kr.experiments.tuning.runner import TuneSettings, tune
 from t3kr.experiments.tuning.study import pareto_front, require_optuna
-from t3kr.experiments.tuning.training import load_spec
+from t3kr.experiments.tuning.training import draw_samples, load_spec
 
 
 def run_tuning(
@@ -60,11 +60,12 @@ def run_tuning(
         raise ParameterError(f"--heldout-samples must be >= 0, got {heldout_samples!r}")
     spec = load_spec(train)
     heldout_seed = spec.seed + 1000 if heldout_seed is None else heldout_seed
+
     if heldout_samples and heldout_seed == spec.seed:
         raise ParameterError(f"--heldout-seed {heldout_seed} is the training seed: held-out conditions must differ")
     with executor(workers, scheduler) as pool:
         results = tune(
-            out, settings, spec.draw(), storage=storage, resume=resume, executor=pool, progress=progress,
+            out, settings, draw_samples(spec), storage=storage, resume=resume, executor=pool, progress=progress,
             spec=spec.as_dict(),
         )  # fmt: skip
         _pareto(out, results)
@@ -76,7 +77,7 @@ def run_tuning(
                 gain_sets[f"{name} Table 2"] = (name, entry["table2"])
                 if entry["tuned"] is not None:
                     gain_sets[f"{name} tuned"] = (name, entry["tuned"])
-            rows = heldout_rows(pool, gain_sets, spec.draw(seed=heldout_seed, samples=heldout_samples))
+            rows = heldout_rows(pool, gain_sets, draw_samples(spec, heldout_seed, heldout_samples))
             heldout = _statistics(rows, list(results["controllers"]), gain_sets)
             heldout.update(seed=heldout_seed, samples=heldout_samples, seconds=time.perf_counter() - started)
             _write_rows(out / "heldout.csv", rows)
@@ -163,9 +164,12 @@ def _report(results: dict, heldout: dict | None) -> str:
             "|---|---|---|---|---|---|",
         ]
         for label, row in heldout["describe"].items():
+            if row["median"] is None:
+                lines.append(f"| {label} | diverged | | | 100 % | |")
+                continue
             lines.append(
-                f"| {label} | {row['median_mm']:.4f} | {row['iqr_mm'][0]:.4f}–{row['iqr_mm'][1]:.4f} "
-                f"| {row['p90_mm']:.4f} | {100 * row['divergence_rate']:.0f} % | {row['median_torque_noise_nm']:.3f} |"
+                f"| {label} | {row['median']:.4f} | {row['p25']:.4f}–{row['p75']:.4f} "
+                f"| {row['p90']:.4f} | {100 * row['divergence_rate']:.0f} % | {row['median_torque_noise_nm']:.3f} |"
             )
         lines += [
             "",
@@ -174,8 +178,13 @@ def _report(results: dict, heldout: dict | None) -> str:
         ]
         for row in heldout["paired"]:
             lines.append(
-                f"| {row['candidate']} | {row['reference']} | {row['median_ratio']:.3f} "
-                f"[{row['ci95'][0]:.3f}, {row['ci95'][1]:.3f}] | {100 * row['win_rate']:.0f} % "
-                f"| {row['wilcoxon_p']:.2g} |"
+                f"| {row['candidate']} | {row['reference']} | {_number(row['median_ratio'])} "
+                f"[{_number(row['ratio_ci_low'])}, {_number(row['ratio_ci_high'])}] | "
+                f"{_number(None if row['win_rate'] is None else 100 * row['win_rate'], '.0f')} % "
+                f"| {_number(row['wilcoxon_p'], '.2g')} |"
             )
     return "\n".join(lines) + "\n"
+
+
+def _number(value, form: str = ".3f") -> str:
+    return "—" if value is None else format(value, form)

@@ -7,13 +7,14 @@ import pytest
 optuna = pytest.importorskip("optuna")
 
 from t3kr.errors import ParameterError  # noqa: E402
-from t3kr.experiments.tuning import GAIN_BOUNDS, Evaluation, Spec, TuneSettings, search_space, start_gains, tune  # noqa: E402
+from t3kr.experiments.tuning import GAIN_BOUNDS, Evaluation, TuneSettings, search_space, start_gains, tune  # noqa: E402
 from t3kr.experiments.tuning.space import check_within  # noqa: E402
 from t3kr.experiments.tuning.study import EVALUATED, open_storage, storage_url  # noqa: E402
+from t3kr.experiments.tuning.training import draw_samples, make_spec  # noqa: E402
 from t3kr.jobs.reproduce import load_gains  # noqa: E402
 
 PAPER = ("IRC", "FF-RISE", "FF-ST-SMC")
-SAMPLES = Spec(samples=2, vary={"noise_std": {"loguniform": [1e-7, 1e-5]}}).draw()
+SAMPLES = draw_samples(make_spec({"scenario": 1, "samples": 2, "vary": {"noise_std": {"loguniform": [1e-7, 1e-5]}}}))
 
 
 def toy_objective(controller, gains, samples):
@@ -152,27 +153,30 @@ def test_quantile_objective(tmp_path):
     assert result["controllers"]["IRC"]["train_rmse_x_mm"] == pytest.approx(max(start.rmse_x_mm))
 
 
-def test_spec_draws_depend_only_on_seed_and_index():
-    spec = Spec(samples=3, vary={"inertia_error": {"uniform": [0.75, 1.25]}})
-    assert spec.draw()[:2] == Spec(samples=2, vary=spec.vary).draw()
-    assert spec.draw(seed=1) != spec.draw()
-    with pytest.raises(ParameterError, match="unknown condition 'inertia'"):
-        Spec(vary={"inertia": {"uniform": [0, 1]}})
-    with pytest.raises(ParameterError, match="noise_std"):
-        Spec(vary={"noise_std": {"normal": [-1.0, 0.1]}})
+def test_training_and_heldout_samples_come_from_the_campaign_sampling():
+    spec = make_spec({"scenario": 1, "samples": 3, "vary": {"inertia_error": {"uniform": [0.75, 1.25]}}})
+    assert draw_samples(spec)[:2] == draw_samples(spec, samples=2)
+    heldout = draw_samples(spec, seed=1000)
+    assert {s.conditions.inertia_error for s in heldout}.isdisjoint(
+        {s.conditions.inertia_error for s in draw_samples(spec)}
+    )
+    assert len({sample.noise_seed for sample in heldout + draw_samples(spec)}) == 6
 
 
-def test_paired_statistics_by_hand():
+def test_heldout_statistics_are_the_campaigns():
     from t3kr.experiments.tuning.heldout import describe, paired
 
-    rows = [{"label": "a", "sample": i, "rmse_x_mm": v, "torque_noise_nm": 1.0} for i, v in enumerate([1.0, 2.0, 4.0])]
-    rows += [{"label": "b", "sample": i, "rmse_x_mm": v, "torque_noise_nm": 1.0} for i, v in
-             enumerate([2.0, 1.0, math.inf])]  # fmt: skip
+    def row(label, sample, value):
+        status = "ok" if math.isfinite(value) else "diverged"
+        return {"label": label, "sample": sample, "status": status, "rmse_x_mm": value, "torque_noise_nm": 1.0}
+
+    rows = [row("a", i, v) for i, v in enumerate([1.0, 2.0, 4.0])] + [row("b", i, v) for i, v in
+                                                                     enumerate([2.0, 1.0, math.inf])]  # fmt: skip
     stats = paired(rows, "b", "a")
     assert stats["median_ratio"] == pytest.approx(2.0)  # ratios 2, 0.5, +inf (a divergence is a loss)
     assert stats["win_rate"] == pytest.approx(1 / 3)
     assert describe(rows, "b")["divergence_rate"] == pytest.approx(1 / 3)
-    np.testing.assert_allclose(describe(rows, "a")["median_mm"], 2.0)
+    np.testing.assert_allclose(describe(rows, "a")["median"], 2.0)
 
 
 @pytest.mark.slow
@@ -211,7 +215,10 @@ def test_tune_command_on_the_simulator(tmp_path, capsys):
     from t3kr.cli import main
 
     spec = tmp_path / "train.toml"
-    spec.write_text("scenario = 1\nsamples = 1\nseed = 0\n[vary]\nnoise_std = {loguniform = [1e-7, 1e-5]}\n")
+    spec.write_text(
+        'scenario = 1\ncontrollers = ["FF-RISE"]\nsamples = 1\nseed = 0\n'
+        "[vary]\nnoise_std = {loguniform = [1e-7, 1e-5]}\n[fixed]\nduration = 0.5\n"
+    )
     out = tmp_path / "out"
     args = ["tune", "--controllers", "FF-RISE", "--trials", "3", "--train", str(spec), "--out", str(out)]
     assert main([*args, "--heldout-samples", "2"]) == 0
@@ -219,7 +226,7 @@ def test_tune_command_on_the_simulator(tmp_path, capsys):
     tuning = json.loads((out / "tuning.json").read_text())["controllers"]["FF-RISE"]
     assert tuning["trials"] == 3 and tuning["train_rmse_x_mm"] < tuning["table2_train_rmse_x_mm"]
     heldout = json.loads((out / "heldout.json").read_text())
-    assert heldout["describe"]["FF-RISE tuned"]["samples"] == 2
+    assert heldout["describe"]["FF-RISE tuned"]["runs"] == 2
     for name in ("gains.json", "pareto.png", "report.md", "heldout.csv", "study.db"):
         assert (out / name).is_file()
     assert main([*args]) == 2  # a non-empty folder without --resume

@@ -1,7 +1,7 @@
 """Fair tuning with Optuna: the same sampler and the same budget for every controller.
 
 One concept per module: `space` (every gain's log-scale bounds, Table 2's start),
-`training` (training and held-out conditions drawn from a campaign spec), `objective`
+`training` (training and held-out conditions: samples of a campaign spec), `objective`
 (a gain set run on the training samples), `study` (storage, sampler, the exact budget),
 `parallel` (trials in this process or on Dask), `runner` (`tune`, ask-and-tell),
 `heldout` (the tuned gains against Table 2's on conditions drawn with another seed) and
@@ -14,17 +14,18 @@ at import time.
 from t3kr.experiments.tuning.objective import Evaluation, evaluate
 from t3kr.experiments.tuning.runner import TuneSettings, tune
 from t3kr.experiments.tuning.space import GAIN_BOUNDS, Bounds, search_space, start_gains
-from t3kr.experiments.tuning.training import Sample, Spec, load_spec
+from t3kr.experiments.tuning.training import Sample, draw_samples, load_spec, make_spec
 
 __all__ = [
     "GAIN_BOUNDS",
     "Bounds",
     "Evaluation",
     "Sample",
-    "Spec",
     "TuneSettings",
+    "draw_samples",
     "evaluate",
     "load_spec",
+    "make_spec",
     "search_space",
     "start_gains",
     "tune",

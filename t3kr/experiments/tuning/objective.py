@@ -1,7 +1,7 @@
 """The tuning objective: one gain set run on every training sample, its scores aggregated.
 
 `evaluate(controller, gains, samples)` is a pure function of its arguments (picklable, so
-Dask workers run it); the scenarios it needs are built once per process and cached.
+Dask workers run it); the scenarios it needs are built once per process and cached (the campaign's `scenario_for`).
 A run that diverges ends the evaluation: the trial is then told to Optuna as failed
 (`TrialState.FAIL`), never scored with a made-up large number.
 """
@@ -10,19 +10,14 @@ from __future__ import annotations
 
 import math
 import time
-from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from t3kr.errors import DivergenceError, ParameterError
-from t3kr.experiments.scenarios import Scenario
+from t3kr.experiments.campaign.runner import scenario_for
 from t3kr.experiments.tuning.training import Sample
-
-_SCENARIOS: OrderedDict = OrderedDict()
-SCENARIO_CACHE = 16
-"""Scenarios kept per process (each holds a reference and a model, a few MB)."""
 
 
 @dataclass(frozen=True)
@@ -49,19 +44,6 @@ class Evaluation:
         return float(reduce(self.rmse_x_mm)), float(reduce(self.torque_noise_nm))
 
 
-def scenario_for(sample: Sample) -> Scenario:
-    """The scenario of a sample, built once per process (LRU of `SCENARIO_CACHE`)."""
-    key = (sample.scenario, sample.conditions)
-    if key in _SCENARIOS:
-        _SCENARIOS.move_to_end(key)
-        return _SCENARIOS[key]
-    scenario = Scenario(sample.scenario, sample.conditions)
-    _SCENARIOS[key] = scenario
-    while len(_SCENARIOS) > SCENARIO_CACHE:
-        _SCENARIOS.popitem(last=False)
-    return scenario
-
-
 def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]) -> Evaluation:
     """Run `controller` with `gains` on every sample.
 
@@ -78,7 +60,11 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
     rmse, noise = [], []
     for sample in samples:
         try:
-            indices = scenario_for(sample).run(controller, seed=sample.noise_seed, **gains).indices()
+            indices = (
+                scenario_for(sample.scenario, sample.conditions)
+                .run(controller, seed=sample.noise_seed, **gains)
+                .indices()
+            )
         except DivergenceError as error:
             message = f"sample {sample.index}: {str(error).split(': q =')[0]}"
             return Evaluation(tuple(rmse), tuple(noise), message, time.perf_counter() - started)
