@@ -196,7 +196,7 @@ def _tune(args: argparse.Namespace) -> int:
     settings = TuneSettings(
         controllers=tuple(args.controllers),
         trials=args.trials,
-        sampler=args.sampler,
+        sampler=args.sampler or ("tpe" if args.objective == "pareto" else "cmaes"),
         objective=args.objective,
         quantile=args.quantile,
         max_torque_noise=args.max_torque_noise,
@@ -225,7 +225,11 @@ def _add_tune(commands) -> None:
     tune.add_argument("--trials", type=int, default=50, help="trials per controller, Table 2 first (default 50)")
     tune.add_argument("--train", required=True, help="campaign spec (TOML) of the training conditions")
     tune.add_argument("--out", default="tuning", help="output folder (default tuning)")
-    tune.add_argument("--sampler", choices=("tpe", "cmaes", "random", "nsga2"), default="tpe", help="(default tpe)")
+    tune.add_argument(
+        "--sampler",
+        choices=("tpe", "cmaes", "random", "nsga2"),
+        help="(default cmaes for --objective rmse, tpe for pareto: see the README's comparison)",
+    )
     tune.add_argument("--objective", choices=("rmse", "pareto"), default="rmse", help="(default rmse)")
     tune.add_argument("--quantile", type=float, help="score a trial by this quantile of RMSE_x (default: the mean)")
     tune.add_argument("--max-torque-noise", type=float, help="constraint on the torque's high-frequency RMS [N·m]")
