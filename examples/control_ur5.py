@@ -12,9 +12,10 @@ Gain sets (`--gains`): "paper" is Table 2, as tuned for the T3KR's joints
 (≈ 1.4 kg·m²); "transferred" carries it over joint by joint by the ratio of joint
 inertias (`t3kr.serial.gains`: torque gains × m_i/m_T3KR, α × m_T3KR/m_i); the UR5's
 m_i go from 1.9 kg·m² (shoulder) down to 0.02 kg·m² (last wrist joint). `--tune N`
-adds "tuned": the coordinate search of studies/tune_gains.py (the same budget of N runs
-for every controller, RMSE_x on noise seed 100, each gain ×f or ×1/f, f from 2 down by
-square roots), started from the better of the two sets; evaluation seeds are 0, 1, ….
+adds "tuned": an Optuna CMA-ES study per controller (needs `t3kr[tune]`; the same budget of
+N runs for every controller, RMSE_x on noise seed 100, every gain field scaled by a factor
+searched in log scale within [1/100, 100]), started from the better of the two sets;
+evaluation seeds are 0, 1, ….
 IRC's improvement is given against the best gain set of each of the paper's baselines.
 
 Run: python examples/control_ur5.py [--seeds 3] [--gains paper transferred] [--tune 30] [--save runs/]
@@ -34,7 +35,6 @@ import numpy as np
 from t3kr.control import JointReference, make_controller
 
 from t3kr.errors import DivergenceError
-from t3kr.experiments.gain_search import coordinate_search
 from t3kr.experiments.run import Run, improvement
 from t3kr.experiments.scenarios import CONTROLLER_KEYS, PAPER_CONTROLLERS, display_name
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
@@ -243,6 +243,30 @@ def print_gains(gain_sets: dict) -> None:
             print(f"- {name} ({label}): {text}")
 
 
+def tune_factors(objective, start, trials: int):
+    """The best of `trials` gain sets: `start` and `start` with each field scaled by a log-uniform factor.
+
+    One Optuna CMA-ES study (the start enqueued first); a diverged run (objective = +∞) is a failed trial.
+    """
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    fields = [field.name for field in dataclasses.fields(start)]
+    study = optuna.create_study(sampler=optuna.samplers.CmaEsSampler(seed=0, warn_independent_sampling=False))
+    study.enqueue_trial({name: 1.0 for name in fields})
+
+    def scaled(factors):
+        return dataclasses.replace(start, **{name: np.asarray(getattr(start, name)) * factors[name] for name in fields})
+
+    for _ in range(trials):
+        trial = study.ask()
+        value = objective(scaled({name: trial.suggest_float(name, 1e-2, 1e2, log=True) for name in fields}))
+        study.tell(trial, value if math.isfinite(value) else None,
+                   state=None if math.isfinite(value) else optuna.trial.TrialState.FAIL)  # fmt: skip
+    complete = [trial for trial in study.trials if trial.state == optuna.trial.TrialState.COMPLETE]
+    return scaled(study.best_params) if complete else start
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the example; returns the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -289,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
             candidates["transferred"] = scale_gains(key, task.joint_inertia, args.reference_inertia)
         if args.tune:
             objective = functools.partial(score, task, key)
-            candidates["tuned"] = coordinate_search(objective, min(candidates.values(), key=objective), args.tune).gains
+            candidates["tuned"] = tune_factors(objective, min(candidates.values(), key=objective), args.tune)
         gain_sets[display] = candidates
         try:
             results[display] = {

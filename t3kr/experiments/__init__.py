@@ -9,7 +9,7 @@ Layer: imports `t3kr.errors`, `t3kr.control`, `t3kr.model`, `t3kr.serial` and
 `t3kr.trajectory`; `t3kr.identification`, `t3kr.viewer`, `t3kr.jobs` and `t3kr.cli` build on it.
 """
 
-from t3kr.experiments.gain_search import coordinate_search, gains_dict
+from t3kr.experiments.gain_search import gains_dict
 from t3kr.experiments.run import Indices, Run, improvement
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario, display_name
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
@@ -22,7 +22,6 @@ __all__ = [
     "Saturation",
     "Scenario",
     "Sensor",
-    "coordinate_search",
     "display_name",
     "gains_dict",
     "improvement",
