@@ -47,8 +47,8 @@ def prepare_output(out: Path, overwrite: bool) -> Path:
 def load_gains(path: Path) -> dict[str, dict]:
     """Gains per controller display name from a JSON file.
 
-    Accepts {"IRC": {"lam": 300, ...}, ...} or the output of `studies/tune_gains.py`
-    ({"IRC": {"tuned": {...}, ...}}), whose "tuned" set is taken.
+    Accepts {"IRC": {"lam": 300, ...}, ...} or the `gains.json` of `t3kr tune`
+    ({"IRC": {"tuned": {...}, "table2": {...}, ...}}), whose "tuned" set is taken.
 
     Raises:
         ParameterError: unreadable file, or a controller or gain it does not know.

@@ -68,6 +68,8 @@ def test_gains_file_is_readable_by_reproduce(tmp_path):
     gains = load_gains(tmp_path / "gains.json")
     assert set(gains) == set(PAPER)
     assert set(gains["IRC"]) == {"lam", "Lambda", "Ks", "beta", "alpha"}
+    spec = make_spec({"scenario": 1, "samples": 1, "controllers": list(PAPER), "gains": str(tmp_path / "gains.json")})
+    assert spec.gains == gains  # and by `t3kr campaign` (a spec's `gains`)
 
 
 def test_a_diverged_trial_is_recorded_as_failed(tmp_path):
