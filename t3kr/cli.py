@@ -284,7 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
-    run.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuning/paper/gains.json from `t3kr tune`)")
+    run.add_argument("--gains", help="JSON file of gains per controller (e.g. the gains.json of `t3kr tune`)")
     run.add_argument(
         "--live",
         action="store_true",
@@ -317,7 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=["IRC", "FF-RISE", "FF-ST-SMC"],
         help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD)",
     )
-    reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuning/paper/gains.json from `t3kr tune`)")
+    reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. the gains.json of `t3kr tune`)")
     _add_conditions(reproduce)
     reproduce.set_defaults(handler=_reproduce)
 
