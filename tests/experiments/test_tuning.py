@@ -199,6 +199,16 @@ def test_dask_workers_evaluate_the_trials(tmp_path):
     assert {len(evaluated(study)) for study in studies(tmp_path).values()} == {4}
 
 
+def test_the_toolkit_imports_without_the_extras():
+    import subprocess
+    import sys
+
+    extras = ("optuna", "cmaes", "pyarrow", "distributed")
+    blocked = f"import sys; [sys.modules.__setitem__(name, None) for name in {extras!r}]"
+    code = f"{blocked}; import t3kr, t3kr.experiments.tuning, t3kr.jobs.tune, t3kr.cli"
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
 def test_tune_without_optuna_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     import sys
 

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from t3kr.errors import DivergenceError, ParameterError
-from t3kr.experiments.campaign.runner import scenario_for
 from t3kr.experiments.tuning.training import Sample
 
 
@@ -56,6 +55,8 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
         The per-sample scores; `diverged` set (and the remaining samples skipped) at the
         first divergence.
     """
+    from t3kr.experiments.campaign.runner import scenario_for  # the campaign extra: pyarrow
+
     started = time.perf_counter()
     rmse, noise = [], []
     for sample in samples:
