@@ -16,17 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from t3kr.errors import ParameterError, T3KRError
+from t3kr.errors import ParameterError
+from t3kr.experiments.campaign import MissingExtraError
 
 SAMPLERS = ("tpe", "cmaes", "random", "nsga2")
 OBJECTIVES = ("rmse", "pareto")
 EVALUATED = "evaluation"
 """User attribute of a trial that counts in the budget: its scores, {"rmse_x_mm": …, "torque_noise_nm": …,
 "rmse_x_mm_per_sample": […], "torque_noise_nm_per_sample": […], "seconds": …, "diverged": message or None}."""
-
-
-class MissingExtraError(T3KRError, ImportError):
-    """An optional dependency of the command is not installed (names the extra)."""
 
 
 def require_optuna():
