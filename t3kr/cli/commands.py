@@ -12,6 +12,8 @@ import numpy as np
 
 from t3kr.cli import options as types
 from t3kr.cli.conditions import _add_conditions, _add_noise, _conditions
+from t3kr.cli.options import progress_bar as _progress
+from t3kr.cli.tune import add_tune_command
 from t3kr.errors import DivergenceError, OutputExistsError
 
 
@@ -33,13 +35,6 @@ def _info(args: argparse.Namespace) -> int:
     error = np.abs(codourey.M(q) - mass).max() / np.abs(mass).max()
     print(f"  Codourey vs Pinocchio at X: max |ΔM|/max|M| = {error:.2e}")
     return 0
-
-
-def _progress(**kwargs):
-    """A tqdm progress bar on stderr (silent when stderr is not a terminal)."""
-    from tqdm import tqdm
-
-    return tqdm(file=sys.stderr, disable=None, **kwargs)
 
 
 def _identified_model(args: argparse.Namespace, out: Path):
@@ -213,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--seed", type=types.SEED, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
-    run.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
+    run.add_argument("--gains", help="JSON file of gains per controller (e.g. the gains.json of `t3kr tune`)")
     run.add_argument(
         "--live",
         action="store_true",
@@ -255,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=["IRC", "FF-RISE", "FF-ST-SMC"],
         help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD)",
     )
-    reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. studies/tuned_gains.json)")
+    reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. the gains.json of `t3kr tune`)")
     reproduce.add_argument(
         "--resume",
         action="store_true",
@@ -271,4 +266,5 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
     campaign.add_argument("--resume", action="store_true", help="continue the campaign in --out (same spec)")
     campaign.set_defaults(handler=_campaign)
+    add_tune_command(commands)
     return parser

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import Any
 
 MEMORY_BUDGET_BYTES = 2e9
 """Largest memory a `run` or `reproduce` may need (estimated before anything is allocated) [bytes]."""
@@ -108,3 +110,10 @@ def check_budget(control_rate: float, runs: int) -> None:
             f"{runs} run(s) at {control_rate:g} Hz would take about {seconds / 3600:.1f} h: over the "
             f"{TIME_BUDGET_S / 3600:g} h budget (fewer --seeds or a lower --control-rate)"
         )
+
+
+def progress_bar(**kwargs: Any) -> Any:
+    """A tqdm progress bar on stderr (silent when stderr is not a terminal)."""
+    from tqdm import tqdm
+
+    return tqdm(file=sys.stderr, disable=None, **kwargs)

@@ -2,15 +2,16 @@
 
 One concept per module: `simulation` (`simulate`: a plant, a controller, a reference, a
 sensor → a `Run`), `run` (the `Run` record, its indices, saving and loading), `scenarios`
-(the paper's Scenarios 1 and 2 and their `Conditions`), `gain_search` (the equal-budget
-gain search) and `figures` (the paper's figures from runs); the subpackage `campaign` runs
-Monte-Carlo campaigns on Dask (optional extra `[campaign]`, imported on its own).
+(the paper's Scenarios 1 and 2 and their `Conditions`), `gain_sets` (gain sets as
+JSON-ready data) and `figures` (the paper's figures from runs); the subpackages `campaign`
+(Monte-Carlo campaigns on Dask, extra `[campaign]`) and `tuning` (Optuna studies, extra
+`[tune]`) are imported on their own.
 
 Layer: imports `t3kr.errors`, `t3kr.control`, `t3kr.model`, `t3kr.serial` and
 `t3kr.trajectory`; `t3kr.identification`, `t3kr.viewer`, `t3kr.jobs` and `t3kr.cli` build on it.
 """
 
-from t3kr.experiments.gain_search import coordinate_search, gains_dict
+from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Indices, Run, improvement
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario, display_name
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
@@ -23,7 +24,6 @@ __all__ = [
     "Saturation",
     "Scenario",
     "Sensor",
-    "coordinate_search",
     "display_name",
     "gains_dict",
     "improvement",

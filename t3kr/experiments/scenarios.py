@@ -27,7 +27,7 @@ from t3kr.control import Algebraic, Controller, FiniteDifference, make_controlle
 from t3kr.errors import ParameterError
 from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.disturbance import Disturbance
-from t3kr.experiments.gain_search import gains_dict
+from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel

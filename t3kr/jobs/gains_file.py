@@ -11,8 +11,8 @@ def load_gains(path: Path) -> dict[str, dict]:
 
     Accepts {"IRC": {"lam": 300, "Ks": [20, 22, 22, 20], ...}, ...} (a gain is a number, or
     a list of one number per joint where the controller takes per-joint gains) or the
-    output of `studies/tune_gains.py` ({"IRC": {"tuned": {...}, ...}}), whose "tuned" set
-    is taken.
+    `gains.json` of `t3kr tune` ({"IRC": {"tuned": {...}, "table2": {...}, ...}}), whose
+    "tuned" set is taken.
 
     Raises:
         ParameterError: unreadable file, or a controller or gain it does not know, or a

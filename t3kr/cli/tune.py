@@ -1,0 +1,70 @@
+"""`t3kr tune`: every controller tuned alike (Optuna), then evaluated on held-out conditions."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from t3kr.cli import options as types
+
+TRIALS = types.bounded_int(1, 100_000, "(trials per controller)")
+WORKERS = types.bounded_int(1, 1024, "(worker processes)")
+HELDOUT = types.bounded_int(0, 100_000, "(held-out samples, 0: none)")
+QUANTILE = types.bounded_float(0.0, 1.0, "(quantile)")
+TORQUE_NOISE = types.bounded_float(0.0, 1e4, "N·m", low_open=True)
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from t3kr.experiments.tuning.runner import TuneSettings
+    from t3kr.jobs.tune import run_tuning
+
+    settings = TuneSettings(
+        controllers=tuple(args.controllers),
+        trials=args.trials,
+        sampler=args.sampler or ("tpe" if args.objective == "pareto" else "cmaes"),
+        objective=args.objective,
+        quantile=args.quantile,
+        max_torque_noise=args.max_torque_noise,
+        seed=args.seed,
+    )
+    result = run_tuning(
+        Path(args.out),
+        Path(args.train),
+        settings,
+        storage=args.storage,
+        resume=args.resume,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        heldout_samples=args.heldout_samples,
+        heldout_seed=args.heldout_seed,
+        progress=types.progress_bar,
+    )
+    print(result["report"])
+    print(f"tuned gains in {Path(args.out) / 'gains.json'} (use with `t3kr reproduce --gains`)")
+    return 0
+
+
+def add_tune_command(commands: Any) -> None:
+    """Add the `tune` subcommand to the subparsers `commands`."""
+    tune = commands.add_parser("tune", help="tune every controller alike (Optuna), evaluate on held-out conditions")
+    tune.add_argument("--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC"], help="one study each")
+    tune.add_argument("--trials", type=TRIALS, default=50, help="trials per controller, Table 2 first (default 50)")
+    tune.add_argument("--train", required=True, help="campaign spec (TOML) of the training conditions")
+    tune.add_argument("--out", default="tuning", help="output folder (default tuning)")
+    tune.add_argument(
+        "--sampler",
+        choices=("tpe", "cmaes", "random", "nsga2"),
+        help="(default cmaes for --objective rmse, tpe for pareto: see the README's comparison)",
+    )
+    tune.add_argument("--objective", choices=("rmse", "pareto"), default="rmse", help="(default rmse)")
+    tune.add_argument("--quantile", type=QUANTILE, help="score a trial by this quantile of RMSE_x (default: the mean)")
+    tune.add_argument("--max-torque-noise", type=TORQUE_NOISE, help="constraint on the torque's high-frequency RMS")
+    tune.add_argument("--storage", help="Optuna storage URL or journal file (default sqlite:///OUT/study.db)")
+    tune.add_argument("--resume", action="store_true", help="continue the studies to exactly --trials each")
+    tune.add_argument("--workers", type=WORKERS, default=1, help="local Dask worker processes (default 1: in-process)")
+    tune.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:port)")
+    tune.add_argument("--seed", type=types.SEED, default=0, help="sampler seed (default 0)")
+    tune.add_argument("--heldout-samples", type=HELDOUT, default=20, help="held-out conditions (default 20; 0: none)")
+    tune.add_argument("--heldout-seed", type=types.SEED, help="their seed (default: the training seed + 1000)")
+    tune.set_defaults(handler=_tune)
