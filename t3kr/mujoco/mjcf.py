@@ -28,7 +28,7 @@ import dataclasses
 import math
 import xml.etree.ElementTree as ET
 
-from t3kr.errors import ParameterError
+from t3kr.errors import ModelFileError, ParameterError
 from t3kr.model.build import PAYLOAD_JOINT
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.urdf import ACTUATED_JOINTS, generate_closures, generate_urdf, parse_closures
@@ -51,6 +51,22 @@ _JOINT_TYPES = {"revolute": "hinge", "continuous": "hinge", "prismatic": "slide"
 
 def _numbers(text: str | None, default: str = "0 0 0") -> tuple[float, ...]:
     return tuple(float(v) for v in (text or default).split())
+
+
+def _find(element: ET.Element, tag: str) -> ET.Element:
+    """The child `tag` of a generated URDF element (ModelFileError if it has none)."""
+    child = element.find(tag)
+    if child is None:
+        raise ModelFileError(f"URDF <{element.tag} name={element.get('name')!r}> has no <{tag}>")
+    return child
+
+
+def _attr(element: ET.Element, key: str) -> str:
+    """The attribute `key` of a generated URDF element (ModelFileError if it has none)."""
+    value = element.get(key)
+    if value is None:
+        raise ModelFileError(f"URDF <{element.tag} name={element.get('name')!r}> has no {key!r} attribute")
+    return value
 
 
 def _fmt(*values: float) -> str:
@@ -83,21 +99,22 @@ def _visuals(link: ET.Element, body: ET.Element, colors: dict[str, str]) -> None
         origin = visual.find("origin")
         xyz = _numbers(origin.get("xyz") if origin is not None else None)
         rpy = _numbers(origin.get("rpy") if origin is not None else None)
-        shape = visual.find("geometry")[0]
+        shape = _find(visual, "geometry")[0]
         geom = ET.SubElement(body, "geom", contype="0", conaffinity="0", group="1")
         if shape.tag == "cylinder":
             geom.set("type", "cylinder")
-            geom.set("size", _fmt(float(shape.get("radius")), 0.5 * float(shape.get("length"))))
+            geom.set("size", _fmt(float(_attr(shape, "radius")), 0.5 * float(_attr(shape, "length"))))
         elif shape.tag == "box":
             geom.set("type", "box")
             geom.set("size", _fmt(*(0.5 * v for v in _numbers(shape.get("size")))))
         else:
             geom.set("type", "sphere")
-            geom.set("size", _fmt(float(shape.get("radius"))))
+            geom.set("size", _fmt(float(_attr(shape, "radius"))))
         _frame(geom, xyz, rpy)
         material = visual.find("material")
-        if material is not None and material.get("name") in colors:
-            geom.set("rgba", colors[material.get("name")])
+        material_name = material.get("name") if material is not None else None
+        if material_name is not None and material_name in colors:
+            geom.set("rgba", colors[material_name])
 
 
 def _check_options(integrator: str, timestep: float, solref: tuple, solimp: tuple) -> None:
@@ -149,13 +166,13 @@ def mjcf(
     bare = dataclasses.replace(params, inertias=dataclasses.replace(params.inertias, payload_mass=0.0))
     urdf = ET.fromstring(generate_urdf(bare))
     closures = parse_closures(generate_closures(bare), "generated closures")
-    colors = {m.get("name"): m.find("color").get("rgba") for m in urdf.findall("material")}
-    links = {link.get("name"): link for link in urdf.findall("link")}
+    colors = {_attr(m, "name"): _attr(_find(m, "color"), "rgba") for m in urdf.findall("material")}
+    links = {_attr(link, "name"): link for link in urdf.findall("link")}
     children: dict[str, list[ET.Element]] = {}
     for joint in urdf.findall("joint"):
-        children.setdefault(joint.find("parent").get("link"), []).append(joint)
+        children.setdefault(_attr(_find(joint, "parent"), "link"), []).append(joint)
     closure_frames = {name for c in closures.closures for name in (c.frame_a, c.frame_b)}
-    tcp_link = next(j.find("child").get("link") for j in urdf.findall("joint") if j.get("name") == PAYLOAD_JOINT)
+    tcp_link = next(_attr(_find(j, "child"), "link") for j in urdf.findall("joint") if j.get("name") == PAYLOAD_JOINT)
 
     root = ET.Element("mujoco", model="t3kr")
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
@@ -179,15 +196,15 @@ def mjcf(
         joints = children.get(link_name, [])
         if links[link_name].find("inertial") is not None or link_name in closure_frames or len(joints) != 1:
             return None
-        origin = joints[0].find("origin")
+        origin = _find(joints[0], "origin")
         if joints[0].get("type") == "fixed" or any(_numbers(origin.get("xyz"))) or any(_numbers(origin.get("rpy"))):
             return None
         return joints[0]
 
     def add_children(link_name: str, body: ET.Element) -> None:
         for joint in children.get(link_name, []):
-            child_name = joint.find("child").get("link")
-            origin = joint.find("origin")
+            child_name = _attr(_find(joint, "child"), "link")
+            origin = _find(joint, "origin")
             xyz, rpy = _numbers(origin.get("xyz")), _numbers(origin.get("rpy"))
             kind = joint.get("type")
             if kind == "fixed" and links[child_name].find("inertial") is None and child_name not in children:
@@ -200,33 +217,36 @@ def mjcf(
             chain, merged = [joint] if kind != "fixed" else [], [child_name]
             while (following := collapsible(merged[-1])) is not None:
                 chain.append(following)
-                merged.append(following.find("child").get("link"))
+                merged.append(_attr(_find(following, "child"), "link"))
             child_name = merged[-1]
             element = ET.SubElement(body, "body", name=child_name)
             _frame(element, xyz, rpy)
             inertial = links[child_name].find("inertial")
-            mass = float(inertial.find("mass").get("value")) if inertial is not None else 0.0
+            mass = float(_attr(_find(inertial, "mass"), "value")) if inertial is not None else 0.0
             mass += payload if child_name == tcp_link else 0.0
             if mass > 0.0:
-                inertia = inertial.find("inertia")
+                if inertial is None:  # the payload on a massless TCP link: no origin or inertia to copy
+                    raise ModelFileError(f"URDF link {child_name!r} carries the payload but has no <inertial>")
+                inertia = _find(inertial, "inertia")
                 ET.SubElement(
                     element,
                     "inertial",
-                    pos=_fmt(*_numbers(inertial.find("origin").get("xyz"))),
+                    pos=_fmt(*_numbers(_find(inertial, "origin").get("xyz"))),
                     mass=_fmt(mass),
-                    diaginertia=_fmt(*(float(inertia.get(k)) for k in ("ixx", "iyy", "izz"))),
+                    diaginertia=_fmt(*(float(_attr(inertia, k)) for k in ("ixx", "iyy", "izz"))),
                 )
             for moving in chain:
-                if moving.get("type") not in _JOINT_TYPES:
+                moving_type = moving.get("type")
+                if moving_type is None or moving_type not in _JOINT_TYPES:
                     raise ParameterError(
                         f"URDF joint {moving.get('name')!r} of type {moving.get('type')!r}: no MuJoCo match"
                     )
                 hinge = ET.SubElement(
                     element,
                     "joint",
-                    name=moving.get("name"),
-                    type=_JOINT_TYPES[moving.get("type")],
-                    axis=_fmt(*_numbers(moving.find("axis").get("xyz"))),
+                    name=_attr(moving, "name"),
+                    type=_JOINT_TYPES[moving_type],
+                    axis=_fmt(*_numbers(_find(moving, "axis").get("xyz"))),
                     limited="false",
                 )
                 if moving.get("name") in ACTUATED_JOINTS:

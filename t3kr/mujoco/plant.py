@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-import mujoco
+import mujoco  # type: ignore[import-untyped]  # mujoco ships no stubs nor py.typed
 import numpy as np
 
 from t3kr.errors import DivergenceError, ParameterError, T3KRError
