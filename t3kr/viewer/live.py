@@ -21,6 +21,7 @@ import io
 import math
 import subprocess
 import time
+from typing import Any
 
 import numpy as np
 import zmq
@@ -101,7 +102,7 @@ class LiveViewer:
         self._reference = None if reference is None else np.asarray(reference, dtype=float)[:, :3]
         self._target = None if target is None else np.asarray(target, dtype=float).reshape(3)
         self._visual: RobotVisual | None = None
-        self._visualizer = None
+        self._visualizer: Any = None  # a meshcat.Visualizer once started (meshcat ships no types)
         self._last_time: float | None = None
         self._clock: tuple[float, float] | None = None  # (simulated t, wall time) of the first pose drawn
         self.url: str | None = None
@@ -116,6 +117,8 @@ class LiveViewer:
             LiveViewerError: the server did not start.
         """
         if self._visualizer is not None:
+            if self.url is None:
+                raise LiveViewerError("the live viewer was half started (no URL): close() it and start again")
             return self.url
         from t3kr.viewer._meshcat import meshcat
 
@@ -181,18 +184,20 @@ class LiveViewer:
 
     # --- drawing -----------------------------------------------------------------------
 
-    def _require(self) -> None:
-        if self._visualizer is None:
+    def _require(self) -> RobotVisual:
+        """The robot drawn, once the viewer is started (LiveViewerError before)."""
+        if self._visualizer is None or self._visual is None:
             raise LiveViewerError("the live viewer is not started: call start() or use it in a with block")
+        return self._visual
 
     def _draw_scene(self) -> None:
         sink = _VisualizerSink(self._visualizer)
-        points = [WORKSPACE_BOX]
+        parts = [WORKSPACE_BOX]
         if self._reference is not None:
-            points.append(self._reference)
+            parts.append(self._reference)
         if self._target is not None:
-            points.append(self._target[None, :])
-        points = np.vstack(points)
+            parts.append(self._target[None, :])
+        points = np.vstack(parts)
         points = points[np.all(np.isfinite(points), axis=1)]
         floor_z = float(self._target[2]) if self._target is not None else float(WORKSPACE_BOX[0, 2])
         setup_view(sink, camera_for_points(points), floor_grid(points, floor_z))
@@ -200,7 +205,7 @@ class LiveViewer:
             sink.set_object(f"{ROOT}/reference_path", path_line(self._reference, REFERENCE_COLOR))
         if self._target is not None:
             draw_target(sink, self._target)
-        visual = self._visual
+        visual = self._require()
         placements = visual.placements(np.zeros(4))
         for name, mesh, placement in zip(visual.names, visual.meshes(), placements, strict=True):
             sink.set_object(f"{ROOT}/robot/{name}", mesh)
@@ -220,7 +225,7 @@ class LiveViewer:
         """
         if self._last_time is not None and 0.0 <= t - self._last_time < 1.0 / self.fps - 1e-12:
             return False
-        self._require()
+        visual = self._require()
         if self._last_time is None or t < self._last_time:
             self._clock = (float(t), time.perf_counter())
         if self.realtime and self._clock is not None:
@@ -228,7 +233,6 @@ class LiveViewer:
             if ahead > 0.0:
                 time.sleep(ahead)
         self._last_time = float(t)
-        visual = self._visual
         placements = visual.placements(np.asarray(q, dtype=float))
         try:
             for name, moving, placement in zip(visual.names, visual.moving, placements, strict=True):

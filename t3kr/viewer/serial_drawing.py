@@ -37,6 +37,7 @@ import xml.etree.ElementTree as ElementTree
 import zlib
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -127,12 +128,13 @@ def collada_parts(text: str) -> list[str]:
     for keep in range(len(instances)):
         part = copy.deepcopy(root)
         parents = {child: parent for parent in part.iter() for child in parent}
-        placed = list(part.find("library_visual_scenes").iter("instance_geometry"))
+        # A copy of root, which has both libraries (checked above).
+        placed = list(cast(ElementTree.Element, part.find("library_visual_scenes")).iter("instance_geometry"))
         for k, instance in enumerate(placed):
             if k != keep:
                 parents[instance].remove(instance)
         wanted = placed[keep].get("url", "").lstrip("#")
-        geometries = part.find("library_geometries")
+        geometries = cast(ElementTree.Element, part.find("library_geometries"))
         for geometry in list(geometries):
             if geometry.tag == "geometry" and geometry.get("id") != wanted:
                 geometries.remove(geometry)
@@ -265,7 +267,7 @@ class SerialRobotVisual:
         self.scales = np.array([np.asarray(o.meshScale, dtype=float) for o in objects]).reshape(-1, 3)
         self._own_materials = [not o.overrideMaterial for o in objects]
         self._meshes: list[tuple[str, object] | None] = []
-        files = []
+        files: list[Path | None] = []
         for o, scale in zip(objects, self.scales, strict=True):
             if type(o.geometry).__name__ in PRIMITIVES:
                 if not np.allclose(scale, 1.0):
@@ -276,8 +278,9 @@ class SerialRobotVisual:
             else:
                 self._meshes.append(_read_mesh(o))
                 files.append(Path(o.meshPath))
-        self._parts = [
-            collada_parts(mesh[1]) if mesh is not None and mesh[0] == "dae" else None for mesh in self._meshes
+        self._parts: list[list[str] | None] = [
+            collada_parts(mesh[1]) if mesh is not None and mesh[0] == "dae" and isinstance(mesh[1], str) else None
+            for mesh in self._meshes
         ]
         self.files = tuple(files)
         self._corners = np.array([_aabb_corners(o) for o in objects]).reshape(-1, 8, 3)
@@ -303,9 +306,11 @@ class SerialRobotVisual:
                 objects.append(mg.Mesh(primitive_shape(geometry_object), material))
                 continue
             mesh_format, contents = mesh
-            if mesh_format == "dae" and color is None and self._own_materials[g] and opacity >= 1.0:
+            parts = self._parts[g]  # not None for a Collada file (read as text)
+            own = color is None and self._own_materials[g] and opacity >= 1.0
+            if mesh_format == "dae" and parts is not None and isinstance(contents, str) and own:
                 resources = dict.fromkeys(collada_images(contents), WHITE_PIXEL_URL)
-                objects.append(MeshFileObject(self._parts[g], mesh_format, self.scales[g], resources))
+                objects.append(MeshFileObject(parts, mesh_format, self.scales[g], resources))
             else:
                 objects.append(mg.Mesh(ScaledMeshGeometry(contents, mesh_format, self.scales[g]), material))
         return objects
