@@ -147,7 +147,8 @@ def _candidate_prefixes() -> list[Path]:
             marker = ROBOTS_SUBDIR.parts
             for start in range(len(parts) - len(marker) + 1):
                 if parts[start : start + len(marker)] == marker:
-                    prefixes.append(Path(distribution.locate_file(Path(*parts[:start]))))
+                    # locate_file is typed as a SimplePath (no os.PathLike): its str is the path.
+                    prefixes.append(Path(str(distribution.locate_file(Path(*parts[:start])))))
                     break
             if prefixes:
                 break

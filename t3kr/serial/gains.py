@@ -28,6 +28,7 @@ feedback is then stiffer than the transfer asks, never softer).
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +51,10 @@ against the model in the tests)."""
 KS_FLOOR = 0.1
 """Smallest Ks that `scale_gains` gives FF-RISE [N·m·s/rad]."""
 
-GAIN_CLASSES = {
+Gains = IrcGains | RiseGains | StSmcGains | IpidGains | PdGains | ComputedTorqueGains
+"""A gain set of one of the controllers of `GAIN_CLASSES`."""
+
+GAIN_CLASSES: dict[str, type[Gains]] = {
     "irc": IrcGains,
     "ff-rise": RiseGains,
     "ff-st-smc": StSmcGains,
@@ -78,7 +82,9 @@ def joint_inertias(model: DynamicsModel, q: np.ndarray) -> np.ndarray:
     return np.mean([1.0 / np.diag(np.linalg.inv(model.M(row))) for row in q], axis=0)
 
 
-def scale_gains(name: str, joint_inertia: np.ndarray, reference_inertia: float = PAPER_JOINT_INERTIA, gains=None):
+def scale_gains(
+    name: str, joint_inertia: np.ndarray, reference_inertia: float = PAPER_JOINT_INERTIA, gains: Gains | None = None
+) -> Gains:
     """The gains of controller `name` carried over to joints of inertia `joint_inertia`.
 
     Args:
@@ -106,11 +112,11 @@ def scale_gains(name: str, joint_inertia: np.ndarray, reference_inertia: float =
     if not (np.isfinite(reference_inertia) and reference_inertia > 0):
         raise ParameterError(f"reference_inertia must be > 0 kg·m², got {reference_inertia!r}")
     ratio = inertia / reference_inertia
-    changes = {}
+    changes: dict[str, Any] = {}  # per-joint vectors; Any: `replace` of a union of gain classes
     for field in _TORQUE_FIELDS.get(name, ()):
         changes[field] = ratio * getattr(gains, field)
     for field in _INVERSE_FIELDS.get(name, ()):
         changes[field] = getattr(gains, field) / ratio
-    if name == "ff-rise":
+    if type(gains) is RiseGains:  # name == "ff-rise" (its exact class, checked above; IrcGains is a subclass)
         changes["Ks"] = np.maximum(ratio * (gains.Ks + 1.0) - 1.0, KS_FLOOR)
     return dataclasses.replace(gains, **changes)

@@ -161,6 +161,7 @@ class SerialRobot:
     home: np.ndarray
     locked_joints: tuple[tuple[str, float], ...] = field(default=())
     end_effector_index: int = field(init=False)
+    _data: pin.Data = field(init=False, repr=False)  # the model's work data, set by __post_init__
 
     def __post_init__(self) -> None:
         model = self.model
