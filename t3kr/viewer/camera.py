@@ -67,15 +67,15 @@ EXTENT_SAMPLES = 24
 
 def scene_points(runs: Sequence[Run], visual: RobotDrawing) -> np.ndarray:
     """Points a replay of `runs` must show [m], shape (M, 3): robot, TCP paths, flights, target."""
-    points = []
+    parts = []
     for run in runs:
         samples = np.unique(np.linspace(0, run.t.shape[0] - 1, EXTENT_SAMPLES).round().astype(int))
-        points += [visual.extent_points(run.q[samples]), run.X[:, :3], run.X_d[:, :3]]
+        parts += [visual.extent_points(run.q[samples]), run.X[:, :3], run.X_d[:, :3]]
         if "target" in run.metadata:
-            points.append(np.asarray(run.metadata["target"], dtype=float)[None, :])
+            parts.append(np.asarray(run.metadata["target"], dtype=float)[None, :])
             for flight in flights(run):
-                points.append(flight.path(16))
-    points = np.vstack(points)
+                parts.append(flight.path(16))
+    points = np.vstack(parts)
     return points[np.all(np.isfinite(points), axis=1)]
 
 

@@ -11,8 +11,8 @@ meshes (.dae, .stl, .obj) alike, with `t3kr.viewer.serial_drawing.SerialRobotVis
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +26,16 @@ from t3kr.viewer.serial_drawing import SerialRobotVisual
 def is_closed_loop_run(run: Run) -> bool:
     """Whether `run` is of a generic closed-loop robot (its metadata has "closed_loop")."""
     return "closed_loop" in run.metadata
+
+
+@dataclass(frozen=True)
+class _TreeView:
+    """The tree of a closed-loop robot as the `VisualArm` that `SerialRobotVisual` draws."""
+
+    n: int
+    name: str
+    end_effector: str
+    model: pin.Model
 
 
 class ClosedLoopVisual(SerialRobotVisual):
@@ -45,7 +55,7 @@ class ClosedLoopVisual(SerialRobotVisual):
         geometry = pin.buildGeomFromUrdf(
             robot.model, str(urdf), pin.GeometryType.VISUAL, package_dirs=[str(urdf.parent)]
         )
-        adapter = SimpleNamespace(n=robot.model.nv, name=robot.name, end_effector=robot.end_frame, model=robot.model)
+        adapter = _TreeView(n=robot.model.nv, name=robot.name, end_effector=robot.end_frame, model=robot.model)
         super().__init__(adapter, geometry)
         self.closed_loop = robot
         self.n_joints = robot.n_actuated

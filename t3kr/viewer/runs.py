@@ -117,6 +117,8 @@ def robot_drawing(
     if not is_serial_run(runs[0]):
         if isinstance(robot, SerialRobot):
             raise ReplayError(f"the runs are of the T3KR, and the robot given is the serial arm {robot.name!r}")
+        if isinstance(robot, ClosedLoopRobot):
+            raise ReplayError(f"the runs are of the T3KR, and the robot given is the closed-loop robot {robot.name!r}")
         return RobotVisual(robot)
     if is_closed_loop_run(runs[0]):
         if robot is not None and not isinstance(robot, ClosedLoopRobot):
@@ -125,6 +127,8 @@ def robot_drawing(
     name = runs[0].metadata["robot"]
     if isinstance(robot, T3KR):
         raise ReplayError(f"the runs are of the serial arm {name!r}, and the robot given is a T3KR")
+    if isinstance(robot, ClosedLoopRobot):
+        raise ReplayError(f"the runs are of the serial arm {name!r}, and the robot given is the closed-loop robot")
     if robot is not None and robot.name != name:
         raise ReplayError(f"the runs are of the serial arm {name!r}, and the robot given is {robot.name!r}")
     return SerialRobotVisual(serial_robot_of(runs, robot, names))

@@ -37,7 +37,7 @@ import xml.etree.ElementTree as ElementTree
 import zlib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import cast
+from typing import Protocol, cast
 
 import numpy as np
 import pinocchio as pin
@@ -227,13 +227,26 @@ def _read_mesh(geometry_object: pin.GeometryObject) -> tuple[str, object]:
         raise ModelFileError(f"visual geometry {geometry_object.name!r}: cannot read {path}: {error}") from error
 
 
+class VisualArm(Protocol):
+    """What `SerialRobotVisual` reads of its arm: a `SerialRobot`, or a view of another robot's tree."""
+
+    @property
+    def n(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def end_effector(self) -> str: ...
+    @property
+    def model(self) -> pin.Model: ...
+
+
 class SerialRobotVisual:
     """A serial arm's visual geometry, its own meshes, as meshcat objects posed at joint angles.
 
     A `t3kr.viewer.replay.RobotDrawing`; `copy_for_ghosts` is True (a mesh is embedded once).
 
     Args:
-        robot: the arm.
+        robot: the arm (a `SerialRobot`, or a `VisualArm` with its `geometry_model`).
         geometry_model: its visual geometry, on `robot.model`; `robot.visual_model` if None.
 
     Attributes:
@@ -251,14 +264,18 @@ class SerialRobotVisual:
 
     copy_for_ghosts = True
 
-    def __init__(self, robot: SerialRobot, geometry_model: pin.GeometryModel | None = None) -> None:
+    def __init__(self, robot: VisualArm, geometry_model: pin.GeometryModel | None = None) -> None:
+        if geometry_model is None:
+            if not isinstance(robot, SerialRobot):
+                raise ParameterError(f"{robot.name}: the visual geometry of an arm that is not a SerialRobot is needed")
+            geometry_model = robot.visual_model
         self.robot = robot
         self.n_joints = robot.n
         self.title = f"{robot.name} (example-robot-data)"
         self.point_name = f"end-effector ({robot.end_effector})"
         self._model = robot.model
         self._data = robot.model.createData()
-        self._geometry_model = geometry_model if geometry_model is not None else robot.visual_model
+        self._geometry_model = geometry_model
         self._geometry_data = pin.GeometryData(self._geometry_model)
         objects = list(self._geometry_model.geometryObjects)
         self.names = tuple(o.name for o in objects)
@@ -337,6 +354,8 @@ class SerialRobotVisual:
 
     def end_effector_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector position [m], shape (3,), at joint positions q, shape (n,)."""
+        if not isinstance(self.robot, SerialRobot):  # a view of another robot's tree: no pose
+            raise ParameterError(f"{self.robot.name}: the end-effector position is that of a SerialRobot")
         return self.robot.pose(q)[:3]
 
     def extent_points(self, q: np.ndarray) -> np.ndarray:
