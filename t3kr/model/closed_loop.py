@@ -74,12 +74,12 @@ class ClosedLoopModel:
                     raise ModelFileError(f"{source}: closure frame '{name}' is not in the model")
                 ids.append(model.getFrameId(name))
             self.frame_pairs.append(tuple(ids))
-        self.actuated = []
+        velocity_indices = []
         for name in closures.actuated_joints:
             if not model.existJointName(name):
                 raise ModelFileError(f"{source}: actuated joint '{name}' is not in the model")
-            self.actuated.append(model.joints[model.getJointId(name)].idx_v)
-        self.actuated = np.asarray(self.actuated, dtype=int)
+            velocity_indices.append(model.joints[model.getJointId(name)].idx_v)
+        self.actuated = np.asarray(velocity_indices, dtype=int)
         self.passive = np.setdiff1d(np.arange(model.nv), self.actuated)
         n_constraints = 3 * len(self.frame_pairs)
         if n_constraints != self.passive.size:

@@ -171,7 +171,7 @@ class ClosedLoopPlant:
             return dynamics(q, v, tau_full)
 
         for _ in range(steps):
-            q_next, v_next = rk4_step(acceleration, self._configuration, self._velocity, h)
+            q_next, v_next = rk4_step(acceleration, self._state(), self._velocity, h)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._since_projection += 1

@@ -252,10 +252,12 @@ class _Buffers:
         if outputs is None:
             outputs = [_array(function.size_out(i)) for i in range(function.n_out())]
         self.outputs = outputs
+        # Stub gaps: casadi's stubs ask for the size in bytes that its SWIG wrapper takes from
+        # the memoryview itself, and numpy's make an ndarray a Buffer only for Python >= 3.12.
         for i, array in enumerate(self.inputs):
-            self.buffer.set_arg(i, memoryview(_flat(array)))
+            self.buffer.set_arg(i, memoryview(_flat(array)))  # type: ignore[call-arg, arg-type]
         for i, array in enumerate(self.outputs):
-            self.buffer.set_res(i, memoryview(_flat(array)))
+            self.buffer.set_res(i, memoryview(_flat(array)))  # type: ignore[call-arg, arg-type]
 
 
 def _flat(array: np.ndarray) -> np.ndarray:
