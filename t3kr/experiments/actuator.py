@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.errors import ParameterError
+from t3kr.errors import ParameterError, T3KRError
 
 
 @dataclass(frozen=True)
@@ -88,17 +88,20 @@ class DriveState:
         """Torque at the drive's output now [N·m], shape (n,)."""
         return np.zeros(self._n) if self._torque is None else self._torque.copy()
 
-    def apply(self, durations: Sequence[float]) -> list[np.ndarray]:
+    def apply(self, durations: Sequence[float] | np.ndarray) -> list[np.ndarray]:
         """Advance over consecutive sub-intervals [s]; the mean torque over each [N·m], shape (n,)."""
         c = self._input
         tc = self.actuator.time_constant
         if tc == 0.0:
             self._torque = c.copy()
             return [c.copy() for _ in durations]
+        torque = self._torque
+        if torque is None:
+            raise T3KRError("DriveState.apply before any command: call command(u) first")
         means = []
         for h in durations:
             decay = math.exp(-h / tc)
-            gap = self._torque - c
-            means.append(c + gap * (tc / h) * (1.0 - decay) if h > 0 else self._torque.copy())
-            self._torque = c + gap * decay
+            gap = torque - c
+            means.append(c + gap * (tc / h) * (1.0 - decay) if h > 0 else torque.copy())
+            torque = self._torque = c + gap * decay
         return means

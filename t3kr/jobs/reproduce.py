@@ -63,7 +63,7 @@ def identify_on(conditions: Conditions, out: Path, seed: int = 0, overwrite: boo
     )
 
 
-def summarize(indices: list[dict], divergences: list[str] = ()) -> dict:
+def summarize(indices: list[dict], divergences: Sequence[str] = ()) -> dict:
     """Mean (and `<key>_std` over seeds) of each index; lists are averaged per element.
 
     A controller that diverged on any seed gets None for every index and, under
@@ -227,7 +227,7 @@ def reproduce(
         shown: dict[str, Run] = {}  # the first run of each controller that did not diverge
         gains_used: dict[str, dict] = {}
         rows = [(name, name, scenario) for name in controllers]
-        if identified:
+        if identified and identified_theta is not None:  # identified is empty without a θ
             with_identified = Scenario(
                 number,
                 dataclasses.replace(
