@@ -43,6 +43,7 @@ from .conditioning import condition_number
 from .excitation import ExcitationLimits, design_excitation
 from .experiment import NOMINAL_INERTIA_ERROR, excitation_reference, nominal_model, run_experiment
 from .figures import plot_payload, plot_validation
+from .least_squares import LeastSquaresEstimate
 from .payload import PAYLOAD_PROCESSING, estimate_payload
 from .processing import ProcessingSettings, process
 from .report import write_report
@@ -164,7 +165,7 @@ def run_identification(
     """
     started = time.perf_counter()
     friction = None if friction is None or friction.is_zero else friction
-    effects = dict(friction=friction, quantum=quantum)
+    effects: dict[str, Any] = dict(friction=friction, quantum=quantum)
     params = params or RobotParameters()
     settings = settings or IdentificationSettings()
     dt = 1.0 / settings.control_rate
@@ -194,7 +195,8 @@ def run_identification(
     smoothing = None if friction is None else friction.smoothing_velocity
     data = process(measured, nominal, settings.processing, friction_smoothing=smoothing)
     static_rows = static.observation
-    names, scale = THETA_NAMES, nominal.theta
+    names: tuple[str, ...] = THETA_NAMES
+    scale = nominal.theta
     if friction is not None:  # friction does not act at rest: zero columns in the static block
         static_rows = np.hstack([static_rows, np.zeros((static_rows.shape[0], len(FRICTION_NAMES)))])
         names, scale = THETA_NAMES + FRICTION_NAMES, np.concatenate([nominal.theta, np.ones(len(FRICTION_NAMES))])
@@ -276,7 +278,7 @@ def run_identification(
     return result
 
 
-def _friction_summary(friction: JointFriction | None, estimate) -> dict | str:
+def _friction_summary(friction: JointFriction | None, estimate: LeastSquaresEstimate) -> dict[str, Any] | str:
     """Identified Coulomb and viscous friction per joint against the plant's."""
     if friction is None:
         return "none: the plant has no friction, so no friction parameters are identified"

@@ -15,7 +15,7 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in rows]
 
 
-def _friction_lines(friction) -> list[str]:
+def _friction_lines(friction: object) -> list[str]:
     """The identified friction against the plant's, if the plant has friction."""
     if not isinstance(friction, dict):
         return []

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from t3kr.control import Controller, JointReference
@@ -78,7 +79,7 @@ def static_experiment(
     noise_std: float = DEFAULT_NOISE_STD,
     torque_noise_std: float = 0.0,
     rng: np.random.Generator | None = None,
-    **plant_effects,
+    **plant_effects: Any,
 ) -> StaticData:
     """Hold the plant at each pose and average what the sensors see (module docstring).
 
