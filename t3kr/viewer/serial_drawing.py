@@ -30,14 +30,11 @@ copies made by the page.
 from __future__ import annotations
 
 import base64
-import copy
-import re
 import struct
-import xml.etree.ElementTree as ElementTree
 import zlib
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Protocol, cast
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -47,6 +44,7 @@ from t3kr.experiments.run import Run
 from t3kr.serial.catalog import UnknownRobotError, example_robot_data_version
 from t3kr.serial.robot import SerialRobot, load_robot
 from t3kr.viewer._meshcat import mg
+from t3kr.viewer.collada import collada_images, collada_parts
 from t3kr.viewer.drawing import hex_color, primitive_shape, rgba_color
 
 __all__ = [
@@ -87,59 +85,6 @@ def _column_major(matrix: np.ndarray) -> list[float]:
 
 def _scale_matrix(scale: np.ndarray) -> np.ndarray:
     return np.diag([*np.asarray(scale, dtype=float), 1.0])
-
-
-def collada_images(text: str) -> list[str]:
-    """The image files that a Collada document refers to (`<library_images>`' `init_from`)."""
-    images = []
-    for library in re.findall(r"<library_images\b[^>]*>(.*?)</library_images>", text, re.S):
-        images += [name.strip() for name in re.findall(r"<init_from>(.*?)</init_from>", library, re.S)]
-    return images
-
-
-def collada_parts(text: str) -> list[str]:
-    """A Collada document as one document per geometry that its scene places, or itself.
-
-    Part k keeps the whole document but the k-th `<instance_geometry>` of the visual
-    scenes (its node and the nodes above it, with their transforms) and, of the library
-    of geometries, the one it places: drawn together, the parts are the document. A
-    document that places one geometry or none, that instances nodes or controllers, or
-    that is not well-formed XML, is returned whole.
-    """
-    try:
-        root = ElementTree.fromstring(text)
-    except ElementTree.ParseError:
-        return [text]
-    # Tags in the document's namespace are written back unprefixed, under the root's xmlns
-    # (ElementTree would prefix them, and three.js's loader reads unprefixed names).
-    namespace = root.tag[1:].split("}")[0] if root.tag.startswith("{") else None
-    for element in root.iter():
-        if namespace is not None and element.tag.startswith(f"{{{namespace}}}"):
-            element.tag = element.tag.split("}", 1)[1]
-    if namespace is not None:
-        root.set("xmlns", namespace)
-    scenes = root.find("library_visual_scenes")
-    instances = list(scenes.iter("instance_geometry")) if scenes is not None else []
-    if len(instances) <= 1 or root.find("library_geometries") is None:
-        return [text]
-    if any(root.iter("instance_node")) or any(root.iter("instance_controller")):
-        return [text]
-    parts = []
-    for keep in range(len(instances)):
-        part = copy.deepcopy(root)
-        parents = {child: parent for parent in part.iter() for child in parent}
-        # A copy of root, which has both libraries (checked above).
-        placed = list(cast(ElementTree.Element, part.find("library_visual_scenes")).iter("instance_geometry"))
-        for k, instance in enumerate(placed):
-            if k != keep:
-                parents[instance].remove(instance)
-        wanted = placed[keep].get("url", "").lstrip("#")
-        geometries = cast(ElementTree.Element, part.find("library_geometries"))
-        for geometry in list(geometries):
-            if geometry.tag == "geometry" and geometry.get("id") != wanted:
-                geometries.remove(geometry)
-        parts.append(ElementTree.tostring(part, encoding="unicode"))
-    return parts
 
 
 class MeshFileObject(mg.Object):
