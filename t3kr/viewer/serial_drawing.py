@@ -30,13 +30,11 @@ copies made by the page.
 from __future__ import annotations
 
 import base64
-import copy
-import re
 import struct
-import xml.etree.ElementTree as ElementTree
 import zlib
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -46,6 +44,7 @@ from t3kr.experiments.run import Run
 from t3kr.serial.catalog import UnknownRobotError, example_robot_data_version
 from t3kr.serial.robot import SerialRobot, load_robot
 from t3kr.viewer._meshcat import mg
+from t3kr.viewer.collada import collada_images, collada_parts
 from t3kr.viewer.drawing import hex_color, primitive_shape, rgba_color
 
 __all__ = [
@@ -86,58 +85,6 @@ def _column_major(matrix: np.ndarray) -> list[float]:
 
 def _scale_matrix(scale: np.ndarray) -> np.ndarray:
     return np.diag([*np.asarray(scale, dtype=float), 1.0])
-
-
-def collada_images(text: str) -> list[str]:
-    """The image files that a Collada document refers to (`<library_images>`' `init_from`)."""
-    images = []
-    for library in re.findall(r"<library_images\b[^>]*>(.*?)</library_images>", text, re.S):
-        images += [name.strip() for name in re.findall(r"<init_from>(.*?)</init_from>", library, re.S)]
-    return images
-
-
-def collada_parts(text: str) -> list[str]:
-    """A Collada document as one document per geometry that its scene places, or itself.
-
-    Part k keeps the whole document but the k-th `<instance_geometry>` of the visual
-    scenes (its node and the nodes above it, with their transforms) and, of the library
-    of geometries, the one it places: drawn together, the parts are the document. A
-    document that places one geometry or none, that instances nodes or controllers, or
-    that is not well-formed XML, is returned whole.
-    """
-    try:
-        root = ElementTree.fromstring(text)
-    except ElementTree.ParseError:
-        return [text]
-    # Tags in the document's namespace are written back unprefixed, under the root's xmlns
-    # (ElementTree would prefix them, and three.js's loader reads unprefixed names).
-    namespace = root.tag[1:].split("}")[0] if root.tag.startswith("{") else None
-    for element in root.iter():
-        if namespace is not None and element.tag.startswith(f"{{{namespace}}}"):
-            element.tag = element.tag.split("}", 1)[1]
-    if namespace is not None:
-        root.set("xmlns", namespace)
-    scenes = root.find("library_visual_scenes")
-    instances = list(scenes.iter("instance_geometry")) if scenes is not None else []
-    if len(instances) <= 1 or root.find("library_geometries") is None:
-        return [text]
-    if any(root.iter("instance_node")) or any(root.iter("instance_controller")):
-        return [text]
-    parts = []
-    for keep in range(len(instances)):
-        part = copy.deepcopy(root)
-        parents = {child: parent for parent in part.iter() for child in parent}
-        placed = list(part.find("library_visual_scenes").iter("instance_geometry"))
-        for k, instance in enumerate(placed):
-            if k != keep:
-                parents[instance].remove(instance)
-        wanted = placed[keep].get("url", "").lstrip("#")
-        geometries = part.find("library_geometries")
-        for geometry in list(geometries):
-            if geometry.tag == "geometry" and geometry.get("id") != wanted:
-                geometries.remove(geometry)
-        parts.append(ElementTree.tostring(part, encoding="unicode"))
-    return parts
 
 
 class MeshFileObject(mg.Object):
@@ -225,13 +172,26 @@ def _read_mesh(geometry_object: pin.GeometryObject) -> tuple[str, object]:
         raise ModelFileError(f"visual geometry {geometry_object.name!r}: cannot read {path}: {error}") from error
 
 
+class VisualArm(Protocol):
+    """What `SerialRobotVisual` reads of its arm: a `SerialRobot`, or a view of another robot's tree."""
+
+    @property
+    def n(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def end_effector(self) -> str: ...
+    @property
+    def model(self) -> pin.Model: ...
+
+
 class SerialRobotVisual:
     """A serial arm's visual geometry, its own meshes, as meshcat objects posed at joint angles.
 
     A `t3kr.viewer.replay.RobotDrawing`; `copy_for_ghosts` is True (a mesh is embedded once).
 
     Args:
-        robot: the arm.
+        robot: the arm (a `SerialRobot`, or a `VisualArm` with its `geometry_model`).
         geometry_model: its visual geometry, on `robot.model`; `robot.visual_model` if None.
 
     Attributes:
@@ -249,14 +209,18 @@ class SerialRobotVisual:
 
     copy_for_ghosts = True
 
-    def __init__(self, robot: SerialRobot, geometry_model: pin.GeometryModel | None = None) -> None:
+    def __init__(self, robot: VisualArm, geometry_model: pin.GeometryModel | None = None) -> None:
+        if geometry_model is None:
+            if not isinstance(robot, SerialRobot):
+                raise ParameterError(f"{robot.name}: the visual geometry of an arm that is not a SerialRobot is needed")
+            geometry_model = robot.visual_model
         self.robot = robot
         self.n_joints = robot.n
         self.title = f"{robot.name} (example-robot-data)"
         self.point_name = f"end-effector ({robot.end_effector})"
         self._model = robot.model
         self._data = robot.model.createData()
-        self._geometry_model = geometry_model if geometry_model is not None else robot.visual_model
+        self._geometry_model = geometry_model
         self._geometry_data = pin.GeometryData(self._geometry_model)
         objects = list(self._geometry_model.geometryObjects)
         self.names = tuple(o.name for o in objects)
@@ -265,7 +229,7 @@ class SerialRobotVisual:
         self.scales = np.array([np.asarray(o.meshScale, dtype=float) for o in objects]).reshape(-1, 3)
         self._own_materials = [not o.overrideMaterial for o in objects]
         self._meshes: list[tuple[str, object] | None] = []
-        files = []
+        files: list[Path | None] = []
         for o, scale in zip(objects, self.scales, strict=True):
             if type(o.geometry).__name__ in PRIMITIVES:
                 if not np.allclose(scale, 1.0):
@@ -276,8 +240,9 @@ class SerialRobotVisual:
             else:
                 self._meshes.append(_read_mesh(o))
                 files.append(Path(o.meshPath))
-        self._parts = [
-            collada_parts(mesh[1]) if mesh is not None and mesh[0] == "dae" else None for mesh in self._meshes
+        self._parts: list[list[str] | None] = [
+            collada_parts(mesh[1]) if mesh is not None and mesh[0] == "dae" and isinstance(mesh[1], str) else None
+            for mesh in self._meshes
         ]
         self.files = tuple(files)
         self._corners = np.array([_aabb_corners(o) for o in objects]).reshape(-1, 8, 3)
@@ -303,9 +268,11 @@ class SerialRobotVisual:
                 objects.append(mg.Mesh(primitive_shape(geometry_object), material))
                 continue
             mesh_format, contents = mesh
-            if mesh_format == "dae" and color is None and self._own_materials[g] and opacity >= 1.0:
+            parts = self._parts[g]  # not None for a Collada file (read as text)
+            own = color is None and self._own_materials[g] and opacity >= 1.0
+            if mesh_format == "dae" and parts is not None and isinstance(contents, str) and own:
                 resources = dict.fromkeys(collada_images(contents), WHITE_PIXEL_URL)
-                objects.append(MeshFileObject(self._parts[g], mesh_format, self.scales[g], resources))
+                objects.append(MeshFileObject(parts, mesh_format, self.scales[g], resources))
             else:
                 objects.append(mg.Mesh(ScaledMeshGeometry(contents, mesh_format, self.scales[g]), material))
         return objects
@@ -332,6 +299,8 @@ class SerialRobotVisual:
 
     def end_effector_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector position [m], shape (3,), at joint positions q, shape (n,)."""
+        if not isinstance(self.robot, SerialRobot):  # a view of another robot's tree: no pose
+            raise ParameterError(f"{self.robot.name}: the end-effector position is that of a SerialRobot")
         return self.robot.pose(q)[:3]
 
     def extent_points(self, q: np.ndarray) -> np.ndarray:
