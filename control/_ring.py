@@ -37,4 +37,4 @@ class _Ring:
     def tail(self, c: int) -> np.ndarray:
         """View of the last c rows, oldest first (c <= size)."""
         end = self._pos + self._size + 1
-        return self._buf[end - c:end]
+        return self._buf[end - c : end]

@@ -35,11 +35,11 @@ def coerce_gain(owner: str, name: str, value: Any, *, strict: bool) -> GainValue
             raise TypeError(kind)
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{owner}.{name} must be a real number or a per-joint vector, "
-                             f"got {value!r}") from exc
+        raise ParameterError(f"{owner}.{name} must be a real number or a per-joint vector, got {value!r}") from exc
     if arr.ndim > 1 or (arr.ndim == 1 and arr.size == 0):
-        raise ParameterError(f"{owner}.{name} must be a scalar or a per-joint vector of "
-                             f"shape (n,), got shape {arr.shape}")
+        raise ParameterError(
+            f"{owner}.{name} must be a scalar or a per-joint vector of shape (n,), got shape {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ParameterError(f"{owner}.{name} must be finite, got {value!r}")
     if strict and not np.all(arr > 0.0):
@@ -72,8 +72,7 @@ class Gains:
         for f in dataclasses.fields(self):
             if f.name not in self._positive and f.name not in self._nonnegative:
                 raise TypeError(f"{owner}.{f.name} has no validation rule")
-            value = coerce_gain(owner, f.name, getattr(self, f.name),
-                                strict=f.name in self._positive)
+            value = coerce_gain(owner, f.name, getattr(self, f.name), strict=f.name in self._positive)
             object.__setattr__(self, f.name, value)
             if isinstance(value, np.ndarray):
                 sizes[f.name] = value.shape[0]
@@ -83,10 +82,7 @@ class Gains:
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
             return NotImplemented
-        return all(
-            np.array_equal(getattr(self, f.name), getattr(other, f.name))
-            for f in dataclasses.fields(self)
-        )
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name)) for f in dataclasses.fields(self))
 
     def check_joints(self, n: int) -> None:
         """Check that every per-joint field has n entries.
@@ -100,5 +96,6 @@ class Gains:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray) and value.shape != (n,):
-                raise ParameterError(f"{type(self).__name__}.{f.name} has shape {value.shape}, "
-                                     f"expected () or ({n},) for n = {n} joints")
+                raise ParameterError(
+                    f"{type(self).__name__}.{f.name} has shape {value.shape}, expected () or ({n},) for n = {n} joints"
+                )

@@ -140,8 +140,7 @@ class _TrackingBase(Generic[GainsT]):
         if k != self._next_k or k >= self._n_samples:
             self._check_step_index(k)
         if q.shape != self._shape or qd.shape != self._shape:
-            raise ParameterError(f"{self.name}: q and qd must have shape {self._shape}, "
-                                 f"got {q.shape} and {qd.shape}")
+            raise ParameterError(f"{self.name}: q and qd must have shape {self._shape}, got {q.shape} and {qd.shape}")
         self._next_k = k + 1
         return self._q_d[k] - q, self._qd_d[k] - qd
 
@@ -149,11 +148,14 @@ class _TrackingBase(Generic[GainsT]):
         if self._reference is None:
             raise T3KRError(f"{self.name}: call reset(reference) before step()")
         if self._next_k not in (-1, k):
-            raise ParameterError(f"{self.name}: step(k={k}) after step(k={self._next_k - 1}); "
-                                 f"steps must be consecutive (call reset() to start again)")
+            raise ParameterError(
+                f"{self.name}: step(k={k}) after step(k={self._next_k - 1}); "
+                f"steps must be consecutive (call reset() to start again)"
+            )
         if not 0 <= k < self._n_samples:
-            raise ParameterError(f"{self.name}: sample index k = {k} is outside the reference "
-                                 f"(0 <= k < {self._n_samples})")
+            raise ParameterError(
+                f"{self.name}: sample index k = {k} is outside the reference (0 <= k < {self._n_samples})"
+            )
 
 
 class _FeedforwardTracking(_TrackingBase[GainsT]):
@@ -176,8 +178,9 @@ class _FeedforwardTracking(_TrackingBase[GainsT]):
     def __init__(self, model: DynamicsModel, feedforward_offset: float = 0.0) -> None:
         super().__init__()
         if not (isinstance(feedforward_offset, (int, float)) and 0.0 <= feedforward_offset <= 1.0):
-            raise ParameterError(f"feedforward_offset must be a fraction of the period in [0, 1], "
-                                 f"got {feedforward_offset!r}")
+            raise ParameterError(
+                f"feedforward_offset must be a fraction of the period in [0, 1], got {feedforward_offset!r}"
+            )
         self.model = model
         self.feedforward_offset = float(feedforward_offset)
 
@@ -187,8 +190,7 @@ class _FeedforwardTracking(_TrackingBase[GainsT]):
         return self._feedforward
 
     def _on_reset(self, reference: JointReference) -> None:
-        along = reference if self.feedforward_offset == 0.0 else shifted_reference(
-            reference, self.feedforward_offset)
+        along = reference if self.feedforward_offset == 0.0 else shifted_reference(reference, self.feedforward_offset)
         self._feedforward = feedforward_torque(self.model, along)
         self._reset_feedback(reference)
 

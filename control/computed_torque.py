@@ -32,9 +32,15 @@ class ComputedTorqueGains(Gains):
     _positive: ClassVar[tuple[str, ...]] = ("Kp", "Kd")
 
 
-def computed_torque(model: DynamicsModel, gains: ComputedTorqueGains, q: np.ndarray,
-                    qd: np.ndarray, qdd_d: np.ndarray, e1: np.ndarray,
-                    e1_dot: np.ndarray) -> np.ndarray:
+def computed_torque(
+    model: DynamicsModel,
+    gains: ComputedTorqueGains,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd_d: np.ndarray,
+    e1: np.ndarray,
+    e1_dot: np.ndarray,
+) -> np.ndarray:
     """τ = M(q)(q̈_d + Kd ė1 + Kp e1) + C(q, q̇)q̇ + G(q).
 
     Args:

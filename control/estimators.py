@@ -62,8 +62,7 @@ class FirWeights:
         y = np.array(self.y, dtype=float)
         u = np.array(self.u, dtype=float)
         if y.ndim != 1 or y.shape[0] < MIN_WINDOW:
-            raise ParameterError(f"FirWeights.y must have shape (m,) with m >= {MIN_WINDOW}, "
-                                 f"got {y.shape}")
+            raise ParameterError(f"FirWeights.y must have shape (m,) with m >= {MIN_WINDOW}, got {y.shape}")
         if u.shape != (y.shape[0] - 1,):
             raise ParameterError(f"FirWeights.u must have shape ({y.shape[0] - 1},), got {u.shape}")
         for name, arr in (("y", y), ("u", u)):
@@ -78,8 +77,7 @@ class FirWeights:
 
 def _check_window(window: int) -> int:
     if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < MIN_WINDOW:
-        raise ParameterError(f"Algebraic.window must be an integer >= {MIN_WINDOW} samples, "
-                             f"got {window!r}")
+        raise ParameterError(f"Algebraic.window must be an integer >= {MIN_WINDOW} samples, got {window!r}")
     return int(window)
 
 
@@ -111,8 +109,7 @@ def zoh_input_weights(y_weights: np.ndarray, dt: float) -> np.ndarray:
     return response @ y_weights
 
 
-def finite_difference_weights(dt: float, input_term: Literal["previous", "held"] = "previous"
-                              ) -> FirWeights:
+def finite_difference_weights(dt: float, input_term: Literal["previous", "held"] = "previous") -> FirWeights:
     """Weights of the backward second difference q̈̂(k) = (y(k) − 2y(k−1) + y(k−2))/dt².
 
     Args:
@@ -138,8 +135,7 @@ def finite_difference_weights(dt: float, input_term: Literal["previous", "held"]
     elif input_term == "previous":
         u = np.array([0.0, 1.0])
     else:
-        raise ParameterError(f"FiniteDifference.input_term must be 'held' or 'previous', "
-                             f"got {input_term!r}")
+        raise ParameterError(f"FiniteDifference.input_term must be 'held' or 'previous', got {input_term!r}")
     return FirWeights(y, u)
 
 
@@ -175,8 +171,9 @@ def algebraic_weights(window: int, dt: float) -> FirWeights:
     return FirWeights(y, zoh_input_weights(y, dt))
 
 
-def start_up_estimate(y0: np.ndarray, y_dot0: np.ndarray, y1: np.ndarray, u0: np.ndarray,
-                      alpha: GainValue, dt: float) -> np.ndarray:
+def start_up_estimate(
+    y0: np.ndarray, y_dot0: np.ndarray, y1: np.ndarray, u0: np.ndarray, alpha: GainValue, dt: float
+) -> np.ndarray:
     """F̂ from the first two samples, F̂ = 2(y(1) − y(0) − dt ẏ(0))/dt² − αU(0).
 
     Exact on the sampled ultra-local model with F constant over the first period
@@ -196,8 +193,7 @@ def start_up_estimate(y0: np.ndarray, y_dot0: np.ndarray, y1: np.ndarray, u0: np
     return (2.0 / dt**2) * (y1 - y0 - dt * y_dot0) - alpha * u0
 
 
-def estimate_f(weights: FirWeights, y_window: np.ndarray, u_window: np.ndarray,
-               alpha: GainValue) -> np.ndarray:
+def estimate_f(weights: FirWeights, y_window: np.ndarray, u_window: np.ndarray, alpha: GainValue) -> np.ndarray:
     """F̂ = w_y·y − α w_u·U, the pure form of one estimator evaluation.
 
     Args:
@@ -236,8 +232,7 @@ class FiniteDifference:
 
     def __post_init__(self) -> None:
         if self.input_term not in ("held", "previous"):
-            raise ParameterError(f"FiniteDifference.input_term must be 'held' or 'previous', "
-                                 f"got {self.input_term!r}")
+            raise ParameterError(f"FiniteDifference.input_term must be 'held' or 'previous', got {self.input_term!r}")
 
     def weight_bank(self, dt: float) -> tuple[FirWeights, ...]:
         """Weights by increasing window: here only the full one (m = 3)."""
@@ -289,8 +284,10 @@ def as_estimator_spec(estimator: EstimatorSpec | str) -> EstimatorSpec:
         return FiniteDifference()
     if estimator == Algebraic.name:
         return Algebraic()
-    raise ParameterError(f"unknown estimator {estimator!r}; valid: {', '.join(ESTIMATOR_NAMES)} "
-                         f"or a FiniteDifference / Algebraic instance")
+    raise ParameterError(
+        f"unknown estimator {estimator!r}; valid: {', '.join(ESTIMATOR_NAMES)} "
+        f"or a FiniteDifference / Algebraic instance"
+    )
 
 
 class UltraLocalEstimator:
@@ -353,8 +350,7 @@ class UltraLocalEstimator:
         self._y.push(y)
         c = self._y.count
         if c >= self._m:
-            return estimate_f(self._full, self._y.tail(self._m), self._u.tail(self._m - 1),
-                              alpha)
+            return estimate_f(self._full, self._y.tail(self._m), self._u.tail(self._m - 1), alpha)
         weights = self._by_window[c]
         if weights is not None:
             return estimate_f(weights, self._y.tail(c), self._u.tail(c - 1), alpha)
@@ -362,8 +358,7 @@ class UltraLocalEstimator:
             self._y_dot0[:] = y_dot
             return np.zeros(self._n)
         y01 = self._y.tail(2)
-        return start_up_estimate(y01[0], self._y_dot0, y01[1], self._u.tail(1)[0], alpha,
-                                 self._dt)
+        return start_up_estimate(y01[0], self._y_dot0, y01[1], self._u.tail(1)[0], alpha, self._dt)
 
     def record_input(self, u: np.ndarray) -> None:
         """Store the input U(k) [N·m], shape (n,), held from sample k to k + 1."""

@@ -66,30 +66,29 @@ def make_controller(name: str, model: DynamicsModel | None = None, **options: An
     """
     entry = _REGISTRY.get(name)
     if entry is None:
-        raise ParameterError(f"unknown controller {name!r}; valid names: "
-                             f"{', '.join(CONTROLLER_NAMES)}")
+        raise ParameterError(f"unknown controller {name!r}; valid names: {', '.join(CONTROLLER_NAMES)}")
     fields = [f.name for f in dataclasses.fields(entry.gains)]
     unknown = sorted(set(options) - {"gains", *fields, *entry.options})
     if unknown:
-        raise ParameterError(f"{name}: unknown option(s) {', '.join(unknown)}; valid: "
-                             f"{', '.join(['gains', *fields, *entry.options])}")
+        raise ParameterError(
+            f"{name}: unknown option(s) {', '.join(unknown)}; valid: {', '.join(['gains', *fields, *entry.options])}"
+        )
     gains = options.pop("gains", None)
     overrides = {key: options.pop(key) for key in fields if key in options}
     if gains is None:
         gains = entry.gains(**overrides)
     elif type(gains) is not entry.gains:
-        raise ParameterError(f"{name}: gains must be a {entry.gains.__name__}, "
-                             f"got {type(gains).__name__}")
+        raise ParameterError(f"{name}: gains must be a {entry.gains.__name__}, got {type(gains).__name__}")
     elif overrides:
         gains = dataclasses.replace(gains, **overrides)
     kwargs: dict[str, Any] = dict(options, gains=gains)
     if entry.model == "required" and model is None:
-        raise ParameterError(f"{name} is model-based: pass model=<a DynamicsModel with "
-                             f"M(q), C(q, qd), G(q)>")
+        raise ParameterError(f"{name} is model-based: pass model=<a DynamicsModel with M(q), C(q, qd), G(q)>")
     if entry.model != "unused":
         if model is not None and not isinstance(model, DynamicsModel):
-            raise ParameterError(f"{name}: the model must have methods M(q), C(q, qd) and "
-                                 f"G(q), got {type(model).__name__}")
+            raise ParameterError(
+                f"{name}: the model must have methods M(q), C(q, qd) and G(q), got {type(model).__name__}"
+            )
         kwargs["model"] = model
     controller: Controller = entry.cls(**kwargs)
     return controller

@@ -25,8 +25,7 @@ class FfRiseController(_FeedforwardTracking[RiseGains]):
 
     name = "ff-rise"
 
-    def __init__(self, model: DynamicsModel, gains: RiseGains | None = None,
-                 feedforward_offset: float = 0.0) -> None:
+    def __init__(self, model: DynamicsModel, gains: RiseGains | None = None, feedforward_offset: float = 0.0) -> None:
         super().__init__(model, feedforward_offset)
         self.gains = RiseGains() if gains is None else gains
         self._state: RiseState | None = None

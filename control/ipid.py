@@ -48,8 +48,9 @@ class PidState(NamedTuple):
     integral: np.ndarray
 
 
-def pid_step(gains: IpidGains, state: PidState, e1: np.ndarray, e1_dot: np.ndarray,
-             dt: float) -> tuple[np.ndarray, PidState]:
+def pid_step(
+    gains: IpidGains, state: PidState, e1: np.ndarray, e1_dot: np.ndarray, dt: float
+) -> tuple[np.ndarray, PidState]:
     """One sample of U_c = Kp e1 + Ki ∫e1 + Kd ė1 (left rectangle rule, I(t0) = 0).
 
     Args:
@@ -76,8 +77,7 @@ class IpidController(ModelFreeController[IpidGains]):
 
     name = "ipid"
 
-    def __init__(self, gains: IpidGains | None = None,
-                 estimator: EstimatorSpec | str = "finite-difference") -> None:
+    def __init__(self, gains: IpidGains | None = None, estimator: EstimatorSpec | str = "finite-difference") -> None:
         super().__init__(estimator)
         self.gains = IpidGains() if gains is None else gains
 

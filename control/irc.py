@@ -48,8 +48,7 @@ class IrcController(ModelFreeController[IrcGains]):
 
     name = "irc"
 
-    def __init__(self, gains: IrcGains | None = None,
-                 estimator: EstimatorSpec | str = "finite-difference") -> None:
+    def __init__(self, gains: IrcGains | None = None, estimator: EstimatorSpec | str = "finite-difference") -> None:
         super().__init__(estimator)
         self.gains = IrcGains() if gains is None else gains
         self._rise: RiseState | None = None

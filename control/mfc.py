@@ -10,8 +10,7 @@ from .estimators import EstimatorSpec, UltraLocalEstimator, as_estimator_spec
 from .reference import JointReference
 
 
-def mfc_input(alpha: GainValue, f_hat: np.ndarray, qdd_d: np.ndarray,
-              u_c: np.ndarray) -> np.ndarray:
+def mfc_input(alpha: GainValue, f_hat: np.ndarray, qdd_d: np.ndarray, u_c: np.ndarray) -> np.ndarray:
     """Model-free control input U(k) = (−F̂(k) + q̈_d(k) + U_c(k))/α (paper eq. 3).
 
     Args:

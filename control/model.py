@@ -58,8 +58,7 @@ def check_model(model: object, q: np.ndarray, qd: np.ndarray) -> None:
             array of the wrong shape (expected and actual shapes in the message).
     """
     if not isinstance(model, DynamicsModel):
-        raise ParameterError(f"the model must have methods M(q), C(q, qd) and G(q), "
-                             f"got {type(model).__name__}")
+        raise ParameterError(f"the model must have methods M(q), C(q, qd) and G(q), got {type(model).__name__}")
     n = q.shape[0]
     for label, value, shape in (
         ("M(q)", model.M(q), (n, n)),

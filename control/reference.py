@@ -56,20 +56,23 @@ class JointReference:
             raise ParameterError(f"JointReference.t needs at least 2 samples, got {t.shape[0]}")
         q = _as_readonly("q", self.q, None, 2)
         if q.shape[0] != t.shape[0] or q.shape[1] < 1:
-            raise ParameterError(f"JointReference.q must have shape ({t.shape[0]}, n) with n >= 1 "
-                                 f"(one row per sample of t), got {q.shape}")
+            raise ParameterError(
+                f"JointReference.q must have shape ({t.shape[0]}, n) with n >= 1 "
+                f"(one row per sample of t), got {q.shape}"
+            )
         qd = _as_readonly("qd", self.qd, q.shape, 2)
         qdd = _as_readonly("qdd", self.qdd, q.shape, 2)
         steps = np.diff(t)
         dt = (t[-1] - t[0]) / (t.shape[0] - 1)
         if not dt > 0.0:
-            raise ParameterError(f"JointReference.t must be increasing, got t[0] = {t[0]}, "
-                                 f"t[-1] = {t[-1]}")
+            raise ParameterError(f"JointReference.t must be increasing, got t[0] = {t[0]}, t[-1] = {t[-1]}")
         worst = int(np.argmax(np.abs(steps - dt)))
         if abs(steps[worst] - dt) > _SPACING_RTOL * dt:
-            raise ParameterError(f"JointReference.t must be uniformly spaced (the control period): "
-                                 f"mean step {dt} s, but t[{worst + 1}] - t[{worst}] = "
-                                 f"{steps[worst]} s")
+            raise ParameterError(
+                f"JointReference.t must be uniformly spaced (the control period): "
+                f"mean step {dt} s, but t[{worst + 1}] - t[{worst}] = "
+                f"{steps[worst]} s"
+            )
         for name, arr in (("t", t), ("q", q), ("qd", qd), ("qdd", qdd)):
             object.__setattr__(self, name, arr)
 

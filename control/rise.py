@@ -63,8 +63,7 @@ def rise_initial_state(e2_0: np.ndarray) -> RiseState:
     return RiseState(e2_0, np.zeros_like(e2_0))
 
 
-def rise_step(gains: RiseGains, state: RiseState, e2: np.ndarray,
-              dt: float) -> tuple[np.ndarray, RiseState]:
+def rise_step(gains: RiseGains, state: RiseState, e2: np.ndarray, dt: float) -> tuple[np.ndarray, RiseState]:
     """One sample of the RISE law.
 
     U(k) = (Ks + 1)(e2(k) − e2(t0)) + I(k),

@@ -50,8 +50,7 @@ def st_smc_initial_state(n: int) -> StSmcState:
     return StSmcState(np.zeros(n))
 
 
-def st_smc_step(gains: StSmcGains, state: StSmcState, s: np.ndarray,
-                dt: float) -> tuple[np.ndarray, StSmcState]:
+def st_smc_step(gains: StSmcGains, state: StSmcState, s: np.ndarray, dt: float) -> tuple[np.ndarray, StSmcState]:
     """One sample of the super-twisting feedback.
 
     u(k) = K1 s + K2 |s|^½ sgn(s) + I(k),  I(k+1) = I(k) + dt K3 sgn(s(k)),  I(t0) = 0
@@ -85,8 +84,7 @@ class FfStSmcController(_FeedforwardTracking[StSmcGains]):
 
     name = "ff-st-smc"
 
-    def __init__(self, model: DynamicsModel, gains: StSmcGains | None = None,
-                 feedforward_offset: float = 0.0) -> None:
+    def __init__(self, model: DynamicsModel, gains: StSmcGains | None = None, feedforward_offset: float = 0.0) -> None:
         super().__init__(model, feedforward_offset)
         self.gains = StSmcGains() if gains is None else gains
 

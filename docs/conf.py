@@ -60,7 +60,6 @@ nitpicky = False
 
 html_theme = "furo"
 html_title = f"T3KR {release}"
-html_static_path = ["_static"]
 
 # Gallery of examples/: the fast scripts are run (their output and figures shown), the others
 # (control_ur5.py, 14 s and more with --tune) are shown without running. Figures are captured from
@@ -155,3 +154,8 @@ def _process_docstring(app: Sphinx, what: str, name: str, obj: object, options: 
 def setup(app: Sphinx) -> None:
     """Register the docstring reader (before napoleon's, which has priority 500)."""
     app.connect("autodoc-process-docstring", _process_docstring, priority=400)
+
+
+# Short attribute names (`n`, `q`) are documented on several classes: an ambiguous cross-reference
+# is rendered as the first match, which is not an error of the documentation.
+suppress_warnings = ["ref.python"]

@@ -160,9 +160,7 @@ def score(task: Task, key: str, gains, seed: int = TUNING_SEED) -> float:
         return math.inf
 
 
-def evaluate(
-    task: Task, key: str, gains, seeds: int, save: Path | None, label: str, overwrite: bool = False
-) -> dict:
+def evaluate(task: Task, key: str, gains, seeds: int, save: Path | None, label: str, overwrite: bool = False) -> dict:
     """Indices over the seeds (mean and std), or the first divergence."""
     rows = []
     for seed in range(seeds):

@@ -1,4 +1,6 @@
 """A 3-DOF Delta robot with parallelogram forearms, built from its URDF and closure file.
+======================================================================================
+
 
 The Delta of `urdf/examples/` (three arms driven by `motor_1..3` at 0°, 120°, 240°, each
 carrying a parallelogram of two bars hung by universal joints and closed on the plate by
@@ -8,7 +10,7 @@ virtual prismatic joints (massless links), which keep its orientation as the
 parallelograms do. The script prints
 
 - the passive check: 1 s with zero torques from a moving start, the energy drift
-  max |ΔE| / T(0) and the largest closure residual of `t3kr.ClosedLoopPlant`;
+  max abs(ΔE) / T(0) and the largest closure residual of `t3kr.ClosedLoopPlant`;
 - each controller on rest-to-rest quintic moves through three waypoints of the arms (control at
   1 kHz, encoder noise σ = 1e-6 rad, the paper's gains carried over by joint inertia,
   the feedforward controllers on the exact reduced model): RMSE_J, RMSE_x of the plate,

@@ -1,4 +1,6 @@
 """A planar five-bar linkage, a closed-loop robot built from its URDF and closure file.
+====================================================================================
+
 
 The five-bar of `urdf/examples/` (two cranks driven by `motor_1`, `motor_2`, two distal
 links joined at the tip, in a vertical plane) is loaded with `t3kr.load_closed_loop`,
@@ -6,7 +8,7 @@ closed either by a point (`--closure 3d`: 3 rows, rank 2) or by a frame weld wit
 joint kept in the tree (`--closure 6d`: 6 rows, rank 3). The script prints
 
 - the passive check: 1 s with zero torques from a moving start, the energy drift
-  max |ΔE| / T(0) and the largest closure residual of `t3kr.ClosedLoopPlant`;
+  max abs(ΔE) / T(0) and the largest closure residual of `t3kr.ClosedLoopPlant`;
 - each controller on rest-to-rest quintic moves through three waypoints (control at
   1 kHz, encoder noise σ = 1e-6 rad, the paper's gains carried over by joint inertia,
   the feedforward controllers on the exact reduced model): RMSE_J, RMSE_x of the tip,

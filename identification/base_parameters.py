@@ -113,9 +113,7 @@ class BaseParameters:
         return out
 
 
-def base_parameters(
-    observation: np.ndarray, names: Sequence[str], tolerance: float = BASE_TOLERANCE
-) -> BaseParameters:
+def base_parameters(observation: np.ndarray, names: Sequence[str], tolerance: float = BASE_TOLERANCE) -> BaseParameters:
     """Base parameters of W by pivoted QR (module docstring).
 
     Args:

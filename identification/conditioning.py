@@ -91,16 +91,18 @@ def conditioning(observation: np.ndarray, scale: np.ndarray | None = None) -> Co
     else:
         factors = np.abs(np.asarray(scale, dtype=float))
         if factors.shape != (matrix.shape[1],) or not np.all(np.isfinite(factors) & (factors > 0)):
-            raise IdentificationError(
-                f"column scale must be {matrix.shape[1]} finite nonzero values, got {scale!r}"
-            )
+            raise IdentificationError(f"column scale must be {matrix.shape[1]} finite nonzero values, got {scale!r}")
     _, singular, right = np.linalg.svd(matrix * factors, full_matrices=False)
     rank = int(np.sum(singular > RANK_TOLERANCE * singular[0])) if singular[0] > 0 else 0
     condition = float(singular[0] / singular[-1]) if rank == matrix.shape[1] else float("inf")
     weak = right[-1]
     weak = weak * np.sign(weak[np.argmax(np.abs(weak))])
     return Conditioning(
-        condition=condition, rank=rank, singular_values=singular, weak_direction=weak, column_norms=norms,
+        condition=condition,
+        rank=rank,
+        singular_values=singular,
+        weak_direction=weak,
+        column_norms=norms,
         scaled_by="unit-norm columns" if scale is None else "nominal parameters",
     )
 

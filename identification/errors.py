@@ -47,11 +47,7 @@ class IllConditionedError(IdentificationError):
         self.weak_direction = np.asarray(weak_direction, dtype=float)
         self.names = tuple(names)
         order = np.argsort(-np.abs(self.weak_direction))
-        terms = [
-            f"{self.weak_direction[i]:+.3f}·{self.names[i]}"
-            for i in order
-            if abs(self.weak_direction[i]) >= 0.1
-        ]
+        terms = [f"{self.weak_direction[i]:+.3f}·{self.names[i]}" for i in order if abs(self.weak_direction[i]) >= 0.1]
         what = (
             f"rank deficient (rank {self.rank} < {self.n_parameters} parameters)"
             if self.rank < self.n_parameters

@@ -195,9 +195,7 @@ def excitation_condition(
     return condition_number(mapper(pose, rate, acceleration).observation_matrix(), scale)
 
 
-def _feasible(
-    free: np.ndarray, limits: ExcitationLimits, period: float, probe: np.ndarray
-) -> FourierTrajectory:
+def _feasible(free: np.ndarray, limits: ExcitationLimits, period: float, probe: np.ndarray) -> FourierTrajectory:
     """Scale a candidate so that it fills the box and keeps to the rate limits."""
     trajectory = FourierTrajectory(np.asarray(limits.centre), complete_coefficients(free), period)
     pose, rate, acceleration = trajectory.evaluate(probe)
@@ -298,9 +296,7 @@ def design_excitation(
     trajectory = _feasible(best[1], limits, period, probe)
     check, motion = check_motion(trajectory, mapper, limits, sample_period)
     observation = motion.observation_matrix()
-    result = check_conditioning(
-        observation, THETA_NAMES, max_condition, context="excitation design", scale=model.theta
-    )
+    result = check_conditioning(observation, THETA_NAMES, max_condition, context="excitation design", scale=model.theta)
     violations = check.violations(limits)
     if violations:
         raise ParameterError(

@@ -123,19 +123,6 @@ class IdentificationSettings:
         return out
 
 
-def prepare_output(out: Path, overwrite: bool) -> Path:
-    """Create `out`; refuse a non-empty folder unless `overwrite` (FileExistsError)."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise FileExistsError(f"{out} exists and is not a folder")
-    if out.exists() and any(out.iterdir()) and not overwrite:
-        raise FileExistsError(
-            f"output folder {out} is not empty; pass overwrite=True (--overwrite) to replace its results"
-        )
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
 def run_identification(
     *,
     seed: int = 0,
@@ -178,19 +165,31 @@ def run_identification(
 
     nominal = nominal_model(params, NOMINAL_INERTIA_ERROR)
     design = design_excitation(
-        nominal, settings.limits, period=settings.period, harmonics=settings.harmonics,
-        starts=settings.design_starts, iterations=settings.design_iterations,
+        nominal,
+        settings.limits,
+        period=settings.period,
+        harmonics=settings.harmonics,
+        starts=settings.design_starts,
+        iterations=settings.design_iterations,
         rng=np.random.default_rng(settings.design_seed),
     )
     step()
     reference, pose = excitation_reference(design.trajectory, nominal, dt, settings.periods)
-    experiment: dict[str, Any] = dict(noise_std=noise_std, torque_noise_std=settings.torque_noise_std,
-                      plant_step=settings.plant_step, **effects)
+    experiment: dict[str, Any] = dict(
+        noise_std=noise_std, torque_noise_std=settings.torque_noise_std, plant_step=settings.plant_step, **effects
+    )
     _, measured = run_experiment(params, reference, cartesian_reference=pose, rng=streams[0], **experiment)
     step()
     static = static_experiment(
-        params, nominal, posture_grid(settings.limits), hold=settings.static_hold, dt=dt,
-        noise_std=noise_std, torque_noise_std=settings.torque_noise_std, rng=streams[1], **effects,
+        params,
+        nominal,
+        posture_grid(settings.limits),
+        hold=settings.static_hold,
+        dt=dt,
+        noise_std=noise_std,
+        torque_noise_std=settings.torque_noise_std,
+        rng=streams[1],
+        **effects,
     )
     smoothing = None if friction is None else friction.smoothing_velocity
     data = process(measured, nominal, settings.processing, friction_smoothing=smoothing)
@@ -201,8 +200,11 @@ def run_identification(
         static_rows = np.hstack([static_rows, np.zeros((static_rows.shape[0], len(FRICTION_NAMES)))])
         names, scale = THETA_NAMES + FRICTION_NAMES, np.concatenate([nominal.theta, np.ones(len(FRICTION_NAMES))])
     estimate = sequential_least_squares(
-        (static_rows, static.torque_vector), (data.observation, data.torque_vector),
-        names, STATIC_PARAMETERS, scale=scale,
+        (static_rows, static.torque_vector),
+        (data.observation, data.torque_vector),
+        names,
+        STATIC_PARAMETERS,
+        scale=scale,
     )
     theta, theta_std = estimate.theta[:5], estimate.std[:5]
     step()
@@ -224,16 +226,23 @@ def run_identification(
     step()
 
     _, carrying = run_experiment(
-        params, task.joints, cartesian_reference=task.pose, rng=streams[3],
-        payload_schedule=plan.payload_schedule(), **experiment,
+        params,
+        task.joints,
+        cartesian_reference=task.pose,
+        rng=streams[3],
+        payload_schedule=plan.payload_schedule(),
+        **experiment,
     )
     payload_data = process(carrying, nominal, settings.payload_processing)
     payload = estimate_payload(
         payload_data, theta, memory=settings.payload_memory, model_error=settings.payload_model_error
     )
     payload_repeated = estimate_payload(
-        payload_data, theta, memory=settings.payload_memory_repeated,
-        model_error=settings.payload_model_error, baseline=process(empty, nominal, settings.payload_processing),
+        payload_data,
+        theta,
+        memory=settings.payload_memory_repeated,
+        model_error=settings.payload_model_error,
+        baseline=process(empty, nominal, settings.payload_processing),
     )
     step()
     condition = {
@@ -350,12 +359,18 @@ def identify(
     final = folder.out
     out = folder.staging
     result = run_identification(
-        seed=seed, noise_std=noise_std, params=params, settings=settings, progress=progress,
-        friction=friction, quantum=quantum,
+        seed=seed,
+        noise_std=noise_std,
+        params=params,
+        settings=settings,
+        progress=progress,
+        friction=friction,
+        quantum=quantum,
     )
     files = {
         "validation": plot_validation(
-            result.validation, out / "validation.png",
+            result.validation,
+            out / "validation.png",
             f"Torque prediction on {result.conditions['validation']}",
         ),
         "payload": plot_payload(

@@ -20,8 +20,14 @@ def _friction_lines(friction: object) -> list[str]:
     if not isinstance(friction, dict):
         return []
     rows = [
-        [name, "N·m" if name.startswith("F_c") else "N·m·s/rad", f"{value:.4f}", f"{std:.2g}", f"{true:g}",
-         f"{100 * (value - true) / true:+.1f}" if true else ""]
+        [
+            name,
+            "N·m" if name.startswith("F_c") else "N·m·s/rad",
+            f"{value:.4f}",
+            f"{std:.2g}",
+            f"{true:g}",
+            f"{100 * (value - true) / true:+.1f}" if true else "",
+        ]
         for name, value, std, true in zip(
             friction["names"], friction["estimate"], friction["std"], friction["true"], strict=True
         )
@@ -76,16 +82,23 @@ def report_text(result: IdentificationResult) -> str:
     ]
     rows = []
     for i, (name, unit) in enumerate(zip(THETA_NAMES, THETA_UNITS, strict=True)):
-        rows.append([
-            name, unit, f"{result.theta[i]:.6g}", f"{result.std[i]:.2g}",
-            f"{100 * result.std[i] / abs(result.theta[i]):.3f}", f"{result.true_theta[i]:.6g}",
-            f"{100 * result.relative_error[i]:+.2f}", f"{result.nominal_theta[i]:.6g}",
-        ])
+        rows.append(
+            [
+                name,
+                unit,
+                f"{result.theta[i]:.6g}",
+                f"{result.std[i]:.2g}",
+                f"{100 * result.std[i] / abs(result.theta[i]):.3f}",
+                f"{result.true_theta[i]:.6g}",
+                f"{100 * result.relative_error[i]:+.2f}",
+                f"{result.nominal_theta[i]:.6g}",
+            ]
+        )
     lines += _table(["θ", "unit", "estimate", "std", "std [%]", "physical", "error [%]", "nominal (25% off)"], rows)
     lines += [
         "",
         "k_arm and m_g come from the static postures (where the Codourey model is exact), I_b, m_t, I_ψ "
-        "from the motion with gravity fixed. \"Physical\" is θ computed from the robot's masses and "
+        'from the motion with gravity fixed. "Physical" is θ computed from the robot\'s masses and '
         "inertias (`codourey_theta`); the inertial ones are not the plant's best Codourey values, since the "
         "Codourey model approximates the bar forearms (about 2%): the estimates differ from them by more "
         "than their standard deviations, which describe the noise, not this model error.",
@@ -100,10 +113,13 @@ def report_text(result: IdentificationResult) -> str:
     rms_torque = np.sqrt(np.mean(validation.measured**2, axis=0))
     rows = [["RMS measured torque", *(f"{v:.2f}" for v in rms_torque), ""]]
     for name, error in validation.errors.items():
-        rows.append([
-            name, *(f"{e:.3f} ({100 * r:.2f}%)" for e, r in zip(error.rms, error.relative, strict=True)),
-            f"{error.rms_total:.3f}",
-        ])
+        rows.append(
+            [
+                name,
+                *(f"{e:.3f} ({100 * r:.2f}%)" for e, r in zip(error.rms, error.relative, strict=True)),
+                f"{error.rms_total:.3f}",
+            ]
+        )
     lines += _table(["model", "joint 1 [N·m]", "joint 2", "joint 3", "joint 4", "all joints"], rows)
     lines += [
         "",
@@ -122,12 +138,27 @@ def report_text(result: IdentificationResult) -> str:
     ]
     repeated = result.payload_repeated.settled_errors(settle=0.05)
     rows = [
-        [f"{p['start_s']:.2f}–{p['end_s']:.2f}", f"{1e3 * p['true_kg']:.0f}", f"{1e3 * p['mean_estimate_kg']:.0f}",
-         f"{1e3 * p['rms_error_kg']:.0f}", f"{1e3 * r['mean_estimate_kg']:.0f}", f"{1e3 * r['rms_error_kg']:.0f}"]
+        [
+            f"{p['start_s']:.2f}–{p['end_s']:.2f}",
+            f"{1e3 * p['true_kg']:.0f}",
+            f"{1e3 * p['mean_estimate_kg']:.0f}",
+            f"{1e3 * p['rms_error_kg']:.0f}",
+            f"{1e3 * r['mean_estimate_kg']:.0f}",
+            f"{1e3 * r['rms_error_kg']:.0f}",
+        ]
         for p, r in zip(result.payload.settled_errors(settle=0.05), repeated, strict=True)
     ]
-    lines += _table(["phase [s]", "true [g]", "mean estimate [g]", "RMS error [g]",
-                     "mean, empty-run residual subtracted [g]", "RMS error [g]"], rows)
+    lines += _table(
+        [
+            "phase [s]",
+            "true [g]",
+            "mean estimate [g]",
+            "RMS error [g]",
+            "mean, empty-run residual subtracted [g]",
+            "RMS error [g]",
+        ],
+        rows,
+    )
     lines += [
         "",
         "Per phase of constant payload, from 50 ms after each pick or release. At rest the estimate "

@@ -39,8 +39,13 @@ class RlsState:
     covariance: np.ndarray
 
 
-def rls_update(state: RlsState, regressor: np.ndarray, measurement: np.ndarray, forgetting: float,
-               noise_variance: float | np.ndarray = 1.0) -> RlsState:
+def rls_update(
+    state: RlsState,
+    regressor: np.ndarray,
+    measurement: np.ndarray,
+    forgetting: float,
+    noise_variance: float | np.ndarray = 1.0,
+) -> RlsState:
     """One RLS step (module docstring).
 
     Args:
@@ -83,8 +88,9 @@ class RecursiveLeastSquares:
         noise_std: standard deviation of each measurement's noise, √r (> 0).
     """
 
-    def __init__(self, initial: np.ndarray, initial_std: np.ndarray | float, forgetting: float,
-                 noise_std: float = 1.0) -> None:
+    def __init__(
+        self, initial: np.ndarray, initial_std: np.ndarray | float, forgetting: float, noise_std: float = 1.0
+    ) -> None:
         theta = np.atleast_1d(np.asarray(initial, dtype=float)).copy()
         std = np.broadcast_to(np.asarray(initial_std, dtype=float), theta.shape)
         if not (0.0 < forgetting <= 1.0):
@@ -112,8 +118,9 @@ class RecursiveLeastSquares:
         """√diag(P) · √r: the estimate's standard deviation if the noise model holds, shape (n,)."""
         return np.sqrt(np.diag(self.state.covariance) * self.noise_variance)
 
-    def update(self, regressor: np.ndarray, measurement: np.ndarray,
-               relative_variance: float | np.ndarray = 1.0) -> np.ndarray:
+    def update(
+        self, regressor: np.ndarray, measurement: np.ndarray, relative_variance: float | np.ndarray = 1.0
+    ) -> np.ndarray:
         """Take in one sample (Φ_k, y_k) and return the new estimate, shape (n,).
 
         Args:

@@ -76,13 +76,21 @@ def sequential_least_squares(
 
     scales = (None, None) if scale is None else (np.asarray(scale)[s], np.asarray(scale)[d])
     first = weighted_least_squares(
-        static_matrix[:, s], static_torque, [names[i] for i in s], n_joints=n_joints,
-        max_condition=max_condition, scale=scales[0],
+        static_matrix[:, s],
+        static_torque,
+        [names[i] for i in s],
+        n_joints=n_joints,
+        max_condition=max_condition,
+        scale=scales[0],
     )
     known = motion_matrix[:, s] @ first.theta
     second = weighted_least_squares(
-        motion_matrix[:, d], motion_torque - known, [names[i] for i in d], n_joints=n_joints,
-        max_condition=max_condition, scale=scales[1],
+        motion_matrix[:, d],
+        motion_torque - known,
+        [names[i] for i in d],
+        n_joints=n_joints,
+        max_condition=max_condition,
+        scale=scales[1],
     )
     # A W_D,S, with A the weighted pseudo-inverse of step 2 (the weights it used).
     weights = second.row_weights
@@ -107,4 +115,3 @@ def sequential_least_squares(
         rows=first.rows + second.rows,
         row_weights=np.concatenate([first.row_weights, second.row_weights]),
     )
-

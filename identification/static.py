@@ -114,8 +114,13 @@ def static_experiment(
         still = np.tile(q, (t.shape[0], 1))
         reference = JointReference(t, still, np.zeros_like(still), np.zeros_like(still))
         _, measured = run_experiment(
-            params, reference, controller=controller, noise_std=noise_std,
-            torque_noise_std=torque_noise_std, rng=rng, **plant_effects,
+            params,
+            reference,
+            controller=controller,
+            noise_std=noise_std,
+            torque_noise_std=torque_noise_std,
+            rng=rng,
+            **plant_effects,
         )
         settled = slice(t.shape[0] // 2, None)
         angles.append(measured.q[settled].mean(axis=0))

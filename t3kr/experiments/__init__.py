@@ -1,8 +1,8 @@
 """Closed-loop experiments: the simulator, run records and their indices, the paper's scenarios.
 
 One concept per module: `simulation` (`simulate`: a plant, a controller, a reference, a
-sensor → a `Run`), `run` (the `Run` record, its indices, saving and loading), `scenarios`
-(the paper's Scenarios 1 and 2 and their `Conditions`), `gain_sets` (gain sets as
+sensor → a `Run`), `run` (the `Run` record, its indices, saving and loading), `conditions`
+(the `Conditions` of a run), `scenarios` (the paper's Scenarios 1 and 2), `gain_sets` (gain sets as
 JSON-ready data) and `figures` (the paper's figures from runs); the subpackages `campaign`
 (Monte-Carlo campaigns on Dask, extra `[campaign]`) and `tuning` (Optuna studies, extra
 `[tune]`) are imported on their own.

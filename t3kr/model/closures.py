@@ -1,6 +1,6 @@
 """Closure files of any closed-loop robot: point ("3D") and frame ("6D") closures.
 
-The convention is example-parallel-robots' `robot.yaml`:
+The convention is example-parallel-robots' `robot.yaml`::
 
     name_mot: [motor_1, motor_2]        # the actuated joints
     closed_loop:                        # pairs of frames that coincide on the assembled robot

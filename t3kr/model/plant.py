@@ -225,8 +225,9 @@ class T3KRPlant:
         steps = max(1, math.ceil(duration / self.step_size - 1e-9))
         h = duration / steps
         self._tau_full[self._actuated] = tau
+        self._require_state()
         if self.friction is not None:
-            self._advance_with_friction(tau, steps, h)
+            self._advance_with_friction(self.friction, tau, steps, h)
             return
         model, data = self.closed_loop.model, self.closed_loop.data
         constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
@@ -236,7 +237,7 @@ class T3KRPlant:
             return pin.constraintDynamics(model, data, q, v, tau_full, constraints, datas, prox)
 
         for _ in range(steps):
-            q_next, v_next = rk4_step(acceleration, self._configuration, self._velocity, h)
+            q_next, v_next = rk4_step(acceleration, self._require_state(), self._velocity, h)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._steps_since_projection += 1
@@ -248,14 +249,13 @@ class T3KRPlant:
             else:
                 self._configuration, self._velocity = q_next, v_next
 
-    def _advance_with_friction(self, tau: np.ndarray, steps: int, h: float) -> None:
+    def _advance_with_friction(self, friction: JointFriction, tau: np.ndarray, steps: int, h: float) -> None:
         """`advance` with friction: the generalised force is re-evaluated at every RK4 stage."""
         model, data = self.closed_loop.model, self.closed_loop.data
         constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
-        prox, actuated, passive, friction = self.closed_loop.proximal, self._actuated, self._passive, self.friction
+        prox, actuated, passive = self.closed_loop.proximal, self._actuated, self._passive
         base = self._tau_full.copy()  # drive torques and the plate wrench
         stage_tau = base.copy()
-        half, sixth = 0.5 * h, h / 6.0
 
         def dynamics(q: np.ndarray, v: np.ndarray) -> np.ndarray:
             stage_tau[actuated] = tau - friction.actuated_torque(v[actuated], tau)
@@ -263,16 +263,7 @@ class T3KRPlant:
             return pin.constraintDynamics(model, data, q, v, stage_tau, constraints, datas, prox)
 
         for _ in range(steps):
-            q, v = self._configuration, self._velocity
-            a1 = dynamics(q, v)
-            v2 = v + half * a1
-            a2 = dynamics(q + half * v, v2)
-            v3 = v + half * a2
-            a3 = dynamics(q + half * v2, v3)
-            v4 = v + h * a3
-            a4 = dynamics(q + h * v3, v4)
-            q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-            v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+            q_next, v_next = rk4_step(dynamics, self._require_state(), self._velocity, h)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._steps_since_projection += 1

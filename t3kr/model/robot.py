@@ -19,7 +19,7 @@ DYNAMICS_CACHE_SIZE = 50_000
 """Configurations whose M, C, G a `T3KR` keeps (about 10 MB); cleared when full."""
 
 
-def _as_samples(value, name: str, n_samples: int | None = None) -> np.ndarray:
+def _as_samples(value: object, name: str, n_samples: int | None = None) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.ndim != 2 or array.shape[1] != 4 or (n_samples is not None and array.shape[0] != n_samples):
         expected = f"({'N' if n_samples is None else n_samples}, 4)"

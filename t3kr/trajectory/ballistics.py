@@ -34,7 +34,6 @@ __all__ = [
 ]
 
 
-
 def _vector(name: str, value: npt.ArrayLike) -> np.ndarray:
     arr = np.array(value, dtype=float)
     if arr.shape != (3,):

@@ -151,7 +151,7 @@ def plan_pick_and_throw(task: PickAndThrowTask) -> PickAndThrowPlan:
     segments.append(LinearSegment(position, home, limits))
     if task.settle_time > 0:
         segments.append(Dwell(home, task.settle_time))
-    return PickAndThrowPlan(task=task, path=CartesianPath(segments, events), throws=tuple(throws))
+    return PickAndThrowPlan(task=task, path=CartesianPath(tuple(segments), tuple(events)), throws=tuple(throws))
 
 
 @dataclass(frozen=True, eq=False)

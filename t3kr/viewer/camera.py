@@ -60,7 +60,6 @@ def camera_for_points(points: np.ndarray, direction: np.ndarray = VIEW_DIRECTION
     return Camera(target=target, position=target + distance * direction / np.linalg.norm(direction))
 
 
-
 EXTENT_SAMPLES = 24
 """Poses of a run at which `scene_points` asks the robot for its extent."""
 

@@ -97,6 +97,7 @@ def load_replay_run(source: Path | Run, name: str | None = None) -> Run:
     path = Path(source)
     return check_replay_run(Run.load(path, required=REPLAY_KEYS), str(path))
 
+
 def robot_drawing(
     runs: Sequence[Run], robot: T3KR | SerialRobot | ClosedLoopRobot | None = None, names: Sequence[str] | None = None
 ) -> RobotDrawing:

@@ -51,7 +51,6 @@ OBJECT_RADIUS = 0.035
 around the TCP body while carried)."""
 
 
-
 def _meshcat_path(path: str) -> MeshcatPath:
     return MeshcatPath(tuple(part for part in path.split("/") if part))
 

@@ -63,19 +63,6 @@ def test_load_theta_refuses_a_foreign_file(tmp_path):
         load_theta(tmp_path / "missing.json")
 
 
-def test_prepare_output_refuses_a_non_empty_folder_unless_told(tmp_path):
-    from t3kr.identification.identify import prepare_output
-
-    (tmp_path / "old.txt").write_text("x")
-    with pytest.raises(FileExistsError, match="overwrite"):
-        prepare_output(tmp_path, overwrite=False)
-    assert prepare_output(tmp_path, overwrite=True) == tmp_path
-    assert prepare_output(tmp_path / "new", overwrite=False).is_dir()
-    with pytest.raises(FileExistsError, match="not a folder"):
-        prepare_output(tmp_path / "old.txt", overwrite=True)
-
-
-@pytest.mark.slow
 def test_identify_recovers_coulomb_and_viscous_friction(tmp_path):
     """A plant with Coulomb and viscous friction only: both are recovered per joint."""
     from t3kr.identification import load_friction

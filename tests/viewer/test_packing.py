@@ -12,12 +12,19 @@ def _animation(track_type, n_frames, rng):
     for name in ("a", "b"):
         path = MeshcatPath(("meshcat", "t3kr", name))
         packed.clips[path] = AnimationClip(
-            tracks={"position": track_type("position", "vector3", frames, positions),
-                    "quaternion": track_type("quaternion", "quaternion", frames, quaternions)}, fps=30.0)
+            tracks={
+                "position": track_type("position", "vector3", frames, positions),
+                "quaternion": track_type("quaternion", "quaternion", frames, quaternions),
+            },
+            fps=30.0,
+        )
         plain.clips[path] = AnimationClip(
-            tracks={"position": AnimationTrack("position", "vector3", frames.tolist(), positions.tolist()),
-                    "quaternion": AnimationTrack("quaternion", "quaternion", frames.tolist(), quaternions.tolist())},
-            fps=30.0)
+            tracks={
+                "position": AnimationTrack("position", "vector3", frames.tolist(), positions.tolist()),
+                "quaternion": AnimationTrack("quaternion", "quaternion", frames.tolist(), quaternions.tolist()),
+            },
+            fps=30.0,
+        )
     return packed, plain
 
 

@@ -12,6 +12,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -58,12 +59,14 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
     from t3kr.experiments.campaign.runner import scenario_for  # the campaign extra: pyarrow
 
     started = time.perf_counter()
-    rmse, noise = [], []
+    rmse: list[float] = []
+    noise: list[float] = []
+    options: dict[str, Any] = dict(gains)  # gain fields as the controller's keyword options
     for sample in samples:
         try:
             indices = (
                 scenario_for(sample.scenario, sample.conditions)
-                .run(controller, seed=sample.noise_seed, **gains)
+                .run(controller, seed=sample.noise_seed, **options)
                 .indices()
             )
         except DivergenceError as error:

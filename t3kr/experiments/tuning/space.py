@@ -77,7 +77,8 @@ def start_gains(controller: str) -> dict[str, float]:
     """
     display = display_name(controller)
     options = {key: value for key, value in CONTROLLER_OPTIONS.get(display, {}).items() if key != "estimator"}
-    gains = make_controller(CONTROLLER_KEYS[display], model=_NoModel(), **options).gains
+    controller_object: Any = make_controller(CONTROLLER_KEYS[display], model=_NoModel(), **options)
+    gains = controller_object.gains  # every controller of the registry carries its gains
     return {field.name: float(getattr(gains, field.name)) for field in dataclasses.fields(gains)}
 
 

@@ -1,0 +1,191 @@
+"""The conditions of a run: the paper's and the plant effects, the models' errors, the sensor and drive."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Literal, cast
+
+from t3kr.control import FiniteDifference
+from t3kr.errors import ParameterError
+from t3kr.experiments.actuator import Actuator
+from t3kr.experiments.disturbance import Disturbance
+from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor
+from t3kr.model.friction import JointFriction
+from t3kr.model.parameters import INERTIA_ERROR_FIELDS, Drive, RobotParameters
+
+EstimatorTerm = Literal["previous", "held"]
+"""The finite-difference estimator's input term (`t3kr.control.FiniteDifference`)."""
+
+FF_MODELS = ("pinocchio", "codourey", "identified")
+PLANTS = ("pinocchio", "mujoco")
+"""Engines of the simulated robot: `T3KRPlant` (Pinocchio) or `t3kr.mujoco.MujocoPlant`."""
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """Everything besides the controller that shapes a result.
+
+    Attributes:
+        control_rate: controller rate [Hz]; torques are held between samples.
+        noise_std: white noise on the measured joint angles [rad].
+        inertia_error: factor on the inertias of the controllers' model (1.25 = the
+            paper's 25%); the payload is unknown to the model.
+        saturation: clip torques at the actuator limit (28.9 N·m × gear ratio).
+        gear_ratio: reducer ratio N (1 = Table 1 read literally, DESIGN §2).
+        ff_model: the feedforward model: "pinocchio" (the closed-loop model with the
+            inertia error), "codourey" (the CasADi model with the same error) or
+            "identified" (parameters from `t3kr.identification`, given as `identified_theta`).
+        plant_step: largest RK4 step of the plant [s]; a control period is split into
+            as many equal steps as this needs. 1 ms (one step per period at 1 kHz): the
+            largest step whose trajectory is within 1e-10 rad of a 4× finer one in both
+            scenarios (`studies/plant_step.py`).
+        identified_theta: Codourey θ for ff_model = "identified".
+        plant: the engine of the simulated robot, "pinocchio" (`T3KRPlant`, RK4 of
+            `plant_step`) or "mujoco" (`t3kr.mujoco.MujocoPlant` at its default settings,
+            recorded in each run's conditions as "plant_settings"; needs the `mujoco` extra).
+        preset: name of the preset these conditions came from ("paper", "realistic" or
+            "custom"), reported with the results.
+        friction_coulomb: F_c, Coulomb friction at each actuated joint [N·m] (`JointFriction`).
+        friction_viscous: b, viscous friction at each actuated joint [N·m·s/rad].
+        friction_stribeck: F_s, static-over-Coulomb excess [N·m] (decay velocity 0.1 rad/s).
+        friction_smoothing: v_ε of the smoothed sign tanh(q̇/v_ε) [rad/s].
+        passive_viscous: viscous friction at each passive elbow joint [N·m·s/rad].
+        gear_efficiency: η of the reducer, mesh loss (1 − η)|τ| [-], in (0, 1].
+        encoder_bits: resolution b of the motor encoders [bits per motor turn], or None for
+            no quantisation; the joint reading is quantised to 2π/(2^b N).
+        delay_periods: computation delay, whole control periods (`Actuator`).
+        current_bandwidth_hz: current-loop bandwidth f_c [Hz] (first-order lag), None: none.
+        disturbance_force: (F_x, F_y, F_z) on the plate [N] (`Disturbance`); all zero: none.
+        disturbance_start: start of the disturbance [s].
+        disturbance_duration: its duration [s].
+        payload_masses: mass of each thrown object [kg], or None for the task's (50, 100, 150 g).
+        estimator_input: "applied" (the F estimator subtracts the torque the plant received:
+            after saturation, delay and lag) or "commanded" (its own computed U, the
+            uncorrected form, for comparison).
+        estimator_input_term: IRC's finite-difference estimator: "previous" (αU(k−1), eq. 2
+            as written) or "held" (exact under the zero-order hold).
+        feedforward_offset: where in the period FF-RISE and FF-ST-SMC evaluate their
+            feedforward, fraction of the period (0: at t_k, the paper's; 0.5: mid-period).
+        identified_friction: for ff_model = "identified", the identified Coulomb [N·m] and
+            viscous [N·m·s/rad] friction of joints 1–4 (8 values, `t3kr identify` on a plant with
+            friction), compensated in the feedforward; None: the model knows no friction.
+        actuator_inertia_error, rear_arm_inertia_error, forearm_inertia_error: relative signed
+            errors e > −1 of the model's rotors, rear arms and forearms, factor inertia_error·(1 + e).
+        plate_inertia_error: relative error of the model's plate inertia (factor 1 + e).
+        duration: run only the first `duration` seconds of the task [s] (None: all of it).
+    """
+
+    control_rate: float = 1000.0
+    noise_std: float = DEFAULT_NOISE_STD
+    inertia_error: float = 1.25
+    saturation: bool = False
+    gear_ratio: float = 1.0
+    ff_model: str = "pinocchio"
+    plant_step: float = 1e-3
+    identified_theta: tuple[float, ...] | None = None
+    plant: str = "pinocchio"
+    preset: str = "paper"
+    friction_coulomb: float = 0.0
+    friction_viscous: float = 0.0
+    friction_stribeck: float = 0.0
+    friction_smoothing: float = 0.01
+    passive_viscous: float = 0.0
+    gear_efficiency: float = 1.0
+    encoder_bits: int | None = None
+    delay_periods: int = 0
+    current_bandwidth_hz: float | None = None
+    disturbance_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    disturbance_start: float = 0.3
+    disturbance_duration: float = 0.2
+    payload_masses: tuple[float, ...] | None = None
+    estimator_input: str = "applied"
+    estimator_input_term: str = "previous"
+    feedforward_offset: float = 0.0
+    identified_friction: tuple[float, ...] | None = None
+    actuator_inertia_error: float = 0.0
+    rear_arm_inertia_error: float = 0.0
+    forearm_inertia_error: float = 0.0
+    plate_inertia_error: float = 0.0
+    duration: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
+            raise ParameterError(f"duration must be > 0 s or None, got {self.duration!r}")
+        RobotParameters().with_inertia_error(self.inertia_error).with_group_inertia_errors(**self.group_inertia_errors)
+        if not (math.isfinite(self.control_rate) and self.control_rate > 0):
+            raise ParameterError(f"control_rate must be > 0 Hz, got {self.control_rate!r}")
+        if self.ff_model not in FF_MODELS:
+            raise ParameterError(f"ff_model must be one of {', '.join(FF_MODELS)}, got {self.ff_model!r}")
+        if self.ff_model == "identified" and self.identified_theta is None:
+            raise ParameterError("ff_model 'identified' needs identified_theta (run `t3kr identify`)")
+        if not (math.isfinite(self.plant_step) and self.plant_step > 0):
+            raise ParameterError(f"plant_step must be > 0 s, got {self.plant_step!r}")
+        if self.plant not in PLANTS:
+            raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
+        if self.encoder_bits is not None and (
+            isinstance(self.encoder_bits, bool)
+            or not isinstance(self.encoder_bits, int)
+            or not 1 <= self.encoder_bits <= 40
+        ):
+            raise ParameterError(f"encoder_bits must be an integer in 1..40 or None, got {self.encoder_bits!r}")
+        if self.estimator_input not in ("applied", "commanded"):
+            raise ParameterError(f"estimator_input must be 'applied' or 'commanded', got {self.estimator_input!r}")
+        FiniteDifference(cast(EstimatorTerm, self.estimator_input_term))
+        if self.payload_masses is not None and any(not (math.isfinite(m) and m >= 0) for m in self.payload_masses):
+            raise ParameterError(f"payload_masses must be >= 0 kg, got {self.payload_masses!r}")
+        if not (isinstance(self.feedforward_offset, (int, float)) and 0 <= self.feedforward_offset <= 1):
+            raise ParameterError(f"feedforward_offset must be in [0, 1] periods, got {self.feedforward_offset!r}")
+        self.sensor()
+        self.friction()
+        self.actuator()
+        self.disturbances()
+        Drive(gear_ratio=self.gear_ratio)
+
+    def sensor(self) -> Sensor:
+        """The encoders: white noise, and the quantum 2π/(2^b N) at the joint if b is given."""
+        quantum = 0.0 if self.encoder_bits is None else 2 * math.pi / (2**self.encoder_bits * self.gear_ratio)
+        return Sensor(self.noise_std, quantum)
+
+    def friction(self) -> JointFriction:
+        """The plant's joint friction (all zero in the paper preset)."""
+        return JointFriction(
+            coulomb=self.friction_coulomb,
+            viscous=self.friction_viscous,
+            stribeck=self.friction_stribeck,
+            smoothing_velocity=self.friction_smoothing,
+            efficiency=self.gear_efficiency,
+            passive_viscous=self.passive_viscous,
+        )
+
+    def actuator(self) -> Actuator:
+        """The drive: computation delay and current-loop lag."""
+        return Actuator(delay_periods=self.delay_periods, bandwidth_hz=self.current_bandwidth_hz)
+
+    def disturbances(self) -> tuple[Disturbance, ...]:
+        """The disturbance on the plate, if its force is not zero."""
+        if not any(self.disturbance_force):
+            return ()
+        fx, fy, fz = (float(f) for f in self.disturbance_force)
+        return (Disturbance(self.disturbance_start, self.disturbance_duration, (fx, fy, fz)),)
+
+    @property
+    def group_inertia_errors(self) -> dict[str, float]:
+        """The per-group model errors, keyed as `RobotParameters.with_group_inertia_errors` takes them."""
+        return {group: getattr(self, name) for group, name in INERTIA_ERROR_FIELDS.items()}
+
+    @property
+    def control_period(self) -> float:
+        """Control period [s]."""
+        return 1.0 / self.control_rate
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready description, with derived values spelled out."""
+        values = dataclasses.asdict(self)
+        values["control_period_s"] = self.control_period
+        values["torque_limit_nm"] = Drive(gear_ratio=self.gear_ratio).joint_torque_limit
+        values["saturation"] = bool(self.saturation)
+        values["encoder_quantum_rad"] = self.sensor().quantum
+        values["current_time_constant_s"] = self.actuator().time_constant
+        return values
