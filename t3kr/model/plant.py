@@ -225,45 +225,26 @@ class T3KRPlant:
         steps = max(1, math.ceil(duration / self.step_size - 1e-9))
         h = duration / steps
         self._tau_full[self._actuated] = tau
-        self._require_state()
-        if self.friction is not None:
-            self._advance_with_friction(self.friction, tau, steps, h)
-            return
         model, data = self.closed_loop.model, self.closed_loop.data
         constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
         prox, tau_full, actuated = self.closed_loop.proximal, self._tau_full, self._actuated
+        friction = self.friction
 
-        def acceleration(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-            return pin.constraintDynamics(model, data, q, v, tau_full, constraints, datas, prox)
+        if friction is None:
+
+            def acceleration(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+                return pin.constraintDynamics(model, data, q, v, tau_full, constraints, datas, prox)
+
+        else:  # the friction torques are re-evaluated at every RK4 stage from its rates
+            passive, stage_tau = self._passive, tau_full.copy()
+
+            def acceleration(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+                stage_tau[actuated] = tau - friction.actuated_torque(v[actuated], tau)
+                stage_tau[passive] = tau_full[passive] - friction.passive_torque(v[passive])
+                return pin.constraintDynamics(model, data, q, v, stage_tau, constraints, datas, prox)
 
         for _ in range(steps):
             q_next, v_next = rk4_step(acceleration, self._require_state(), self._velocity, h)
-            if not math.isfinite(q_next @ q_next + v_next @ v_next):
-                self._diverged("non-finite state")
-            self._steps_since_projection += 1
-            if self._steps_since_projection >= self.projection_interval:
-                try:
-                    self._project(q_next[actuated], v_next[actuated], q_next[self._pose_index])
-                except T3KRError as error:
-                    self._diverged(str(error))
-            else:
-                self._configuration, self._velocity = q_next, v_next
-
-    def _advance_with_friction(self, friction: JointFriction, tau: np.ndarray, steps: int, h: float) -> None:
-        """`advance` with friction: the generalised force is re-evaluated at every RK4 stage."""
-        model, data = self.closed_loop.model, self.closed_loop.data
-        constraints, datas = self.closed_loop.constraint_models, self.closed_loop.constraint_datas
-        prox, actuated, passive = self.closed_loop.proximal, self._actuated, self._passive
-        base = self._tau_full.copy()  # drive torques and the plate wrench
-        stage_tau = base.copy()
-
-        def dynamics(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-            stage_tau[actuated] = tau - friction.actuated_torque(v[actuated], tau)
-            stage_tau[passive] = base[passive] - friction.passive_torque(v[passive])
-            return pin.constraintDynamics(model, data, q, v, stage_tau, constraints, datas, prox)
-
-        for _ in range(steps):
-            q_next, v_next = rk4_step(dynamics, self._require_state(), self._velocity, h)
             if not math.isfinite(q_next @ q_next + v_next @ v_next):
                 self._diverged("non-finite state")
             self._steps_since_projection += 1
