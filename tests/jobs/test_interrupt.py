@@ -1,7 +1,8 @@
 """Ctrl-C during `t3kr reproduce`: the folder is marked incomplete, `--resume` finishes it.
 
-A short setting (one controller, two seeds, 250 Hz): the first run file appears after a
-few seconds; SIGINT then stops the process. The output folder must not exist, its
+A short setting (one controller, twelve seeds, 250 Hz, both scenarios: 24 runs): SIGINT
+is sent as soon as the first run file appears, while the others are still to do (with fewer
+runs a fast machine finished the job before the signal arrived). The output folder must not exist, its
 `.partial` sibling must say it is incomplete, and `--resume` must finish it without
 redoing the finished runs, with the same tables as an uninterrupted call.
 """
@@ -23,7 +24,9 @@ def _finished(folder):
     return [path for path in folder.glob("runs/*.npz") if not path.name.startswith(".")]
 
 
-ARGS = ["reproduce", "--seeds", "2", "--controllers", "PD", "--control-rate", "250"]
+SEEDS = 12
+RUNS = 2 * SEEDS  # both scenarios
+ARGS = ["reproduce", "--seeds", str(SEEDS), "--controllers", "PD", "--control-rate", "250"]
 
 
 @pytest.mark.slow
@@ -36,7 +39,7 @@ def test_sigint_leaves_an_incomplete_folder_that_resume_finishes(tmp_path, capsy
     while not _finished(staging):
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "no run file written in 600 s"
-        time.sleep(0.1)
+        time.sleep(0.01)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=300)
     assert process.returncode == 2, err
@@ -46,14 +49,14 @@ def test_sigint_leaves_an_incomplete_folder_that_resume_finishes(tmp_path, capsy
     manifest = json.loads((staging / "manifest.json").read_text())
     assert manifest["complete"] is False and (staging / "INCOMPLETE.txt").is_file()
     finished = {path.name: path.stat().st_mtime_ns for path in _finished(staging)}
-    assert 1 <= len(finished) < 4
+    assert 1 <= len(finished) < RUNS
 
     resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=900)
     assert resumed.returncode == 0, resumed.stderr
     assert not staging.exists() and verify(out) == []
     for name, mtime in finished.items():
         assert (out / "runs" / name).stat().st_mtime_ns == mtime, f"{name} was run again"
-    assert len(_finished(out)) == 4
+    assert len(_finished(out)) == RUNS
 
     reference = tmp_path / "uninterrupted"
     assert main([*ARGS, "--out", str(reference)]) == 0
