@@ -34,7 +34,15 @@ def test_sigint_leaves_an_incomplete_folder_that_resume_finishes(tmp_path, capsy
     out = tmp_path / "results"
     staging = tmp_path / "results.partial"
     command = [sys.executable, "-m", "t3kr.cli", *ARGS, "--out", str(out)]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # A shell that starts a job in the background (`cmd &`) leaves SIGINT ignored in it, and Python
+    # then installs no KeyboardInterrupt handler: give the child the default disposition back.
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 600
     while not _finished(staging):
         assert process.poll() is None, process.communicate()
