@@ -111,22 +111,10 @@ def executor(workers: int = 1, scheduler: str | None = None) -> Iterator:
         yield InProcess()
         return
     try:
-        from distributed import Client, LocalCluster
+        from t3kr.experiments.campaign.runner import dask_client  # the campaign's cluster, one code path
     except ImportError as error:
-        raise MissingExtraError("parallel trials need Dask: pip install 'dask[distributed]'") from error
-    if scheduler is not None:
-        with Client(scheduler) as client:
-            yield DaskExecutor(client)
-        return
-    with (
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0",
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
+        raise MissingExtraError("parallel trials need Dask: pip install 't3kr[campaign]'") from error
+    with dask_client(workers, scheduler) as client:
+        if scheduler is None:
+            print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
         yield DaskExecutor(client)
