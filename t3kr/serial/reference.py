@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from t3kr.control import JointReference
+from t3kr.control.reference import rest_to_rest_moves
 from t3kr.errors import ParameterError
 from t3kr.serial.robot import SerialRobot
 
@@ -57,17 +58,7 @@ def point_to_point_reference(
             raise ParameterError(f"{label} must be > 0 s, got {value!r}")
     if not (math.isfinite(dwell) and dwell >= 0):
         raise ParameterError(f"dwell must be >= 0 s, got {dwell!r}")
-    period = move_time + dwell
-    n_moves = waypoints.shape[0] - 1
-    t = np.arange(int(round(n_moves * period / dt)) + 1) * dt
-    move = np.minimum((t // period).astype(int), n_moves - 1)
-    u = np.clip((t - move * period) / move_time, 0.0, 1.0)
-    s = u**3 * (10.0 + u * (-15.0 + 6.0 * u))
-    s_rate = 30.0 * u**2 * (1.0 - u) ** 2 / move_time
-    s_acc = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / move_time**2
-    delta = waypoints[move + 1] - waypoints[move]
-    q = waypoints[move] + delta * s[:, None]
-    reference = JointReference(t, q, delta * s_rate[:, None], delta * s_acc[:, None])
+    reference = rest_to_rest_moves(waypoints, move_time, dt, dwell)
     check_within_limits(robot, reference)
     return reference
 
