@@ -1,7 +1,7 @@
 """Campaign throughput: 1 against 2 workers, and the issue's 1,000-run campaign.
 
 Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR]
-       [--skip-full] [--skip-speedup]
+       [--skip-full] [--skip-speedup] [--floor-samples 6] [--profile-interval 100ms]
 
 The spec of issue 13: Scenario 1, the paper's three controllers, the four per-group inertia
 errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalClusters bound to
@@ -15,7 +15,9 @@ errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalCl
 
 Each line also gives the workers' CPU time (summed `process_time` of the worker processes):
 on a machine shared with other jobs the wall time moves with their load, the CPU time per run
-much less; the script prints the load average.
+much less; the script prints the load average. The floor is the CPU time per run of the same
+runs in this process, without Dask (`--floor-samples` samples after a warm one): the workers'
+CPU time per run over it is Dask's overhead per run.
 """
 
 from __future__ import annotations
@@ -28,8 +30,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from t3kr.experiments.campaign import CampaignSpec, run_campaign
-from t3kr.experiments.campaign.runner import dask_client
+from t3kr.experiments.campaign import CampaignSpec, run_campaign, runner
+from t3kr.experiments.campaign.runner import dask_client, run_batch
 
 SPEC = {
     "scenario": 1,
@@ -50,6 +52,14 @@ SPEC = {
 def _worker_cpu(client) -> float:
     """CPU time [s] used so far by the cluster's worker processes, summed."""
     return sum(client.run(time.process_time).values())
+
+
+def floor_cpu_per_run(spec: CampaignSpec, samples: int) -> float:
+    """CPU time [s] per run of `samples` samples run in this process, after one warm sample."""
+    run_batch(spec, [(spec.samples - 1, spec.controllers)])
+    start = time.process_time()
+    rows = run_batch(spec, [(index, spec.controllers) for index in range(samples)])
+    return (time.process_time() - start) / len(rows)
 
 
 def measured_campaign(spec: CampaignSpec, out: Path, workers: int, warm: bool) -> dict:
@@ -76,12 +86,24 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=333, help="samples of the full campaign (default 333)")
     parser.add_argument("--speedup-samples", type=int, default=40, help="samples of the 1-vs-2 runs (default 40)")
+    parser.add_argument("--floor-samples", type=int, default=6, help="samples of the in-process floor (default 6)")
+    parser.add_argument(
+        "--profile-interval",
+        default=runner.WORKER_PROFILE_INTERVAL,
+        help=f"the workers' stack-sampling interval (default {runner.WORKER_PROFILE_INTERVAL}; Dask's own: 10ms)",
+    )
     parser.add_argument("--out", help="folder for the campaigns (default: a temporary one)")
     parser.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker measurement")
     parser.add_argument("--skip-speedup", action="store_true", help="only the full campaign")
     args = parser.parse_args(argv)
+    runner.WORKER_PROFILE_INTERVAL = args.profile_interval
     out = Path(args.out or tempfile.mkdtemp(prefix="bench_campaign_"))
-    print(f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.1f}; folders in {out}")
+    print(
+        f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.1f}; workers' profile interval "
+        f"{args.profile_interval}; folders in {out}"
+    )
+    floor = floor_cpu_per_run(CampaignSpec.from_dict(SPEC), args.floor_samples)
+    print(f"floor, in this process without Dask: {floor:.3f} s CPU per run")
     if not args.skip_speedup:
         spec = CampaignSpec.from_dict({**SPEC, "samples": args.speedup_samples})
         rates = {}
@@ -90,7 +112,8 @@ def main(argv: list[str] | None = None) -> int:
             r = rates[workers]
             print(
                 f"{r['runs']} runs, {workers} worker(s), warm: {r['wall_s']:.1f} s, {r['runs_per_s']:.2f} runs/s, "
-                f"worker CPU {r['cpu_s_per_run']:.3f} s per run; load average {os.getloadavg()[0]:.1f}"
+                f"worker CPU {r['cpu_s_per_run']:.3f} s per run ({r['cpu_s_per_run'] / floor:.2f}x the floor); "
+                f"load average {os.getloadavg()[0]:.1f}"
             )
         print(f"speed-up 2 vs 1 workers: {rates[2]['runs_per_s'] / rates[1]['runs_per_s']:.2f}x (wall)")
     if not args.skip_full:
@@ -99,7 +122,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"full campaign: {r['runs']} runs on 2 workers in {r['wall_s']:.1f} s from the cluster's start to the "
             f"report ({r['runs_per_s']:.2f} runs/s), worker CPU {r['cpu_s']:.0f} s ({r['cpu_s_per_run']:.3f} s per "
-            f"run, {r['cpu_s'] / r['wall_s']:.2f} cores used on average); load average {os.getloadavg()[0]:.1f}"
+            f"run, {r['cpu_s_per_run'] / floor:.2f}x the floor, {r['cpu_s'] / r['wall_s']:.2f} cores used on average); "
+            f"load average {os.getloadavg()[0]:.1f}"
         )
     return 0
 

@@ -75,6 +75,9 @@ MODEL_AND_RUN_FIELDS = frozenset(
 differ only in these share one scenario per worker (`Scenario.with_model_conditions`). A field
 not listed (e.g. one added to `Conditions` later) rebuilds the scenario: slower, never wrong."""
 
+WORKER_PROFILE_INTERVAL = "100ms"
+"""How often a local cluster's workers sample their stacks for the dashboard (Dask: 10 ms)."""
+
 _DIVERGENCE_TIME = re.compile(r"diverged at t = ([0-9.eE+-]+) s")
 
 
@@ -192,8 +195,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     """A Dask client: to `scheduler` if given, else to a new `LocalCluster` of `workers` processes.
 
     The local cluster binds its scheduler, workers and dashboard to 127.0.0.1, one thread
-    per worker (Pinocchio and numpy hold the GIL), and is closed on exit.
+    per worker (Pinocchio and numpy hold the GIL), and is closed on exit. Its workers sample
+    their stacks for the dashboard's profile every `WORKER_PROFILE_INTERVAL` instead of Dask's
+    10 ms, which cost a run ~25% more CPU (`benchmarks/bench_campaign.py`); an existing
+    cluster keeps its own configuration.
     """
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -204,6 +211,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
 
     workers = workers or os.cpu_count() or 1
     with (
+        dask.config.set({"distributed.worker.profile.interval": WORKER_PROFILE_INTERVAL}),
         LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
