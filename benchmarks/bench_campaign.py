@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR]
        [--skip-full] [--skip-speedup] [--floor-samples 6] [--profile-interval 100ms]
+       python benchmarks/bench_campaign.py --profile-ab ROUNDS
 
 The spec of issue 13: Scenario 1, the paper's three controllers, the four per-group inertia
 errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalClusters bound to
@@ -18,11 +19,15 @@ on a machine shared with other jobs the wall time moves with their load, the CPU
 much less; the script prints the load average. The floor is the CPU time per run of the same
 runs in this process, without Dask (`--floor-samples` samples after a warm one): the workers'
 CPU time per run over it is Dask's overhead per run.
+
+3. `--profile-ab ROUNDS` alone: the workers' CPU per run with Dask's 10 ms stack sampling and
+   with the campaign's 100 ms, on two 1-worker clusters fed the same samples in turn.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import os
 import sys
@@ -82,6 +87,30 @@ def measured_campaign(spec: CampaignSpec, out: Path, workers: int, warm: bool) -
     return {"runs": runs, "wall_s": wall, "runs_per_s": runs / wall, "cpu_s": cpu, "cpu_s_per_run": cpu / runs}
 
 
+def profile_interval_ab(spec: CampaignSpec, intervals: tuple[str, ...], rounds: int, samples: int) -> dict:
+    """Worker CPU time [s] per run under each stack-sampling interval, on 1-worker clusters fed in turn.
+
+    All clusters are up at once and get the same `samples` samples each round, one after the
+    other, so the machine's drifting load falls on every interval alike.
+    """
+    with contextlib.ExitStack() as stack:
+        clients = {}
+        for interval in intervals:
+            runner.WORKER_PROFILE_INTERVAL = interval
+            clients[interval] = stack.enter_context(dask_client(workers=1))
+            clients[interval].submit(run_batch, spec, [(spec.samples - 1, spec.controllers)]).result()
+        cpu = dict.fromkeys(intervals, 0.0)
+        runs = dict.fromkeys(intervals, 0)
+        for round_ in range(rounds):
+            batch = [(round_ * samples + i, spec.controllers) for i in range(samples)]
+            for interval, client in clients.items():
+                start = _worker_cpu(client)
+                rows = client.submit(run_batch, spec, batch, pure=False).result()
+                cpu[interval] += _worker_cpu(client) - start
+                runs[interval] += len(rows)
+    return {interval: cpu[interval] / runs[interval] for interval in intervals}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=333, help="samples of the full campaign (default 333)")
@@ -92,10 +121,22 @@ def main(argv: list[str] | None = None) -> int:
         default=runner.WORKER_PROFILE_INTERVAL,
         help=f"the workers' stack-sampling interval (default {runner.WORKER_PROFILE_INTERVAL}; Dask's own: 10ms)",
     )
+    parser.add_argument(
+        "--profile-ab",
+        type=int,
+        metavar="ROUNDS",
+        help="only compare the 10ms and 100ms sampling intervals over ROUNDS rounds of 4 samples",
+    )
     parser.add_argument("--out", help="folder for the campaigns (default: a temporary one)")
     parser.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker measurement")
     parser.add_argument("--skip-speedup", action="store_true", help="only the full campaign")
     args = parser.parse_args(argv)
+    if args.profile_ab:
+        spec = CampaignSpec.from_dict({**SPEC, "samples": 4 * args.profile_ab + 1})
+        per_run = profile_interval_ab(spec, ("10ms", "100ms"), args.profile_ab, samples=4)
+        print(", ".join(f"profile interval {key}: {value:.3f} s CPU per run" for key, value in per_run.items()))
+        print(f"10ms over 100ms: {per_run['10ms'] / per_run['100ms']:.2f}x; load average {os.getloadavg()[0]:.1f}")
+        return 0
     runner.WORKER_PROFILE_INTERVAL = args.profile_interval
     out = Path(args.out or tempfile.mkdtemp(prefix="bench_campaign_"))
     print(

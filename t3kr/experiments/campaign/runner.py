@@ -16,7 +16,6 @@ import contextlib
 import dataclasses
 import functools
 import math
-import re
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -78,8 +77,6 @@ not listed (e.g. one added to `Conditions` later) rebuilds the scenario: slower,
 WORKER_PROFILE_INTERVAL = "100ms"
 """How often a local cluster's workers sample their stacks for the dashboard (Dask: 10 ms)."""
 
-_DIVERGENCE_TIME = re.compile(r"diverged at t = ([0-9.eE+-]+) s")
-
 
 @functools.lru_cache(maxsize=8)
 def _shared_scenario(number: int, shared: Conditions) -> Scenario:
@@ -98,13 +95,12 @@ def scenario_for(number: int, conditions: Conditions) -> Scenario:
     return _shared_scenario(number, shared).with_model_conditions(conditions)
 
 
-def _nan_row(sample: Sample, controller: str, status: str, error: str) -> dict:
-    time_match = _DIVERGENCE_TIME.search(error) if status == "diverged" else None
+def _nan_row(sample: Sample, controller: str, status: str, error: str, diverged_at_s: float | None = None) -> dict:
     return {
         "sample": sample.index,
         "controller": controller,
         "status": status,
-        "diverged_at_s": float(time_match.group(1)) if time_match else math.nan,
+        "diverged_at_s": math.nan if diverged_at_s is None else float(diverged_at_s),
         "error": error,
         "rmse_x_mm": math.nan,
         "rmse_j_deg": math.nan,
@@ -142,7 +138,7 @@ def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...])
                     landing_error_mm=landing,
                 )
             except DivergenceError as error:
-                row = _nan_row(sample, controller, "diverged", str(error).splitlines()[0])
+                row = _nan_row(sample, controller, "diverged", str(error).splitlines()[0], error.time)
             except Exception as error:  # noqa: BLE001 - any other failure is a row, not a lost campaign
                 row = _nan_row(sample, controller, "failed", f"{type(error).__name__}: {error}".splitlines()[0])
         row.update(sample.values)

@@ -3,8 +3,11 @@ import math
 import numpy as np
 import pytest
 
+from t3kr.errors import DivergenceError
 from t3kr.experiments.campaign.figures import main_factors
 from t3kr.experiments.campaign.results import RUNS, append_rows, compact, prepare_folder, read_table, schema
+from t3kr.experiments.campaign.runner import run_sample, scenario_for
+from t3kr.experiments.campaign.sampling import sample_conditions
 from t3kr.experiments.campaign.spec import CampaignSpec
 
 SPEC = CampaignSpec.from_dict(
@@ -73,3 +76,24 @@ def test_main_factors_find_a_v_shaped_effect_first():
     (first, eta2, controller), (second, eta2_noise, _) = main_factors(table, ["noise", "signed"])
     assert (first, controller, second) == ("signed", "B", "noise")
     assert eta2 > 0.6 and eta2_noise < 0.1
+
+
+def test_a_diverged_run_is_a_row_with_the_time_the_simulator_gave():
+    spec = CampaignSpec.from_dict(
+        {
+            "scenario": 1,
+            "controllers": ["IRC"],
+            "samples": 1,
+            "seed": 0,
+            "gains": {"IRC": {"alpha": 0.1}},  # an estimator gain far below the stable band
+            "fixed": {"duration": 0.08},
+        }
+    )
+    sample = sample_conditions(spec, 0)
+    with pytest.raises(DivergenceError) as raised:
+        scenario_for(spec.scenario, sample.conditions).run("IRC", seed=sample.noise_seed, alpha=0.1)
+    (row,) = run_sample(spec, sample, spec.controllers)
+    assert row["status"] == "diverged"
+    assert raised.value.time is not None and 0.0 < raised.value.time < 0.08
+    assert row["diverged_at_s"] == raised.value.time
+    assert row["error"] == str(raised.value).splitlines()[0] and math.isnan(row["rmse_x_mm"])
