@@ -1,5 +1,6 @@
 import json
 import math
+from concurrent.futures import Future
 
 import numpy as np
 import pytest
@@ -179,6 +180,39 @@ def test_heldout_statistics_are_the_campaigns():
     assert stats["win_rate"] == pytest.approx(1 / 3)
     assert describe(rows, "b")["divergence_rate"] == pytest.approx(1 / 3)
     np.testing.assert_allclose(describe(rows, "a")["median"], 2.0)
+
+
+class FinishingInTurn:
+    """An executor of `workers` that evaluates at once and hands finished futures back oldest
+    first, or newest first (`reverse`): the two orders in which a cluster may finish them."""
+
+    def __init__(self, workers: int, reverse: bool = False) -> None:
+        self.workers, self.reverse, self._done = workers, reverse, []
+
+    def submit(self, function, *args) -> Future:
+        future: Future = Future()
+        future.set_result(function(*args))
+        self._done.append(future)
+        return future
+
+    def next_done(self) -> Future:
+        return self._done.pop() if self.reverse else self._done.pop(0)
+
+
+def trial_params(out) -> dict:
+    return {name: [trial.params for trial in study.trials] for name, study in studies(out).items()}
+
+
+@pytest.mark.parametrize("workers", [2, 6])
+def test_the_trials_do_not_depend_on_which_evaluation_finishes_first(tmp_path, workers):
+    settings = TuneSettings(PAPER, 14, sampler="tpe")  # TPE leaves its 10 random start-up trials
+    run(tmp_path / "oldest", settings, executor=FinishingInTurn(workers))
+    run(tmp_path / "newest", settings, executor=FinishingInTurn(workers, reverse=True))
+    assert trial_params(tmp_path / "oldest") == trial_params(tmp_path / "newest")
+    if workers == 2:  # three studies on 2 workers ask one trial at a time, as in this process
+        run(tmp_path / "here", settings)
+        assert trial_params(tmp_path / "here") == trial_params(tmp_path / "oldest")
+    assert json.loads((tmp_path / "oldest" / "tuning.json").read_text())["batch_size"] == (1 if workers == 2 else 2)
 
 
 @pytest.mark.slow

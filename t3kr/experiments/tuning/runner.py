@@ -1,9 +1,13 @@
 """`tune`: one Optuna study per controller, the same sampler and the same number of trials.
 
-The client owns the studies (ask-and-tell): it asks each study for a trial, submits its
-evaluation to the executor (this process or Dask workers), and tells the result back; a
-diverged evaluation is told `TrialState.FAIL`. The studies run side by side so that every
-worker stays busy; each stops at exactly `trials` evaluated trials, across resumes.
+The client owns the studies (ask-and-tell): it asks each study for a batch of trials, submits
+their evaluations to the executor (this process or Dask workers), and tells the results back
+once the whole batch is in, in trial order; a diverged evaluation is told `TrialState.FAIL`.
+A study asks its next batch only after telling the last, so what its sampler sees does not
+depend on which evaluation finished first: the trials are the same on any machine, under any
+load, and for any number of workers that gives the same batch size. The studies run side by
+side so that the workers stay busy; each stops at exactly `trials` evaluated trials, across
+resumes.
 """
 
 from __future__ import annotations
@@ -130,36 +134,55 @@ def tune(
         for name in settings.controllers
     }
     to_launch = {name: settings.trials - len(evaluated_trials(study)) for name, study in studies.items()}
+    size = batch_size(executor.workers, len(studies))
     bar = progress(total=sum(max(0, n) for n in to_launch.values()), desc="trials") if progress else None
     started = time.perf_counter()
-    in_flight: dict = {}
+    batches: dict[str, list] = {name: [] for name in studies}  # (trial, future), in trial order
+    finished: dict[str, int] = dict.fromkeys(studies, 0)
+    owner: dict = {}  # future -> study name
 
-    def launch() -> None:
-        name = max(to_launch, key=lambda key: to_launch[key])
-        trial = studies[name].ask()
-        gains = suggest(trial, name)
-        check_within(name, gains)
-        to_launch[name] -= 1
-        in_flight[executor.submit(evaluate_fn, name, gains, list(samples))] = (name, trial)
+    def launch(name: str) -> None:
+        for _ in range(min(size, to_launch[name])):
+            trial = studies[name].ask()
+            gains = suggest(trial, name)
+            check_within(name, gains)
+            to_launch[name] -= 1
+            future = executor.submit(evaluate_fn, name, gains, list(samples))
+            owner[future] = name
+            batches[name].append((trial, future))
 
-    while in_flight or max(to_launch.values()) > 0:
-        while len(in_flight) < executor.workers and max(to_launch.values()) > 0:
-            launch()
-        future = executor.next_done()
-        name, trial = in_flight.pop(future)
-        try:
-            evaluation = future.result()
-        except BaseException:
-            studies[name].tell(trial, state=optuna.trial.TrialState.FAIL)
-            raise
-        _tell(studies[name], trial, evaluation, settings, optuna)
-        if bar is not None:
-            bar.update(1)
+    while owner or max(to_launch.values()) > 0:
+        for name in studies:
+            if not batches[name] and to_launch[name] > 0:
+                launch(name)
+        name = owner.pop(executor.next_done())
+        finished[name] += 1
+        if finished[name] < len(batches[name]):
+            continue
+        for trial, future in batches[name]:
+            try:
+                evaluation = future.result()
+            except BaseException:
+                studies[name].tell(trial, state=optuna.trial.TrialState.FAIL)
+                raise
+            _tell(studies[name], trial, evaluation, settings, optuna)
+            if bar is not None:
+                bar.update(1)
+        batches[name], finished[name] = [], 0
     if bar is not None:
         bar.close()
-    results = _results(studies, settings, url, spec, time.perf_counter() - started)
+    results = _results(studies, settings, url, spec, time.perf_counter() - started, size)
     _write(out, results, studies)
     return results
+
+
+def batch_size(workers: int, studies: int) -> int:
+    """Trials a study asks at once: enough for `studies` side by side to fill `workers`.
+
+    A study's trials depend on this number (its sampler sees the results batch by batch), not
+    on the number of workers as such: 1 or 2 workers with three studies both give batches of 1.
+    """
+    return max(1, math.ceil(workers / max(1, studies)))
 
 
 def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) -> None:
@@ -180,7 +203,7 @@ def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) 
     study.tell(trial, [rmse, noise] if settings.objective == "pareto" else rmse)
 
 
-def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None, seconds: float) -> dict:
+def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None, seconds: float, size: int) -> dict:
     optuna = require_optuna()
     complete = optuna.trial.TrialState.COMPLETE
     controllers = {}
@@ -214,6 +237,7 @@ def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None,
         }
     return {
         "settings": asdict(settings),
+        "batch_size": size,
         "storage": url,
         "training": spec,
         "controllers": controllers,
