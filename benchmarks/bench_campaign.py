@@ -17,8 +17,9 @@ errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalCl
 Each line also gives the workers' CPU time (summed `process_time` of the worker processes):
 on a machine shared with other jobs the wall time moves with their load, the CPU time per run
 much less; the script prints the load average. The floor is the CPU time per run of the same
-runs in this process, without Dask (`--floor-samples` samples after a warm one): the workers'
-CPU time per run over it is Dask's overhead per run.
+runs in this process, without Dask (`--floor-samples` samples after a warm one); measured in
+two processes at once, it shows what two busy cores cost each other without Dask. The workers'
+CPU time per run over the floor is that sharing plus Dask's overhead.
 
 3. `--profile-ab ROUNDS` alone: the workers' CPU per run with Dask's 10 ms stack sampling and
    with the campaign's 100 ms, on two 1-worker clusters fed the same samples in turn.
@@ -27,6 +28,7 @@ CPU time per run over it is Dask's overhead per run.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import contextlib
 import dataclasses
 import os
@@ -65,6 +67,16 @@ def floor_cpu_per_run(spec: CampaignSpec, samples: int) -> float:
     start = time.process_time()
     rows = run_batch(spec, [(index, spec.controllers) for index in range(samples)])
     return (time.process_time() - start) / len(rows)
+
+
+def _floor_of_spec(document: dict, samples: int) -> float:
+    return floor_cpu_per_run(CampaignSpec.from_dict(document), samples)
+
+
+def paired_floor(samples: int) -> list[float]:
+    """The floor measured in two processes side by side: what sharing the two cores costs alone."""
+    with concurrent.futures.ProcessPoolExecutor(2) as pool:
+        return list(pool.map(_floor_of_spec, [SPEC, SPEC], [samples, samples]))
 
 
 def measured_campaign(spec: CampaignSpec, out: Path, workers: int, warm: bool) -> dict:
@@ -145,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     floor = floor_cpu_per_run(CampaignSpec.from_dict(SPEC), args.floor_samples)
     print(f"floor, in this process without Dask: {floor:.3f} s CPU per run")
+    pair = paired_floor(args.floor_samples)
+    print(f"floor, two processes side by side: {pair[0]:.3f} and {pair[1]:.3f} s CPU per run")
     if not args.skip_speedup:
         spec = CampaignSpec.from_dict({**SPEC, "samples": args.speedup_samples})
         rates = {}
