@@ -1,8 +1,8 @@
 """Campaign throughput: 1 against 2 workers, and the issue's 1,000-run campaign.
 
 Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR]
-       [--skip-full] [--skip-speedup] [--floor-samples 6] [--profile-interval 100ms]
-       python benchmarks/bench_campaign.py --profile-ab ROUNDS
+       [--skip-full] [--skip-speedup] [--floor-samples 6]
+       python benchmarks/bench_campaign.py --config-ab ROUNDS
 
 The spec of issue 13: Scenario 1, the paper's three controllers, the four per-group inertia
 errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalClusters bound to
@@ -21,8 +21,8 @@ runs in this process, without Dask (`--floor-samples` samples after a warm one);
 two processes at once, it shows what two busy cores cost each other without Dask. The workers'
 CPU time per run over the floor is that sharing plus Dask's overhead.
 
-3. `--profile-ab ROUNDS` alone: the workers' CPU per run with Dask's 10 ms stack sampling and
-   with the campaign's 100 ms, on two 1-worker clusters fed the same samples in turn.
+3. `--config-ab ROUNDS` alone: the workers' CPU per run with Dask's defaults and with the
+   campaign's `LOCAL_CLUSTER_CONFIG`, on two 1-worker clusters fed the same samples in turn.
 """
 
 from __future__ import annotations
@@ -99,28 +99,31 @@ def measured_campaign(spec: CampaignSpec, out: Path, workers: int, warm: bool) -
     return {"runs": runs, "wall_s": wall, "runs_per_s": runs / wall, "cpu_s": cpu, "cpu_s_per_run": cpu / runs}
 
 
-def profile_interval_ab(spec: CampaignSpec, intervals: tuple[str, ...], rounds: int, samples: int) -> dict:
-    """Worker CPU time [s] per run under each stack-sampling interval, on 1-worker clusters fed in turn.
+def config_ab(spec: CampaignSpec, rounds: int, samples: int) -> dict:
+    """Worker CPU time [s] per run with Dask's defaults and with `LOCAL_CLUSTER_CONFIG`.
 
-    All clusters are up at once and get the same `samples` samples each round, one after the
-    other, so the machine's drifting load falls on every interval alike.
+    Two 1-worker clusters are up at once and get the same `samples` samples each round, one
+    after the other, so the machine's drifting load falls on both alike.
     """
+    ours = runner.LOCAL_CLUSTER_CONFIG
+    settings = {"Dask's defaults": {}, "LOCAL_CLUSTER_CONFIG": ours}
     with contextlib.ExitStack() as stack:
         clients = {}
-        for interval in intervals:
-            runner.WORKER_PROFILE_INTERVAL = interval
-            clients[interval] = stack.enter_context(dask_client(workers=1))
-            clients[interval].submit(run_batch, spec, [(spec.samples - 1, spec.controllers)]).result()
-        cpu = dict.fromkeys(intervals, 0.0)
-        runs = dict.fromkeys(intervals, 0)
+        for name, config in settings.items():
+            runner.LOCAL_CLUSTER_CONFIG = config
+            clients[name] = stack.enter_context(dask_client(workers=1))
+            clients[name].submit(run_batch, spec, [(spec.samples - 1, spec.controllers)]).result()
+        runner.LOCAL_CLUSTER_CONFIG = ours
+        cpu = dict.fromkeys(settings, 0.0)
+        runs = dict.fromkeys(settings, 0)
         for round_ in range(rounds):
             batch = [(round_ * samples + i, spec.controllers) for i in range(samples)]
-            for interval, client in clients.items():
+            for name, client in clients.items():
                 start = _worker_cpu(client)
                 rows = client.submit(run_batch, spec, batch, pure=False).result()
-                cpu[interval] += _worker_cpu(client) - start
-                runs[interval] += len(rows)
-    return {interval: cpu[interval] / runs[interval] for interval in intervals}
+                cpu[name] += _worker_cpu(client) - start
+                runs[name] += len(rows)
+    return {name: cpu[name] / runs[name] for name in settings}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -129,32 +132,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speedup-samples", type=int, default=40, help="samples of the 1-vs-2 runs (default 40)")
     parser.add_argument("--floor-samples", type=int, default=6, help="samples of the in-process floor (default 6)")
     parser.add_argument(
-        "--profile-interval",
-        default=runner.WORKER_PROFILE_INTERVAL,
-        help=f"the workers' stack-sampling interval (default {runner.WORKER_PROFILE_INTERVAL}; Dask's own: 10ms)",
-    )
-    parser.add_argument(
-        "--profile-ab",
+        "--config-ab",
         type=int,
         metavar="ROUNDS",
-        help="only compare the 10ms and 100ms sampling intervals over ROUNDS rounds of 4 samples",
+        help="only compare Dask's defaults with LOCAL_CLUSTER_CONFIG over ROUNDS rounds of 4 samples",
     )
     parser.add_argument("--out", help="folder for the campaigns (default: a temporary one)")
     parser.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker measurement")
     parser.add_argument("--skip-speedup", action="store_true", help="only the full campaign")
     args = parser.parse_args(argv)
-    if args.profile_ab:
-        spec = CampaignSpec.from_dict({**SPEC, "samples": 4 * args.profile_ab + 1})
-        per_run = profile_interval_ab(spec, ("10ms", "100ms"), args.profile_ab, samples=4)
-        print(", ".join(f"profile interval {key}: {value:.3f} s CPU per run" for key, value in per_run.items()))
-        print(f"10ms over 100ms: {per_run['10ms'] / per_run['100ms']:.2f}x; load average {os.getloadavg()[0]:.1f}")
+    if args.config_ab:
+        spec = CampaignSpec.from_dict({**SPEC, "samples": 4 * args.config_ab + 1})
+        per_run = config_ab(spec, args.config_ab, samples=4)
+        print(", ".join(f"{name}: {value:.3f} s CPU per run" for name, value in per_run.items()))
+        ratio = per_run["Dask's defaults"] / per_run["LOCAL_CLUSTER_CONFIG"]
+        print(f"defaults over ours: {ratio:.2f}x; load average {os.getloadavg()[0]:.1f}")
         return 0
-    runner.WORKER_PROFILE_INTERVAL = args.profile_interval
     out = Path(args.out or tempfile.mkdtemp(prefix="bench_campaign_"))
-    print(
-        f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.1f}; workers' profile interval "
-        f"{args.profile_interval}; folders in {out}"
-    )
+    print(f"cores: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.1f}; folders in {out}")
     floor = floor_cpu_per_run(CampaignSpec.from_dict(SPEC), args.floor_samples)
     print(f"floor, in this process without Dask: {floor:.3f} s CPU per run")
     pair = paired_floor(args.floor_samples)

@@ -74,8 +74,17 @@ MODEL_AND_RUN_FIELDS = frozenset(
 differ only in these share one scenario per worker (`Scenario.with_model_conditions`). A field
 not listed (e.g. one added to `Conditions` later) rebuilds the scenario: slower, never wrong."""
 
-WORKER_PROFILE_INTERVAL = "100ms"
-"""How often a local cluster's workers sample their stacks for the dashboard (Dask: 10 ms)."""
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+}
+"""Dask settings of a local cluster, against Dask's defaults: no stack sampling for the
+dashboard's profile (every 10 ms), event-loop ticks every second (20 ms) and slower memory
+(100 ms) and system (500 ms) monitors. Each wakes the worker's event loop and takes the GIL
+from the runs; together they cost a run ~15% more worker CPU (`benchmarks/bench_campaign.py
+--config-ab`). The dashboard's other pages, the memory limits and the heartbeats still work."""
 
 
 @functools.lru_cache(maxsize=8)
@@ -191,10 +200,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     """A Dask client: to `scheduler` if given, else to a new `LocalCluster` of `workers` processes.
 
     The local cluster binds its scheduler, workers and dashboard to 127.0.0.1, one thread
-    per worker (Pinocchio and numpy hold the GIL), and is closed on exit. Its workers sample
-    their stacks for the dashboard's profile every `WORKER_PROFILE_INTERVAL` instead of Dask's
-    10 ms, which cost a run ~25% more CPU (`benchmarks/bench_campaign.py`); an existing
-    cluster keeps its own configuration.
+    per worker (Pinocchio and numpy hold the GIL), with `LOCAL_CLUSTER_CONFIG`, and is closed
+    on exit. An existing cluster keeps its own configuration.
     """
     import dask
     from distributed import Client, LocalCluster
@@ -207,7 +214,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
 
     workers = workers or os.cpu_count() or 1
     with (
-        dask.config.set({"distributed.worker.profile.interval": WORKER_PROFILE_INTERVAL}),
+        dask.config.set(LOCAL_CLUSTER_CONFIG),
         LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
