@@ -13,7 +13,7 @@ import pytest
 from t3kr.errors import ParameterError
 from t3kr.experiments.campaign import load_spec, run_campaign
 from t3kr.experiments.campaign.results import RUNS, read_table
-from t3kr.experiments.campaign.runner import dask_client
+from t3kr.experiments.campaign.runner import LOCAL_CLUSTER_CONFIG, dask_client
 
 pytestmark = pytest.mark.slow
 
@@ -197,3 +197,16 @@ def test_the_cli_reports_a_bad_spec_in_one_line(capsys, tmp_path):
     error = capsys.readouterr().err.strip()
     assert error.startswith("t3kr campaign: error: vary.noise_std:") and "\n" not in error
     assert not (tmp_path / "x").exists()
+
+
+def test_a_local_cluster_listens_on_localhost_with_the_quiet_worker_settings():
+    import dask
+
+    with dask_client(workers=1) as client:
+        settings = client.run(lambda: {key: dask.config.get(key) for key in LOCAL_CLUSTER_CONFIG})
+        info = client.scheduler_info()
+        dashboard = client.dashboard_link
+    assert list(settings.values()) == [LOCAL_CLUSTER_CONFIG]
+    assert info["address"].startswith("tcp://127.0.0.1:")
+    assert all(address.startswith("tcp://127.0.0.1:") for address in info["workers"])
+    assert dashboard.startswith("http://127.0.0.1:")
