@@ -83,7 +83,7 @@ LOCAL_CLUSTER_CONFIG = {
 """Dask settings of a local cluster, against Dask's defaults: no stack sampling for the
 dashboard's profile (every 10 ms), event-loop ticks every second (20 ms) and slower memory
 (100 ms) and system (500 ms) monitors. Each wakes the worker's event loop and takes the GIL
-from the runs; together they cost a run ~15% more worker CPU (`benchmarks/bench_campaign.py
+from the runs; together they cost a run ~10% more worker CPU (`benchmarks/bench_campaign.py
 --config-ab`). The dashboard's other pages, the memory limits and the heartbeats still work."""
 
 
