@@ -191,7 +191,10 @@ class FinishingInTurn:
 
     def submit(self, function, *args) -> Future:
         future: Future = Future()
-        future.set_result(function(*args))
+        try:
+            future.set_result(function(*args))
+        except Exception as error:  # noqa: BLE001 - given back by future.result(), as a worker would
+            future.set_exception(error)
         self._done.append(future)
         return future
 
@@ -212,7 +215,28 @@ def test_the_trials_do_not_depend_on_which_evaluation_finishes_first(tmp_path, w
     if workers == 2:  # three studies on 2 workers ask one trial at a time, as in this process
         run(tmp_path / "here", settings)
         assert trial_params(tmp_path / "here") == trial_params(tmp_path / "oldest")
-    assert json.loads((tmp_path / "oldest" / "tuning.json").read_text())["batch_size"] == (1 if workers == 2 else 2)
+    sizes = json.loads((tmp_path / "oldest" / "tuning.json").read_text())["batch_size"]
+    assert sizes == dict.fromkeys(PAPER, 1 if workers == 2 else 2)
+
+
+def test_a_resumed_study_keeps_its_batch_size_with_other_workers(tmp_path):
+    run(tmp_path, TuneSettings(PAPER, 4, sampler="random"), executor=FinishingInTurn(6))
+    result = run(tmp_path, TuneSettings(PAPER, 8, sampler="random"), resume=True, executor=FinishingInTurn(1))
+    assert result["batch_size"] == dict.fromkeys(PAPER, 2)
+    assert {len(evaluated(study)) for study in studies(tmp_path).values()} == {8}
+
+
+def test_an_evaluation_that_raises_is_failed_after_its_batch_is_told(tmp_path):
+    def raising_first(controller, gains, samples):
+        if gains == start_gains(controller):  # trial 0 of each study: Table 2
+            raise RuntimeError("worker lost")
+        return toy_objective(controller, gains, samples)
+
+    with pytest.raises(RuntimeError, match="worker lost"):
+        run(tmp_path, TuneSettings(("IRC",), 6, sampler="random"), evaluate_fn=raising_first,
+            executor=FinishingInTurn(2))  # fmt: skip
+    states = [trial.state for trial in studies(tmp_path)["IRC"].trials]
+    assert states == [optuna.trial.TrialState.FAIL, optuna.trial.TrialState.COMPLETE]  # none left RUNNING
 
 
 @pytest.mark.slow

@@ -25,6 +25,7 @@ from t3kr.experiments.tuning.objective import Evaluation, evaluate
 from t3kr.experiments.tuning.parallel import InProcess
 from t3kr.experiments.tuning.space import check_within, start_gains, suggest
 from t3kr.experiments.tuning.study import (
+    BATCH_SIZE,
     EVALUATED,
     OBJECTIVES,
     SAMPLERS,
@@ -135,6 +136,7 @@ def tune(
     }
     to_launch = {name: settings.trials - len(evaluated_trials(study)) for name, study in studies.items()}
     size = batch_size(executor.workers, len(studies))
+    sizes = {name: _study_batch_size(study, size) for name, study in studies.items()}
     bar = progress(total=sum(max(0, n) for n in to_launch.values()), desc="trials") if progress else None
     started = time.perf_counter()
     batches: dict[str, list] = {name: [] for name in studies}  # (trial, future), in trial order
@@ -142,7 +144,7 @@ def tune(
     owner: dict = {}  # future -> study name
 
     def launch(name: str) -> None:
-        for _ in range(min(size, to_launch[name])):
+        for _ in range(min(sizes[name], to_launch[name])):
             trial = studies[name].ask()
             gains = suggest(trial, name)
             check_within(name, gains)
@@ -151,27 +153,40 @@ def tune(
             owner[future] = name
             batches[name].append((trial, future))
 
-    while owner or max(to_launch.values()) > 0:
-        for name in studies:
-            if not batches[name] and to_launch[name] > 0:
-                launch(name)
-        name = owner.pop(executor.next_done())
-        finished[name] += 1
-        if finished[name] < len(batches[name]):
-            continue
+    def tell_batch(name: str) -> None:
+        """Tell the batch of `name` in trial order.
+
+        An evaluation that raised is told FAIL (not counted); its error is raised once the
+        whole batch is told.
+        """
+        error: BaseException | None = None
         for trial, future in batches[name]:
             try:
                 evaluation = future.result()
-            except BaseException:
+            except BaseException as raised:
                 studies[name].tell(trial, state=optuna.trial.TrialState.FAIL)
-                raise
+                error = error or raised
+                continue
             _tell(studies[name], trial, evaluation, settings, optuna)
             if bar is not None:
                 bar.update(1)
         batches[name], finished[name] = [], 0
-    if bar is not None:
-        bar.close()
-    results = _results(studies, settings, url, spec, time.perf_counter() - started, size)
+        if error is not None:
+            raise error
+
+    try:
+        while owner or max(to_launch.values()) > 0:
+            for name in studies:
+                if not batches[name] and to_launch[name] > 0:
+                    launch(name)
+            name = owner.pop(executor.next_done())
+            finished[name] += 1
+            if finished[name] == len(batches[name]):
+                tell_batch(name)
+    finally:
+        if bar is not None:
+            bar.close()
+    results = _results(studies, settings, url, spec, time.perf_counter() - started, sizes)
     _write(out, results, studies)
     return results
 
@@ -183,6 +198,18 @@ def batch_size(workers: int, studies: int) -> int:
     on the number of workers as such: 1 or 2 workers with three studies both give batches of 1.
     """
     return max(1, math.ceil(workers / max(1, studies)))
+
+
+def _study_batch_size(study, size: int) -> int:
+    """The batch size a study was made with (stored with it), or `size` for a new study.
+
+    A resumed study keeps its batches whatever the number of workers now.
+    """
+    stored = study.user_attrs.get(BATCH_SIZE)
+    if stored is None:
+        study.set_user_attr(BATCH_SIZE, size)
+        return size
+    return int(stored)
 
 
 def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) -> None:
@@ -203,7 +230,9 @@ def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) 
     study.tell(trial, [rmse, noise] if settings.objective == "pareto" else rmse)
 
 
-def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None, seconds: float, size: int) -> dict:
+def _results(
+    studies: dict, settings: TuneSettings, url: str, spec: dict | None, seconds: float, sizes: dict[str, int]
+) -> dict:
     optuna = require_optuna()
     complete = optuna.trial.TrialState.COMPLETE
     controllers = {}
@@ -237,7 +266,7 @@ def _results(studies: dict, settings: TuneSettings, url: str, spec: dict | None,
         }
     return {
         "settings": asdict(settings),
-        "batch_size": size,
+        "batch_size": sizes,
         "storage": url,
         "training": spec,
         "controllers": controllers,

@@ -24,6 +24,8 @@ OBJECTIVES = ("rmse", "pareto")
 EVALUATED = "evaluation"
 """User attribute of a trial that counts in the budget: its scores, {"rmse_x_mm": …, "torque_noise_nm": …,
 "rmse_x_mm_per_sample": […], "torque_noise_nm_per_sample": […], "seconds": …, "diverged": message or None}."""
+BATCH_SIZE = "batch_size"
+"""User attribute of a study: the trials it asks at once (`runner.batch_size`), kept across resumes."""
 
 
 def require_optuna():
