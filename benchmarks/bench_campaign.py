@@ -17,9 +17,9 @@ errors uniform in ±25% and the noise log-uniform in 1e-7–1e-5 rad, on LocalCl
 Each line also gives the workers' CPU time (summed `process_time` of the worker processes):
 on a machine shared with other jobs the wall time moves with their load, the CPU time per run
 much less; the script prints the load average. The floor is the CPU time per run of the same
-runs in this process, without Dask (`--floor-samples` samples after a warm one); measured in
-two processes at once, it shows what two busy cores cost each other without Dask. The workers'
-CPU time per run over the floor is that sharing plus Dask's overhead.
+spec's first `--floor-samples` samples in this process, without Dask (after a warm one);
+measured in two processes at once, it shows what two busy cores cost each other without Dask.
+The workers' CPU time per run over the floor is that sharing plus Dask's overhead.
 
 3. `--config-ab ROUNDS` alone: the workers' CPU per run with Dask's defaults and with the
    campaign's `LOCAL_CLUSTER_CONFIG`, on two 1-worker clusters fed the same samples in turn.
@@ -103,25 +103,22 @@ def config_ab(spec: CampaignSpec, rounds: int, samples: int) -> dict:
     """Worker CPU time [s] per run with Dask's defaults and with `LOCAL_CLUSTER_CONFIG`.
 
     Two 1-worker clusters are up at once and get the same `samples` samples each round, one
-    after the other, so the machine's drifting load falls on both alike.
+    after the other and first in turn, so the machine's drifting load falls on both alike.
     """
-    ours = runner.LOCAL_CLUSTER_CONFIG
-    settings = {"Dask's defaults": {}, "LOCAL_CLUSTER_CONFIG": ours}
+    settings = {"Dask's defaults": {}, "LOCAL_CLUSTER_CONFIG": runner.LOCAL_CLUSTER_CONFIG}
     with contextlib.ExitStack() as stack:
         clients = {}
         for name, config in settings.items():
-            runner.LOCAL_CLUSTER_CONFIG = config
-            clients[name] = stack.enter_context(dask_client(workers=1))
+            clients[name] = stack.enter_context(dask_client(workers=1, config=config))
             clients[name].submit(run_batch, spec, [(spec.samples - 1, spec.controllers)]).result()
-        runner.LOCAL_CLUSTER_CONFIG = ours
         cpu = dict.fromkeys(settings, 0.0)
         runs = dict.fromkeys(settings, 0)
         for round_ in range(rounds):
             batch = [(round_ * samples + i, spec.controllers) for i in range(samples)]
-            for name, client in clients.items():
-                start = _worker_cpu(client)
-                rows = client.submit(run_batch, spec, batch, pure=False).result()
-                cpu[name] += _worker_cpu(client) - start
+            for name in list(settings)[:: 1 if round_ % 2 == 0 else -1]:
+                start = _worker_cpu(clients[name])
+                rows = clients[name].submit(run_batch, spec, batch, pure=False).result()
+                cpu[name] += _worker_cpu(clients[name]) - start
                 runs[name] += len(rows)
     return {name: cpu[name] / runs[name] for name in settings}
 
@@ -141,7 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-full", action="store_true", help="only the 1-vs-2-worker measurement")
     parser.add_argument("--skip-speedup", action="store_true", help="only the full campaign")
     args = parser.parse_args(argv)
-    if args.config_ab:
+    if args.config_ab is not None:
+        if args.config_ab < 1:
+            parser.error(f"--config-ab must be >= 1 round, got {args.config_ab}")
         spec = CampaignSpec.from_dict({**SPEC, "samples": 4 * args.config_ab + 1})
         per_run = config_ab(spec, args.config_ab, samples=4)
         print(", ".join(f"{name}: {value:.3f} s CPU per run" for name, value in per_run.items()))

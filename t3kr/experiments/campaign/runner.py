@@ -17,7 +17,7 @@ import dataclasses
 import functools
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -196,12 +196,13 @@ class CampaignResult:
 
 
 @contextlib.contextmanager
-def dask_client(workers: int | None = None, scheduler: str | None = None) -> Iterator:
+def dask_client(workers: int | None = None, scheduler: str | None = None, config: Mapping | None = None) -> Iterator:
     """A Dask client: to `scheduler` if given, else to a new `LocalCluster` of `workers` processes.
 
     The local cluster binds its scheduler, workers and dashboard to 127.0.0.1, one thread
-    per worker (Pinocchio and numpy hold the GIL), with `LOCAL_CLUSTER_CONFIG`, and is closed
-    on exit. An existing cluster keeps its own configuration.
+    per worker (Pinocchio and numpy hold the GIL), with the Dask settings `config`
+    (`LOCAL_CLUSTER_CONFIG` if None), and is closed on exit. An existing cluster keeps its own
+    configuration.
     """
     import dask
     from distributed import Client, LocalCluster
@@ -214,7 +215,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
 
     workers = workers or os.cpu_count() or 1
     with (
-        dask.config.set(LOCAL_CLUSTER_CONFIG),
+        dask.config.set(dict(LOCAL_CLUSTER_CONFIG if config is None else config)),
         LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
