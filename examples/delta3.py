@@ -30,8 +30,7 @@ from pathlib import Path
 import numpy as np
 
 import t3kr
-from t3kr.errors import DivergenceError
-from t3kr.experiments.closed_loop_task import passive_check, run_controller
+from t3kr.experiments.closed_loop_task import TABLE_HEADER, compare_controllers, passive_check, robot_summary
 from t3kr.model.example_robots import example_path
 from t3kr.trajectory import rest_to_rest_moves
 from t3kr.viewer.replay import write_replay
@@ -56,31 +55,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     robot = t3kr.load_closed_loop(example_path("delta.urdf"), example_path("delta.yaml"), end_frame="plate")
-    print(
-        f"{robot.name}: nv = {robot.model.nv}, {robot.constraints.n_rows} closure rows of rank {robot.rank}, "
-        f"mobility {robot.mobility}, actuated {list(robot.joint_names)}"
-    )
-    figures = passive_check(robot, step=PLANT_STEP)
-    print(
-        f"passive {figures.duration:g} s (RK4 step {figures.step:g} s): T(0) = {figures.kinetic_energy:.4g} J, "
-        f"energy drift max|ΔE|/T(0) = {figures.energy_drift:.2e}, closure residual ≤ {figures.closure_residual:.2e} m"
-    )
+    print(robot_summary(robot))
+    print(passive_check(robot, step=PLANT_STEP).summary())
     reference = rest_to_rest_moves(WAYPOINTS, args.move_time, 1.0 / args.rate, dwell=0.1)
     runs = []
-    print("| controller | RMSE_J [deg] | RMSE_x [mm] | peak abs τ [N·m] | closure residual at end [m] |")
-    print("|---|---|---|---|---|")
-    for name in args.controllers:
-        try:
-            run, residual = run_controller(robot, name, reference, PLANT_STEP, metadata={"scenario": "waypoints"})
-        except DivergenceError as error:
-            print(f"| {name} | diverged: {str(error)[:80]} | | | |")
-            continue
-        indices = run.indices()
-        peak = ", ".join(f"{v:.2f}" for v in indices.peak_torque_nm)
-        print(f"| {name} | {indices.rmse_j_deg:.5f} | {indices.rmse_x_mm:.4f} | {peak} | {residual:.1e} |")
-        runs.append(run)
-        if args.save is not None:
-            run.save(args.save / f"delta3_{name}.npz", overwrite=True)
+    print(TABLE_HEADER)
+    rows = compare_controllers(robot, args.controllers, reference, PLANT_STEP, {"scenario": "waypoints"})
+    for name, run, row in rows:
+        print(row)
+        if run is not None:
+            runs.append(run)
+            if args.save is not None:
+                run.save(args.save / f"delta3_{name}.npz", overwrite=True)
     if not runs:
         return 1
     path = write_replay(runs, args.replay, overwrite=True)

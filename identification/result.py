@@ -115,6 +115,21 @@ class IdentificationResult:
         }
 
 
+def _read_parameters(path: Path) -> tuple[Path, Any]:
+    """(the parameters.json path, its parsed JSON) for a file or the folder holding it.
+
+    Raises:
+        IdentificationError: the file is missing, unreadable, or not JSON.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / PARAMETERS_FILE
+    try:
+        return path, json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raise IdentificationError(f"cannot read identified parameters from {path}: {error}") from error
+
+
 def load_friction(path: Path) -> np.ndarray | None:
     """Identified friction (F_c1..4 [N·m], b_1..4 [N·m·s/rad]) from a parameters.json, or None.
 
@@ -123,13 +138,7 @@ def load_friction(path: Path) -> np.ndarray | None:
     Raises:
         IdentificationError: the file is missing or unreadable.
     """
-    path = Path(path)
-    if path.is_dir():
-        path = path / PARAMETERS_FILE
-    try:
-        content = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, ValueError) as error:
-        raise IdentificationError(f"cannot read identified parameters from {path}: {error}") from error
+    path, content = _read_parameters(path)
     conditions = content.get("conditions", {}) if isinstance(content, dict) else None
     if not isinstance(conditions, dict):
         raise IdentificationError(f"{path}: expected a JSON object with conditions, got {type(content).__name__}")
@@ -149,13 +158,7 @@ def load_theta(path: Path) -> np.ndarray:
         IdentificationError: the file is missing, unreadable, or its θ is not the
             Codourey θ (names, shape, finite positive values).
     """
-    path = Path(path)
-    if path.is_dir():
-        path = path / PARAMETERS_FILE
-    try:
-        content = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, ValueError) as error:
-        raise IdentificationError(f"cannot read identified parameters from {path}: {error}") from error
+    path, content = _read_parameters(path)
     if not isinstance(content, dict):
         raise IdentificationError(f"{path}: expected a JSON object with names and theta, got {type(content).__name__}")
     if content.get("names") != list(THETA_NAMES):

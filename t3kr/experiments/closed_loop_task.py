@@ -3,7 +3,8 @@
 - `passive_check`: the plant left to itself under gravity (zero efforts) from a moving
   start; its energy drift and closure residual are the integrator's figures of merit;
 - `run_controller`: one controller of `t3kr.control` on the robot's `ClosedLoopPlant`
-  along a joint-space reference, with encoder noise as in the T3KR scenarios. The
+  along a joint-space reference, with encoder noise as in the T3KR scenarios;
+  `compare_controllers` runs several and gives each one's row of `TABLE_HEADER`. The
   feedforward controllers use the robot's own reduced dynamics (an exact model) unless
   another model is given; the gains are the paper's, carried over joint by joint by the
   ratio of joint inertias (`t3kr.serial.gains.scale_gains`), since the paper's were
@@ -12,11 +13,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from t3kr.control import DynamicsModel, JointReference, make_controller
+from t3kr.errors import DivergenceError
 from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import CONTROLLER_KEYS, display_name
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
@@ -44,6 +47,28 @@ class PassiveFigures:
     duration: float
     step: float
     max_condition: float
+
+    def summary(self) -> str:
+        """One line of these figures, for a report."""
+        return (
+            f"passive {self.duration:g} s (RK4 step {self.step:g} s): T(0) = {self.kinetic_energy:.4g} J, "
+            f"energy drift max|ΔE|/T(0) = {self.energy_drift:.2e}, closure residual ≤ {self.closure_residual:.2e} m"
+        )
+
+
+def robot_summary(robot: ClosedLoopRobot) -> str:
+    """One line on the robot's tree, closures and mobility."""
+    return (
+        f"{robot.name}: nv = {robot.model.nv}, {robot.constraints.n_rows} closure rows of rank {robot.rank}, "
+        f"mobility {robot.mobility}, actuated {list(robot.joint_names)}"
+    )
+
+
+TABLE_HEADER = (
+    "| controller | RMSE_J [deg] | RMSE_x [mm] | peak abs τ [N·m] | closure residual at end [m] |\n"
+    "|---|---|---|---|---|"
+)
+"""The header of `compare_controllers`'s rows (markdown)."""
 
 
 def passive_check(
@@ -120,3 +145,25 @@ def run_controller(
         metadata={**robot.metadata(), "controller": display, "seed": int(seed), **(metadata or {})},
     )
     return run, plant.closure_residual()
+
+
+def compare_controllers(
+    robot: ClosedLoopRobot,
+    names: Sequence[str],
+    reference: JointReference,
+    plant_step: float,
+    metadata: dict | None = None,
+) -> Iterator[tuple[str, Run | None, str]]:
+    """(name, run or None if it diverged, its row of `TABLE_HEADER`) per controller of `names`.
+
+    Each is `run_controller(robot, name, reference, plant_step, metadata=metadata)`.
+    """
+    for name in names:
+        try:
+            run, residual = run_controller(robot, name, reference, plant_step, metadata=metadata)
+        except DivergenceError as error:
+            yield name, None, f"| {name} | diverged: {str(error)[:80]} | | | |"
+            continue
+        indices = run.indices()
+        peak = ", ".join(f"{v:.2f}" for v in indices.peak_torque_nm)
+        yield name, run, f"| {name} | {indices.rmse_j_deg:.5f} | {indices.rmse_x_mm:.4f} | {peak} | {residual:.1e} |"

@@ -44,6 +44,29 @@ class ReducedDynamics:
     G: np.ndarray
 
 
+def project_dynamics(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    selection: np.ndarray,
+    selection_rate: np.ndarray,
+) -> ReducedDynamics:
+    """The tree's M, C, g at (q, v) projected on the actuated joints by v = S q̇_a.
+
+    M_a = Sᵀ M S, C_a = Sᵀ (C S + M Ṡ), G_a = Sᵀ g, with S, Ṡ of shape (nv, n_actuated).
+    """
+    mass = pin.crba(model, data, q)
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    coriolis = pin.computeCoriolisMatrix(model, data, q, v)
+    gravity = pin.computeGeneralizedGravity(model, data, q)
+    return ReducedDynamics(
+        M=selection.T @ mass @ selection,
+        C=selection.T @ (coriolis @ selection + mass @ selection_rate),
+        G=selection.T @ gravity,
+    )
+
+
 class ClosedLoopModel:
     """An open-tree Pinocchio model closed by point constraints.
 
@@ -181,15 +204,7 @@ class ClosedLoopModel:
         selection_rate = np.zeros_like(selection)
         if self.passive.size:
             selection_rate[self.passive] = -np.linalg.solve(jac[:, self.passive], jac_rate @ selection)
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        coriolis = pin.computeCoriolisMatrix(model, data, q, v)
-        gravity = pin.computeGeneralizedGravity(model, data, q)
-        return ReducedDynamics(
-            M=selection.T @ mass @ selection,
-            C=selection.T @ (coriolis @ selection + mass @ selection_rate),
-            G=selection.T @ gravity,
-        )
+        return project_dynamics(model, data, q, v, selection, selection_rate)
 
     # --- forward dynamics ----------------------------------------------------------
 

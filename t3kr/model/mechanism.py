@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.errors import ModelFileError, SingularityError, WorkspaceError
-from t3kr.model.closed_loop import ReducedDynamics
+from t3kr.model.closed_loop import ReducedDynamics, project_dynamics
 from t3kr.model.closures import read_closure_file
 from t3kr.model.loop_constraints import LoopConstraints
 from t3kr.model.urdf import ClosureSpec, read_urdf
@@ -275,15 +275,7 @@ class ClosedLoopRobot:
         rate = rows @ self.constraints.jacobian_rate(q, v) @ selection
         selection_rate = np.zeros_like(selection)
         selection_rate[self.passive] = -np.linalg.solve(passive_block, rate)
-        mass = pin.crba(model, data, q)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        coriolis = pin.computeCoriolisMatrix(model, data, q, v)
-        gravity = pin.computeGeneralizedGravity(model, data, q)
-        return ReducedDynamics(
-            M=selection.T @ mass @ selection,
-            C=selection.T @ (coriolis @ selection + mass @ selection_rate),
-            G=selection.T @ gravity,
-        )
+        return project_dynamics(model, data, q, v, selection, selection_rate)
 
     def dynamics(self, q_actuated, qd_actuated) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, G) at (q_a, q̇_a): M q̈_a + C q̇_a + G = τ [N·m or N at the actuated joints]."""
