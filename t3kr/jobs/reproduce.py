@@ -20,10 +20,10 @@ import numpy as np
 
 from t3kr.errors import DivergenceError
 from t3kr.experiments import figures as plots
+from t3kr.experiments.gains_file import load_gains
 from t3kr.experiments.records import ResultFolder
 from t3kr.experiments.run import Run, improvement
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
-from t3kr.jobs.gains_file import load_gains
 from t3kr.jobs.tables import write_tables
 from t3kr.viewer.replay import write_replay
 

@@ -39,6 +39,7 @@ else:  # Python 3.10: the `campaign` extra installs tomli
 from t3kr.control import make_controller
 from t3kr.errors import ParameterError
 from t3kr.experiments.campaign.sampling import Distribution, parse_distribution
+from t3kr.experiments.gains_file import load_gains
 from t3kr.experiments.scenarios import CONTROLLER_KEYS, Conditions, display_name
 
 SPEC_KEYS = (
@@ -135,11 +136,7 @@ class _StubModel:
 
 def _gains(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, dict[str, float]]:
     if isinstance(value, str):
-        path = (base / value).resolve()
-        try:
-            value = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as error:
-            raise ParameterError(f"gains: cannot read {path}: {error}") from error
+        value = load_gains((base / value).resolve())
     if not isinstance(value, Mapping):
         raise ParameterError(f"gains: expected a JSON file name or a table per controller, got {value!r}")
     gains = {}
