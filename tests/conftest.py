@@ -1,5 +1,8 @@
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pytest
+import yaml
 from hypothesis import settings
 
 import t3kr
@@ -11,6 +14,58 @@ settings.register_profile("t3kr", deadline=None)
 settings.load_profile("t3kr")
 
 TARGET = [0.0, -1.1, -1.15]
+
+MODEL_FILE_RTOL = 1e-9
+"""Relative tolerance on the numbers of a generated model file against its committed text:
+the last digits of a printed float depend on the CPU and the math library."""
+
+
+def _numbers(text: str) -> list[float] | None:
+    """The numbers of an attribute such as "0.1 -0.2 3", or None if it is not all numbers."""
+    try:
+        return [float(word) for word in text.split()] or None
+    except ValueError:
+        return None
+
+
+def _assert_same_xml(committed: ET.Element, generated: ET.Element, where: str) -> None:
+    assert committed.tag == generated.tag, f"{where}: <{committed.tag}> against <{generated.tag}>"
+    here = f"{where}/{committed.tag}[{committed.get('name', '')}]"
+    assert committed.keys() == generated.keys(), here
+    for key, text in committed.items():
+        numbers = _numbers(text)
+        if numbers is None:
+            assert text == generated.get(key), f"{here} {key}"
+        else:
+            desired = _numbers(generated.get(key, ""))
+            assert desired is not None and len(desired) == len(numbers), f"{here} {key}"
+            np.testing.assert_allclose(numbers, desired, rtol=MODEL_FILE_RTOL, atol=1e-12, err_msg=f"{here} {key}")
+    assert len(committed) == len(generated), here
+    for a, b in zip(committed, generated, strict=True):
+        _assert_same_xml(a, b, here)
+
+
+def _comments(text: str, marker: str) -> list[str]:
+    return [line.strip() for line in text.splitlines() if line.strip().startswith(marker)]
+
+
+def assert_same_model_file(committed: str, generated: str, name: str) -> None:
+    """A committed URDF, MJCF or closure file says what the generator writes today.
+
+    Compared by parsed values (numbers within `MODEL_FILE_RTOL`), never as float text.
+    """
+    if name.endswith((".yaml", ".yml")):
+        assert _comments(committed, "#") == _comments(generated, "#"), name
+        assert yaml.safe_load(committed) == yaml.safe_load(generated), name
+    else:
+        assert _comments(committed, "<!--") == _comments(generated, "<!--"), name
+        _assert_same_xml(ET.fromstring(committed), ET.fromstring(generated), name)
+
+
+@pytest.fixture(scope="session")
+def same_model_file():
+    """`assert_same_model_file(committed, generated, name)`, for tests of generated files."""
+    return assert_same_model_file
 
 
 @pytest.fixture(scope="session")

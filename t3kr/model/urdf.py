@@ -28,6 +28,7 @@ from pathlib import Path
 import yaml
 
 from t3kr.errors import ModelFileError
+from t3kr.model.file_numbers import format_numbers as _fmt
 from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 
@@ -67,10 +68,6 @@ class ClosureSpec:
 
     closures: tuple[Closure, ...]
     actuated_joints: tuple[str, ...]
-
-
-def _fmt(*values: float) -> str:
-    return " ".join(repr(float(v)) for v in values)
 
 
 class _UrdfWriter:

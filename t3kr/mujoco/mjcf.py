@@ -30,6 +30,7 @@ import xml.etree.ElementTree as ET
 
 from t3kr.errors import ModelFileError, ParameterError
 from t3kr.model.build import PAYLOAD_JOINT
+from t3kr.model.file_numbers import format_numbers as _fmt
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.urdf import ACTUATED_JOINTS, generate_closures, generate_urdf, parse_closures
 
@@ -67,10 +68,6 @@ def _attr(element: ET.Element, key: str) -> str:
     if value is None:
         raise ModelFileError(f"URDF <{element.tag} name={element.get('name')!r}> has no {key!r} attribute")
     return value
-
-
-def _fmt(*values: float) -> str:
-    return " ".join(repr(float(v)) for v in values)
 
 
 def _rpy_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:

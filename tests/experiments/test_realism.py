@@ -218,7 +218,10 @@ def test_paper_preset_is_the_default_conditions():
 
 
 def test_paper_preset_gives_exactly_todays_table():
-    """Scenario 1 and 2, seed 0: the numbers of main before the plant effects (tests/data)."""
+    """Scenario 1 and 2, seed 0: the numbers of main before the plant effects (tests/data).
+
+    To 1e-9 relative: the file was written on another machine, whose CPU and math library
+    may round the last bits of a 1,806-step closed loop differently."""
     reference = json.loads(REFERENCE_TABLE.read_text())
     for number in (1, 2):
         scenario = Scenario(number, preset_conditions("paper"))
@@ -234,4 +237,4 @@ def test_paper_preset_gives_exactly_todays_table():
                 "q_sum": run.q.sum(),
             }
             for key, value in want.items():
-                assert got[key] == pytest.approx(value, rel=1e-12, abs=0), f"S{number} {name} {key}"
+                assert got[key] == pytest.approx(value, rel=1e-9, abs=0), f"S{number} {name} {key}"

@@ -32,9 +32,9 @@ def five_bar_with(closure_text: str, tmp_path):
     return load_closed_loop(example_path("five_bar.urdf"), tmp_path / "c.yaml")
 
 
-def test_committed_example_files_are_the_generated_ones():
+def test_committed_example_files_are_the_generated_ones(same_model_file):
     for name, text in EXAMPLE_FILES.items():
-        assert example_path(name).read_text() == text(), name
+        same_model_file(example_path(name).read_text(), text(), name)
 
 
 @pytest.mark.parametrize(

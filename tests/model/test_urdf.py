@@ -1,19 +1,42 @@
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 import pytest
 
 from t3kr import ModelFileError, RobotParameters
 from t3kr.model.build import build_closed_loop_model
-from t3kr.model.urdf import DEFAULT_CLOSURES, DEFAULT_URDF, generate_closures, generate_urdf, read_closures
+from t3kr.model.file_numbers import format_numbers
+from t3kr.model.urdf import (
+    DEFAULT_CLOSURES,
+    DEFAULT_URDF,
+    generate_closures,
+    generate_urdf,
+    read_closures,
+)
 
 
-def test_committed_urdf_is_the_generated_one():
-    assert DEFAULT_URDF.read_text() == generate_urdf(RobotParameters())
+def test_committed_urdf_is_the_generated_one(same_model_file):
+    same_model_file(DEFAULT_URDF.read_text(), generate_urdf(RobotParameters()), "t3kr.urdf")
 
 
-def test_committed_closure_file_is_the_generated_one():
-    assert DEFAULT_CLOSURES.read_text() == generate_closures(RobotParameters())
+def test_committed_closure_file_is_the_generated_one(same_model_file):
+    same_model_file(DEFAULT_CLOSURES.read_text(), generate_closures(RobotParameters()), "t3kr_closures.yaml")
+
+
+def test_model_file_numbers_do_not_carry_the_last_bit():
+    # 1 ulp apart, the same text: a file does not depend on the CPU that computed it.
+    value = -3.141592653589793
+    assert format_numbers(value) == format_numbers(np.nextafter(value, 0.0)) == "-3.1415926535898"
+    assert format_numbers(-0.0, 1e-7) == "0 1e-07"
+
+
+def test_a_committed_file_edited_by_hand_is_caught(same_model_file):
+    text = generate_urdf(RobotParameters())
+    edited = text.replace('value="3.28"', 'value="3.29"', 1)
+    assert edited != text
+    with pytest.raises(AssertionError):
+        same_model_file(edited, text, "t3kr.urdf")
 
 
 def test_tree_has_four_degrees_of_mobility_once_closed():

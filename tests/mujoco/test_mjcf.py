@@ -47,7 +47,8 @@ def test_tree_inertia_and_bias_equal_pinocchio_at_assembled_states(robot, worksp
         bias = pin.rnea(pinocchio_model, pinocchio_data, state.configuration, state.velocity, np.zeros(22))[order]
         np.testing.assert_allclose(full_inertia(plant.model, plant.data), mass, rtol=0, atol=1e-12)
         np.testing.assert_allclose(plant.data.qfrc_bias, bias, rtol=0, atol=1e-10)
-        assert np.abs(plant.data.efc_pos).max() < 1e-14  # the assembly closes MuJoCo's connects too
+        # The assembly closes MuJoCo's connects too, to the model file's 14 significant digits.
+        assert np.abs(plant.data.efc_pos).max() < 1e-13
 
 
 @pytest.mark.parametrize(

@@ -30,7 +30,7 @@ def test_reset_places_the_robot_at_the_pose_of_the_kinematics(robot, central_pos
     plant.reset(q, np.array([0.1, -0.2, 0.3, 0.0]))
     np.testing.assert_allclose(plant.pose, central_pose, atol=1e-12)
     np.testing.assert_allclose(plant.pose_rate, robot.jacobian(q) @ plant.qd, atol=1e-12)
-    assert plant.closure_residual() < 1e-14
+    assert plant.closure_residual() < 1e-13  # the model file's 14 significant digits
 
 
 def test_payload_is_attached_and_released(robot, central_pose):
