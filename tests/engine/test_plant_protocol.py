@@ -1,0 +1,62 @@
+"""Every plant of the toolkit satisfies the `Plant` protocol that `simulate` relies on."""
+
+import numpy as np
+import pytest
+
+from t3kr.engine import AcceptsWrench, Plant
+from t3kr.model.example_robots import example_path
+from t3kr.model.loop_plant import ClosedLoopPlant
+from t3kr.model.mechanism import load_closed_loop
+from t3kr.model.plant import T3KRPlant
+from t3kr.model.robot import T3KR
+from t3kr.serial import SerialPlant, load_robot
+
+T3KR_HOME = T3KR().inverse_kinematics([0.0, 0.0, -0.9, 0.0])
+
+
+def _five_bar_plant():
+    return ClosedLoopPlant(load_closed_loop(example_path("five_bar.urdf"), example_path("five_bar_3d.yaml")))
+
+
+def _mujoco_plant():
+    mujoco = pytest.importorskip("t3kr.mujoco")
+    return mujoco.MujocoPlant()
+
+
+PLANTS = {
+    "T3KR": (T3KRPlant, T3KR_HOME),
+    "five-bar": (_five_bar_plant, np.zeros(2)),  # the URDF's neutral configuration is an assembly
+    "UR5": (lambda: SerialPlant(load_robot("ur5")), np.zeros(6)),
+    "MuJoCo T3KR": (_mujoco_plant, T3KR_HOME),
+}
+
+
+@pytest.mark.parametrize("name", list(PLANTS))
+def test_every_plant_is_a_plant(name):
+    factory, q = PLANTS[name]
+    plant = factory()
+    plant.reset(q)  # Python 3.11's isinstance reads the state properties, which need a state
+    assert isinstance(plant, Plant), name
+    assert plant.n_actuators == len(q) and plant.step_size > 0
+    plant.advance(np.zeros(len(q)), 1e-3)
+    assert plant.q.shape == plant.qd.shape == (len(q),)
+    assert np.shape(plant.pose) == np.shape(plant.pose_rate) == (4,)
+
+
+def test_the_t3kr_plant_takes_a_wrench_on_its_plate():
+    plant = T3KRPlant()
+    plant.reset(T3KR_HOME)
+    assert isinstance(plant, AcceptsWrench)
+
+
+def test_an_object_without_advance_is_not_a_plant():
+    class Frozen:
+        n_actuators, step_size, payload_mass = 1, 1e-3, 0.0
+        q = qd = np.zeros(1)
+        pose = pose_rate = np.zeros(4)
+
+        def reset(self, q, qd=None): ...
+
+        def set_payload(self, mass): ...
+
+    assert not isinstance(Frozen(), Plant)
