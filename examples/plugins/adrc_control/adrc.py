@@ -29,7 +29,9 @@ def _coerce(name: str, value: Any) -> GainValue:
         raise ParameterError(f"ADRC.{name} must be a real number or a per-joint vector, got {value!r}")
     arr = np.array(value, dtype=float)
     if arr.ndim > 1 or (arr.ndim == 1 and arr.size == 0):
-        raise ParameterError(f"ADRC.{name} must be a scalar or a per-joint vector of shape (n,), got shape {arr.shape}")
+        raise ParameterError(
+            f"ADRC.{name} must be a scalar or a per-joint vector of shape (n,), got {value!r} of shape {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise ParameterError(f"ADRC.{name} must be finite, got {value!r}")
     if not np.all(arr > 0.0):
