@@ -48,8 +48,7 @@ class AdrcGains:
 
     The defaults were picked by hand on a small grid (ω_o 150–2000, ω_c 40–250, b₀ 0.4–1.6)
     on the T3KR's Scenario 1 under the paper's conditions, for the tracking error at a torque
-    noise no larger than IRC's with Table 2's gains; ω_o/ω_c ≈ 7 keeps the observer well
-    ahead of the loop.
+    noise about IRC's with Table 2's gains; ω_o/ω_c ≈ 7 keeps the observer well ahead of the loop.
 
     Attributes:
         omega_o: observer bandwidth ω_o [rad/s], > 0: the ESO's triple pole at −ω_o.
