@@ -6,6 +6,7 @@ Quick start:
     >>> q = robot.inverse_kinematics([0.0, 0.0, -0.9, 0.0])
     >>> run = t3kr.Scenario(1).run("irc", seed=0)     # the paper's Scenario 1, 4.2 G
     >>> run.indices().rmse_x_mm
+    >>> task = t3kr.Scenario(1).task()                 # the same, as a `t3kr.Task` value
 """
 
 from importlib.metadata import PackageNotFoundError
@@ -22,10 +23,12 @@ from t3kr.errors import (
 )
 from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.disturbance import Disturbance
+from t3kr.experiments.joint_task import rest_to_rest_task
 from t3kr.experiments.presets import preset_conditions
 from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
+from t3kr.experiments.task import Task
 from t3kr.model.codourey import CodoureyModel
 from t3kr.model.friction import FrictionCompensated, JointFriction
 from t3kr.model.loop_plant import ClosedLoopPlant
@@ -65,8 +68,10 @@ __all__ = [
     "T3KR",
     "T3KRError",
     "T3KRPlant",
+    "Task",
     "WorkspaceError",
     "load_closed_loop",
     "preset_conditions",
+    "rest_to_rest_task",
     "simulate",
 ]

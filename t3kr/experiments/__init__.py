@@ -2,7 +2,9 @@
 
 One concept per module: `simulation` (`simulate`: a plant, a controller, a reference, a
 sensor → a `Run`), `run` (the `Run` record, its indices, saving and loading), `conditions`
-(the `Conditions` of a run), `scenarios` (the paper's Scenarios 1 and 2), `gain_sets` (gain sets as
+(the `Conditions` of a run), `task` (`Task`: what a controller runs on, for any robot),
+`scenarios` (the paper's Scenarios 1 and 2, `Scenario.task()`), `joint_task`
+(`rest_to_rest_task`: joint moves on any closed-loop robot), `gain_sets` (gain sets as
 JSON-ready data) and `figures` (the paper's figures from runs); the subpackages `campaign`
 (Monte-Carlo campaigns on Dask, extra `[campaign]`) and `tuning` (Optuna studies, extra
 `[tune]`) are imported on their own.
@@ -15,6 +17,7 @@ from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Indices, Run, improvement
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario, display_name
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
+from t3kr.experiments.task import Task
 
 __all__ = [
     "PAPER_CONTROLLERS",
@@ -24,6 +27,7 @@ __all__ = [
     "Saturation",
     "Scenario",
     "Sensor",
+    "Task",
     "display_name",
     "gains_dict",
     "improvement",

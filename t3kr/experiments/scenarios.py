@@ -18,6 +18,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import Any, cast
 
 import numpy as np
@@ -31,6 +32,7 @@ from t3kr.experiments.conditions import EstimatorTerm
 from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, simulate
+from t3kr.experiments.task import INDEX_NAMES, Task
 from t3kr.model.codourey import CodoureyModel
 from t3kr.model.friction import FrictionCompensated
 from t3kr.model.parameters import RobotParameters
@@ -57,6 +59,9 @@ CONTROLLER_KEYS = {
     "PD": "pd",
 }
 """Display name → `make_controller` name."""
+
+BODY_GROUPS = ("actuators", "rear_arms", "forearms", "plate")
+"""Body groups of the T3KR whose true masses a task may scale (`Scenario.task`)."""
 
 ALGEBRAIC_WINDOW = 5
 """Samples of the algebraic F estimator of "IRC-alg" (T = 4 ms at 1 kHz)."""
@@ -88,10 +93,16 @@ class Scenario:
         number: 1 or 2.
         conditions: run conditions (defaults if None).
         params: robot parameters (defaults with the conditions' gear ratio if None).
+        acceleration_g: the task's Cartesian acceleration limit [G] instead of the scenario's
+            (4.2 or 9), or None.
     """
 
     def __init__(
-        self, number: int, conditions: Conditions | None = None, params: RobotParameters | None = None
+        self,
+        number: int,
+        conditions: Conditions | None = None,
+        params: RobotParameters | None = None,
+        acceleration_g: float | None = None,
     ) -> None:
         self.number = number
         self.conditions = conditions or Conditions()
@@ -101,6 +112,8 @@ class Scenario:
         )
         self.robot = T3KR(self.params)
         task = scenario_task(number)
+        if acceleration_g is not None:
+            task = dataclasses.replace(task, acceleration_g=float(acceleration_g))
         if self.conditions.payload_masses is not None:
             task = dataclasses.replace(task, masses=tuple(float(m) for m in self.conditions.payload_masses))
         self.plan: PickAndThrowPlan = plan_pick_and_throw(task)
@@ -160,8 +173,8 @@ class Scenario:
             defaults["feedforward_offset"] = self.conditions.feedforward_offset
         return make_controller(CONTROLLER_KEYS[display], model=self.model, **{**defaults, **options})
 
-    def make_plant(self) -> Any:
-        """A fresh plant of the conditions' engine for this scenario's robot.
+    def make_plant(self, params: RobotParameters | None = None) -> Any:
+        """A fresh plant of the conditions' engine for this scenario's robot (or for `params`).
 
         Raises:
             ParameterError: plant "mujoco" without the `mujoco` package installed, or with a
@@ -186,8 +199,49 @@ class Scenario:
                 raise ParameterError(
                     f"plant 'mujoco' needs the MuJoCo extra: pip install -e \".[mujoco]\" ({error})"
                 ) from error
-            return MujocoPlant(self.params)
-        return T3KRPlant(self.params, step=conditions.plant_step, friction=conditions.friction())
+            return MujocoPlant(params or self.params)
+        return T3KRPlant(params or self.params, step=conditions.plant_step, friction=conditions.friction())
+
+    def task(self, mass_scales: Mapping[str, float] | None = None) -> Task:
+        """This scenario as a `Task`, its true plant's body groups scaled by `mass_scales`.
+
+        Args:
+            mass_scales: {group: factor > 0} for "actuators", "rear_arms", "forearms", "plate"
+                (`RobotParameters.with_body_mass_scales`): the plant's robot only, the
+                controllers' model keeps the nominal masses. None: the nominal robot.
+
+        Raises:
+            ParameterError: an unknown group (names the valid ones) or a factor <= 0.
+        """
+        scales = dict(mass_scales or {})
+        unknown = [group for group in scales if group not in BODY_GROUPS]
+        if unknown:
+            raise ParameterError(f"unknown body group {unknown[0]!r}; valid: {', '.join(BODY_GROUPS)}")
+        plant_params = self.params.with_body_mass_scales(**scales) if scales else None
+        parameters: dict[str, Any] = {"acceleration_g": self.plan.task.acceleration_g}
+        parameters.update({f"mass_scale.{group}": value for group, value in scales.items()})
+        return Task(
+            name=f"scenario {self.number}",
+            plant=lambda: self.make_plant(plant_params),
+            controller_factory=self.controller,
+            reference=self.reference.joints,
+            model=self.model,
+            cartesian_reference=self.reference.pose,
+            end_frame="tcp",
+            payload_schedule=tuple(self.payload_schedule),
+            release_times=tuple(float(t) for t in self.release_times),
+            indices=INDEX_NAMES,
+            parameters=parameters,
+            parameter_roles={"acceleration_g": "task", **{f"mass_scale.{group}": "plant" for group in BODY_GROUPS}},
+            conditions=self.conditions,
+            torque_limit=self.torque_limit,
+            metadata={
+                "scenario": self.number,
+                "target": list(self.plan.task.target),
+                "masses": list(self.plan.task.masses),
+                "acceleration_g": self.plan.task.acceleration_g,
+            },
+        )
 
     def run(
         self,

@@ -284,6 +284,41 @@ class RobotParameters:
         values: dict[str, Any] = {INERTIA_ERROR_FIELDS[group]: error for group, error in errors.items()}
         return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, **values))
 
+    def with_body_mass_scales(
+        self, actuators: float = 1.0, rear_arms: float = 1.0, forearms: float = 1.0, plate: float = 1.0
+    ) -> RobotParameters:
+        """A copy of another robot: each body group's masses and inertias multiplied by a factor.
+
+        Unlike the model errors (`with_inertia_error`, `with_group_inertia_errors`), this
+        changes the robot itself, weights included, so the copy can be a plant's: "actuators"
+        scales the rotor inertia, "rear_arms" the rear arms' mass and inertia, "forearms" the
+        forearms' mass, "plate" the plate's mass, its sub-plates' and the TCP body's inertia.
+
+        Args:
+            actuators: factor on the rotor inertia, > 0.
+            rear_arms: factor on the rear arms, > 0.
+            forearms: factor on the forearms, > 0.
+            plate: factor on the traveling plate, > 0.
+        """
+        scales = {"actuators": actuators, "rear_arms": rear_arms, "forearms": forearms, "plate": plate}
+        for group, scale in scales.items():
+            if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+                raise ParameterError(f"mass scale of {group} must be a finite number > 0, got {scale!r}")
+        i = self.inertias
+        return dataclasses.replace(
+            self,
+            inertias=dataclasses.replace(
+                i,
+                actuator_inertia=i.actuator_inertia * actuators,
+                arm_mass=i.arm_mass * rear_arms,
+                arm_inertia=i.arm_inertia * rear_arms,
+                forearm_mass=i.forearm_mass * forearms,
+                plate_mass=i.plate_mass * plate,
+                subplate_mass=i.subplate_mass * plate,
+                tcp_inertia_z=i.tcp_inertia_z * plate,
+            ),
+        )
+
     def without_gravity(self) -> RobotParameters:
         """A copy with gravity switched off."""
         return dataclasses.replace(self, gravity=0.0)

@@ -1,4 +1,8 @@
-"""A campaign's outputs beside its runs: DIR/summary.json, DIR/report.md and the figures."""
+"""A campaign's outputs beside its runs: DIR/summary.json, DIR/report.md and the figures.
+
+The summary says what each varied and fixed quantity shapes ("roles"): the true plant, the
+controllers' model, the task, the sensor, the drive or the controller's discretisation.
+"""
 
 from __future__ import annotations
 
@@ -31,7 +35,7 @@ def markdown(summary: dict) -> str:
     spec = summary["spec"]
     reference = spec["reference"]
     lines = [
-        f"# Campaign: scenario {spec['scenario']}, {summary['samples']} samples × "
+        f"# Campaign: {summary.get('task', 'scenario ' + str(spec.get('scenario')))}, {summary['samples']} samples × "
         f"{len(spec['controllers'])} controllers",
         "",
     ]
@@ -44,6 +48,7 @@ def markdown(summary: dict) -> str:
         "Varied: "
         + (", ".join(f"`{key}` {json.dumps(value)}" for key, value in spec["vary"].items()) or "nothing")
         + ".",
+        *_by_role(spec["vary"], summary.get("roles", {})),
         "Fixed: " + (", ".join(f"`{key}` = {value!r}" for key, value in spec["fixed"].items()) or "nothing") + ".",
         "Gains: " + ("Table 2 (the paper's)" if not spec["gains"] else json.dumps(spec["gains"])) + ".",
         "",
@@ -92,6 +97,27 @@ def markdown(summary: dict) -> str:
     return "\n".join(lines)
 
 
+ROLE_LABELS = {
+    "plant": "the true plant",
+    "model": "the controllers' model",
+    "task": "the task",
+    "sensor": "the sensor",
+    "drive": "the drive",
+    "controller": "the controllers' rate and discretisation",
+}
+
+
+def _by_role(varied: dict, roles: dict) -> list[str]:
+    """One line: the varied quantities grouped by what they shape (plant, model, ...)."""
+    groups: dict[str, list[str]] = {}
+    for key in varied:
+        groups.setdefault(roles.get(key, "conditions"), []).append(f"`{key}`")
+    if not groups:
+        return []
+    parts = [f"{ROLE_LABELS.get(role, role)}: {', '.join(keys)}" for role, keys in groups.items()]
+    return ["Varied quantities by what they shape — " + "; ".join(parts) + "."]
+
+
 def _json_ready(value):
     """`value` with +inf as the string "inf" (strict JSON has no infinity)."""
     if isinstance(value, dict):
@@ -113,6 +139,10 @@ def write_outputs(out: Path, spec: CampaignSpec, table, elapsed_s: float, comput
         figures["factors"] = factors.name
     summary = {
         "spec": spec.as_dict(),
+        "task": spec.task.label,
+        "roles": spec.roles(),
+        "plant_varied": [key for key in spec.vary if spec.roles()[key] == "plant"],
+        "model_varied": [key for key in spec.vary if spec.roles()[key] == "model"],
         "conditions": spec.base_conditions().as_dict(),
         "samples": spec.samples,
         "rows": table.num_rows,

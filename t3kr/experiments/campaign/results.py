@@ -21,7 +21,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from t3kr.errors import OutputExistsError, ParameterError
-from t3kr.experiments.campaign.spec import CampaignSpec, condition_fields
+from t3kr.experiments.campaign.spec import CampaignSpec
 
 RUNS = "runs.parquet"
 SPEC = "spec.json"
@@ -48,8 +48,7 @@ ARROW_TYPES = {"float": pa.float64(), "int": pa.int64(), "bool": pa.bool_(), "st
 
 def schema(spec: CampaignSpec) -> pa.Schema:
     """The table's schema: `BASE_COLUMNS`, then one column per varied field."""
-    kinds = condition_fields()
-    varied = [(key, ARROW_TYPES.get(kinds[key], pa.string())) for key in spec.vary]
+    varied = [(key, ARROW_TYPES.get(spec.field_kind(key), pa.string())) for key in spec.vary]
     return pa.schema([*BASE_COLUMNS, *varied])
 
 

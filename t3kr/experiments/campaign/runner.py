@@ -4,17 +4,17 @@
     >>> result = run_campaign(spec, "out", workers=2)          # a LocalCluster on 127.0.0.1
     >>> result = run_campaign(spec, "out", client=Client("tcp://10.0.0.5:8786"))
 
-One code path for a local cluster and an existing one (DESIGN §6.3): tasks run `run_batch`
-on `samples_per_task` samples (every controller of each), each worker process caches the
-scenario it builds; the client appends each finished batch to DIR/runs.parquet, so
-`resume=True` continues an interrupted campaign without recomputing a row.
+One code path for a local cluster and an existing one: Dask tasks run `run_batch` on
+`samples_per_task` samples (every controller of each) of the spec's task (`TaskSource`: the
+T3KR's scenarios, a task callable, or joint moves on a robot of files), which each worker
+builds from the sample's conditions and task parameters, caching what it can. The client
+appends each finished batch to DIR/runs.parquet, so `resume=True` continues an interrupted
+campaign without recomputing a row.
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-import functools
 import math
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -36,43 +36,8 @@ from t3kr.experiments.campaign.results import (
 )
 from t3kr.experiments.campaign.sampling import Sample, sample_conditions
 from t3kr.experiments.campaign.spec import CampaignSpec
-from t3kr.experiments.scenarios import Conditions, Scenario
-
-MODEL_AND_RUN_FIELDS = frozenset(
-    {
-        "noise_std",
-        "inertia_error",
-        "saturation",
-        "ff_model",
-        "plant_step",
-        "plant",
-        "identified_theta",
-        "actuator_inertia_error",
-        "rear_arm_inertia_error",
-        "forearm_inertia_error",
-        "plate_inertia_error",
-        "preset",
-        "friction_coulomb",
-        "friction_viscous",
-        "friction_stribeck",
-        "friction_smoothing",
-        "passive_viscous",
-        "gear_efficiency",
-        "encoder_bits",
-        "delay_periods",
-        "current_bandwidth_hz",
-        "disturbance_force",
-        "disturbance_start",
-        "disturbance_duration",
-        "estimator_input",
-        "estimator_input_term",
-        "feedforward_offset",
-        "identified_friction",
-    }
-)
-"""Condition fields that shape neither the robot, nor the plan, nor the reference: samples that
-differ only in these share one scenario per worker (`Scenario.with_model_conditions`). A field
-not listed (e.g. one added to `Conditions` later) rebuilds the scenario: slower, never wrong."""
+from t3kr.experiments.campaign.task_source import MODEL_AND_RUN_FIELDS as MODEL_AND_RUN_FIELDS
+from t3kr.experiments.campaign.task_source import scenario_for as scenario_for
 
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
@@ -85,23 +50,6 @@ dashboard's profile (every 10 ms), event-loop ticks every second (20 ms) and slo
 (100 ms) and system (500 ms) monitors. Each wakes the worker's event loop and takes the GIL
 from the runs; together they cost a run ~10% more worker CPU (`benchmarks/bench_campaign.py
 --config-ab`). The dashboard's other pages, the memory limits and the heartbeats still work."""
-
-
-@functools.lru_cache(maxsize=8)
-def _shared_scenario(number: int, shared: Conditions) -> Scenario:
-    """The scenario a worker process builds once per (number, conditions that shape the reference)."""
-    return Scenario(number, shared)
-
-
-def scenario_for(number: int, conditions: Conditions) -> Scenario:
-    """Scenario `number` under `conditions`, built from this process's cached one when possible."""
-    defaults = Conditions()
-    shared = dataclasses.replace(conditions, **{key: getattr(defaults, key) for key in MODEL_AND_RUN_FIELDS})
-    try:
-        hash(shared)
-    except TypeError:  # a field value that cannot be a cache key: no sharing, still correct
-        return Scenario(number, conditions)
-    return _shared_scenario(number, shared).with_model_conditions(conditions)
 
 
 def _nan_row(sample: Sample, controller: str, status: str, error: str, diverged_at_s: float | None = None) -> dict:
@@ -125,27 +73,17 @@ def _nan_row(sample: Sample, controller: str, status: str, error: str, diverged_
 def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...]) -> list[dict]:
     """Rows of `controllers` on one sample: same conditions, same noise seed for each."""
     rows = []
-    scenario = None
+    task = None
     for controller in controllers:
         if sample.conditions is None:
             row = _nan_row(sample, controller, "failed", sample.error)
         else:
             try:
-                scenario = scenario or scenario_for(spec.scenario, sample.conditions)
+                task = task or spec.task.build(sample.conditions, sample.parameters)
                 gains: dict[str, Any] = dict(spec.gains.get(controller, {}))
-                run = scenario.run(controller, seed=sample.noise_seed, **gains)
-                indices = run.indices()
+                run = task.run(controller, seed=sample.noise_seed, **gains)
                 row = _nan_row(sample, controller, "ok", "")
-                landing = [float(value) for value in indices.landing_error_mm]
-                row.update(
-                    rmse_x_mm=indices.rmse_x_mm,
-                    rmse_j_deg=indices.rmse_j_deg,
-                    peak_torque_nm=float(np.max(indices.peak_torque_nm)),
-                    rms_torque_nm=float(np.mean(indices.rms_torque_nm)),
-                    torque_noise_nm=float(np.mean(indices.torque_noise_nm)),
-                    max_landing_error_mm=max(landing) if landing else math.nan,
-                    landing_error_mm=landing,
-                )
+                row.update(index_values(run.indices(), task.indices))
             except DivergenceError as error:
                 row = _nan_row(sample, controller, "diverged", str(error).splitlines()[0], error.time)
             except Exception as error:  # noqa: BLE001 - any other failure is a row, not a lost campaign
@@ -153,6 +91,21 @@ def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...])
         row.update(sample.values)
         rows.append(row)
     return rows
+
+
+def index_values(indices, reported: tuple[str, ...]) -> dict[str, Any]:
+    """A row's index columns from a run's `Indices`: those the task reports (NaN or [] for the others)."""
+    landing = [float(value) for value in indices.landing_error_mm] if "landing_error_mm" in reported else []
+    values = {
+        "rmse_x_mm": indices.rmse_x_mm,
+        "rmse_j_deg": indices.rmse_j_deg,
+        "peak_torque_nm": float(np.max(indices.peak_torque_nm)),
+        "rms_torque_nm": float(np.mean(indices.rms_torque_nm)),
+        "torque_noise_nm": float(np.mean(indices.torque_noise_nm)),
+    }
+    row: dict[str, Any] = {key: value if key in reported else math.nan for key, value in values.items()}
+    row.update(max_landing_error_mm=max(landing) if landing else math.nan, landing_error_mm=landing)
+    return row
 
 
 def run_batch(spec: CampaignSpec, batch: list[tuple[int, tuple[str, ...]]]) -> list[dict]:

@@ -9,6 +9,7 @@ controller of a sample runs on the same conditions and the same noise sequence.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import zlib
 from collections.abc import Mapping
@@ -131,8 +132,10 @@ class Sample:
             None when the draw is impossible (then `error` says why).
         values: the varied fields' drawn values, {field: value}.
         noise_seed: seed of the measurement noise, the same for every controller.
-        error: why the drawn values make no valid `Conditions` (e.g. a normal draw past a
-            bound), or "" when they do.
+        error: why the drawn values make no valid `Conditions` or task (e.g. a normal draw
+            past a bound), or "" when they do.
+        parameters: the task's own parameters (fixed and drawn), {name: value}: what the
+            task is built with beside the conditions.
     """
 
     index: int
@@ -140,10 +143,11 @@ class Sample:
     values: dict
     noise_seed: int
     error: str = ""
+    parameters: dict = dataclasses.field(default_factory=dict)
 
 
 def sample_conditions(spec, index: int) -> Sample:
-    """Sample `index` of a campaign: its conditions, drawn values and noise seed.
+    """Sample `index` of a campaign: its conditions, task parameters, drawn values and noise seed.
 
     Depends only on (spec.seed, index) and the spec's distributions, never on a shared stream.
 
@@ -154,14 +158,19 @@ def sample_conditions(spec, index: int) -> Sample:
     Raises:
         ParameterError: `index` is out of range.
     """
-    import dataclasses
-
     if not (isinstance(index, int) and 0 <= index < spec.samples):
         raise ParameterError(f"sample index must be in [0, {spec.samples}), got {index!r}")
     values = draw_values(spec.seed, index, spec.vary)
+    source = spec.task
+    parameters = spec.fixed_parameters()
+    drawn = {key: value for key, value in values.items() if source.parameter(key) is None}
     try:
-        conditions = dataclasses.replace(spec.base_conditions(), **values)
+        for key, value in values.items():
+            parameter = source.parameter(key)
+            if parameter is not None:
+                parameters[key] = parameter.check(key, value)
+        conditions = dataclasses.replace(spec.base_conditions(), **drawn)
         error = ""
     except ParameterError as failure:
         conditions, error = None, f"sample {index} draws {values}: {failure}"
-    return Sample(index, conditions, values, noise_seed(spec.seed, index), error)
+    return Sample(index, conditions, values, noise_seed(spec.seed, index), error, parameters)

@@ -1,18 +1,21 @@
 """A campaign's specification: the TOML file, validated once at the boundary.
 
-    scenario = 1                              # 1: 4.2 G, 2: 9 G
+    scenario = 1                              # 1: 4.2 G, 2: 9 G; or task = "pkg.module:callable",
+                                              # or a [robot] table with a [task] table
     controllers = ["IRC", "FF-RISE", "FF-ST-SMC"]
     samples = 333                             # sampled conditions; each runs every controller
     seed = 0
     preset = "paper"                          # optional
     reference = "FF-RISE"                     # optional: paired statistics against it (default: the first)
 
-    [vary]                                    # any `Conditions` field, by name
+    [vary]                                    # any `Conditions` field or task parameter, by name
     rear_arm_inertia_error = {uniform = [-0.25, 0.25]}
     noise_std = {loguniform = [1e-7, 1e-5]}
 
-    [fixed]                                   # any other `Conditions` field
+    [fixed]                                   # any other `Conditions` field or task parameter
     control_rate = 1000.0
+
+The task (`scenario`, `task`, `[robot]` + `[task]`) and its parameters: `task_source`.
 
 Other optional keys: `gains` (a JSON file of gains per controller, like `t3kr run --gains`,
 relative to the spec file, or a table `[gains.IRC]`), `samples_per_task` (samples sent to a
@@ -29,21 +32,28 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # Python 3.10: the `campaign` extra installs tomli
     import tomli as tomllib
 
-from t3kr.control import make_controller
 from t3kr.errors import ParameterError
+from t3kr.experiments.campaign.robot_table import robot_source
 from t3kr.experiments.campaign.sampling import Distribution, parse_distribution
-from t3kr.experiments.gains_file import load_gains
-from t3kr.experiments.scenarios import CONTROLLER_KEYS, Conditions, display_name
+from t3kr.experiments.campaign.spec_values import _coerce, _gains, condition_fields, preset_conditions
+from t3kr.experiments.campaign.task_source import (
+    TaskSource,
+    call_task,
+    callable_source,
+    scenario_source,
+    with_roles,
+)
+from t3kr.experiments.scenarios import Conditions, display_name
 
 SPEC_KEYS = (
     "scenario",
+    "task",
+    "robot",
     "controllers",
     "samples",
     "seed",
@@ -58,102 +68,7 @@ SPEC_KEYS = (
 )
 """Top-level keys of a campaign file."""
 
-REQUIRED_KEYS = ("scenario", "controllers", "samples", "seed")
-
-
-def condition_fields() -> dict[str, str]:
-    """Every `Conditions` field a campaign can fix or vary → its kind ("float", "int", "bool", "str", "tuple").
-
-    Read from the dataclass, so fields added to `Conditions` become variable by name.
-    """
-    kinds = {}
-    for field in dataclasses.fields(Conditions):
-        annotation = str(field.type)
-        for kind in ("tuple", "bool", "float", "int", "str"):
-            if kind in annotation:
-                kinds[field.name] = kind
-                break
-        else:
-            kinds[field.name] = "any"
-    return kinds
-
-
-def _coerce(where: str, value: Any, kind: str) -> Any:
-    if kind == "float" and not isinstance(value, bool) and isinstance(value, (int, float)):
-        return float(value)
-    if kind == "int" and isinstance(value, int) and not isinstance(value, bool):
-        return value
-    if (kind == "bool" and isinstance(value, bool)) or (kind == "str" and isinstance(value, str)) or kind == "any":
-        return value
-    if kind == "tuple" and isinstance(value, (list, tuple)):
-        return tuple(value)
-    expected = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string"}
-    raise ParameterError(f"{where}: expected {expected.get(kind, 'a list')}, got {value!r}")
-
-
-def preset_conditions(name: str | None) -> Conditions:
-    """The conditions of a named preset: "paper" (today's defaults) or one `t3kr.experiments.presets` defines.
-
-    Raises:
-        ParameterError: an unknown preset (names it and the valid ones).
-    """
-    if name is None or name == "paper":
-        try:
-            from t3kr.experiments import presets  # issue 12 (realism); absent before it lands
-        except ImportError:
-            return Conditions()
-    else:
-        try:
-            from t3kr.experiments import presets
-        except ImportError:
-            raise ParameterError(f"preset: unknown preset {name!r}; valid: paper") from None
-    for attribute in ("preset_conditions", "conditions", "preset"):
-        function = getattr(presets, attribute, None)
-        if callable(function):
-            try:
-                return function(name or "paper")
-            except ParameterError as error:
-                raise ParameterError(f"preset: {error}") from None
-    table = getattr(presets, "PRESETS", {})
-    if (name or "paper") not in table:
-        raise ParameterError(f"preset: unknown preset {name!r}; valid: {', '.join(table) or 'paper'}")
-    value = table[name or "paper"]
-    return value if isinstance(value, Conditions) else Conditions(**value)
-
-
-class _StubModel:
-    """A 4-joint dynamics model used only to check gain names when the spec is read."""
-
-    def M(self, q):  # noqa: N802 - the protocol's name
-        return np.eye(4)
-
-    def C(self, q, qd):  # noqa: N802
-        return np.zeros((4, 4))
-
-    def G(self, q):  # noqa: N802
-        return np.zeros(4)
-
-
-def _gains(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, dict[str, float]]:
-    if isinstance(value, str):
-        value = load_gains((base / value).resolve())
-    if not isinstance(value, Mapping):
-        raise ParameterError(f"gains: expected a JSON file name or a table per controller, got {value!r}")
-    gains = {}
-    for name, entry in value.items():
-        entry = entry.get("tuned", entry) if isinstance(entry, Mapping) else entry
-        if not isinstance(entry, Mapping):
-            raise ParameterError(f"gains.{name}: expected a table of gains, got {entry!r}")
-        display = display_name(name)
-        if display not in controllers:
-            continue
-        values = {key: _coerce(f"gains.{name}.{key}", number, "float") for key, number in entry.items()}
-        try:
-            make_controller(CONTROLLER_KEYS[display], model=_StubModel(), **values)
-        except (ParameterError, TypeError) as error:
-            raise ParameterError(f"gains.{name}: {error}") from error
-        gains[display] = values
-    return gains
+REQUIRED_KEYS = ("controllers", "samples", "seed")
 
 
 def _integer(document: Mapping, key: str, low: int) -> int:
@@ -168,7 +83,7 @@ class CampaignSpec:
     """A validated campaign (see the module docstring for the file).
 
     Attributes:
-        scenario: 1 (4.2 G) or 2 (9 G).
+        scenario: 1 (4.2 G) or 2 (9 G), or None for another task.
         controllers: display names ("IRC", "FF-RISE", …), each run on every sample.
         samples: number of sampled conditions (runs = samples × controllers).
         seed: campaign seed; sample i's draw depends only on (seed, i).
@@ -180,9 +95,10 @@ class CampaignSpec:
         samples_per_task: samples a worker runs per task (all their controllers).
         bootstrap_resamples: resamples of the bootstrap intervals.
         description: free text, copied into the report.
+        source: the task and its parameters (the scenario's if None and `scenario` is given).
     """
 
-    scenario: int
+    scenario: int | None
     controllers: tuple[str, ...]
     samples: int
     seed: int
@@ -194,10 +110,45 @@ class CampaignSpec:
     samples_per_task: int = 1
     bootstrap_resamples: int = 2000
     description: str = ""
+    source: TaskSource | None = None
+
+    def __post_init__(self) -> None:
+        if self.source is None:
+            object.__setattr__(self, "source", scenario_source(self.scenario))
+
+    @property
+    def task(self) -> TaskSource:
+        """The task source (`source`, never None once built)."""
+        assert self.source is not None
+        return self.source
 
     def base_conditions(self) -> Conditions:
-        """The preset's conditions with the fixed values: every sample starts from them."""
-        return dataclasses.replace(preset_conditions(self.preset), **self.fixed)
+        """The preset's conditions with the fixed `Conditions` values: every sample starts from them."""
+        fields = condition_fields()
+        fixed = {key: value for key, value in self.fixed.items() if key in fields}
+        return dataclasses.replace(preset_conditions(self.preset), **fixed)
+
+    def fixed_parameters(self) -> dict[str, Any]:
+        """The fixed values of the task's own parameters (not `Conditions` fields)."""
+        return {key: value for key, value in self.fixed.items() if key not in condition_fields()}
+
+    def field_kind(self, key: str) -> str:
+        """The kind of a `[vary]` or `[fixed]` name: a `Conditions` field's, or "float"/"any" for a task parameter."""
+        fields = condition_fields()
+        if key in fields:
+            return fields[key]
+        parameter = self.task.parameter(key)
+        return "float" if parameter is not None and parameter.numeric else "any"
+
+    def roles(self) -> dict[str, str]:
+        """What each varied and fixed quantity shapes: "plant", "model", "task", "sensor", "drive", "controller"."""
+        from t3kr.experiments.campaign.task_source import CONDITION_ROLES
+
+        roles = {}
+        for key in [*self.vary, *self.fixed]:
+            parameter = self.task.parameter(key)
+            roles[key] = parameter.role if parameter is not None else CONDITION_ROLES.get(key, "conditions")
+        return roles
 
     @property
     def runs(self) -> int:
@@ -208,6 +159,22 @@ class CampaignSpec:
         """JSON-ready form (stored as DIR/spec.json; `--resume` checks it is unchanged)."""
         values = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
         values["controllers"] = list(self.controllers)
+        del values["source"]
+        source = self.task
+        if source.kind != "scenario":
+            del values["scenario"]
+        if source.kind == "callable":
+            values["task"] = source.target
+        elif source.kind != "scenario":
+            values["robot"] = {"urdf": source.urdf, "closures": source.closures}
+            if source.end_frame is not None:
+                values["robot"]["end_frame"] = source.end_frame
+            values["task"] = {
+                "kind": source.kind,
+                "waypoints": [list(row) for row in source.waypoints],
+                "move_time": source.move_time,
+                "dwell": source.dwell,
+            }
         values["vary"] = {key: distribution.as_dict() for key, distribution in self.vary.items()}
         values["fixed"] = {key: list(value) if isinstance(value, tuple) else value for key, value in self.fixed.items()}
         return json.loads(json.dumps(values))
@@ -218,7 +185,7 @@ class CampaignSpec:
 
         Args:
             document: the TOML document as a mapping.
-            base: folder that relative paths (the gains file) start from.
+            base: folder that relative paths (the gains file, the robot's files) start from.
 
         Raises:
             ParameterError: an unknown or missing key, a bad distribution, an impossible
@@ -230,9 +197,7 @@ class CampaignSpec:
         missing = [key for key in REQUIRED_KEYS if key not in document]
         if missing:
             raise ParameterError(f"{missing[0]}: required key missing from the campaign spec")
-        scenario = document["scenario"]
-        if scenario not in (1, 2) or isinstance(scenario, bool):
-            raise ParameterError(f"scenario: expected 1 (4.2 G) or 2 (9 G), got {scenario!r}")
+        source = _task_source(document, base)
         names = document["controllers"]
         if not (isinstance(names, list) and names and all(isinstance(name, str) for name in names)):
             raise ParameterError(f"controllers: expected a non-empty list of names, got {names!r}")
@@ -250,11 +215,13 @@ class CampaignSpec:
             raise ParameterError(f"preset: expected a name, got {preset!r}")
         base_conditions = preset_conditions(preset)
         fields = condition_fields()
-        fixed = _fixed(document.get("fixed", {}), fields, base_conditions)
-        start = dataclasses.replace(base_conditions, **fixed)
-        vary = _vary(document.get("vary", {}), fields, fixed, start)
+        fixed = _fixed(document.get("fixed", {}), fields, base_conditions, source)
+        start = dataclasses.replace(base_conditions, **{key: value for key, value in fixed.items() if key in fields})
+        vary = _vary(document.get("vary", {}), fields, fixed, start, source)
+        if source.kind == "callable":
+            source = _checked_callable(source, start, fixed, vary)
         return cls(
-            scenario=scenario,
+            scenario=source.scenario,
             controllers=controllers,
             samples=_integer(document, "samples", 1),
             seed=_integer(document, "seed", 0),
@@ -268,7 +235,41 @@ class CampaignSpec:
             if "bootstrap_resamples" in document
             else 2000,
             description=str(document.get("description", "")),
+            source=source,
         )
+
+
+def _task_source(document: Mapping, base: Path) -> TaskSource:
+    """The task of a spec: `scenario`, `task` (an import path) or `[robot]` with `[task]`."""
+    given = [key for key in ("scenario", "task", "robot") if key in document]
+    if "scenario" in given and len(given) > 1:
+        other = given[1]
+        raise ParameterError(
+            f"scenario and {other}: both given ({document['scenario']!r} and {document[other]!r}); a spec names "
+            "one task: scenario = 1|2, task = 'package.module:callable', or a [robot] table with a [task] table"
+        )
+    if not given:
+        raise ParameterError(
+            "scenario: required key missing from the campaign spec (or task = 'package.module:callable', or a "
+            "[robot] table with a [task] table)"
+        )
+    if given == ["scenario"]:
+        return scenario_source(document["scenario"])
+    if "robot" in document:
+        if "task" not in document:
+            raise ParameterError("robot: a [robot] table needs a [task] table (kind = 'rest_to_rest', waypoints, ...)")
+        return robot_source(document["robot"], document["task"], base)
+    task = document["task"]
+    if isinstance(task, Mapping):
+        raise ParameterError(f"task: a [task] table needs a [robot] table (urdf, closures), got task = {dict(task)!r}")
+    return callable_source(task)
+
+
+def _checked_callable(source: TaskSource, start: Conditions, fixed: dict, vary: dict) -> TaskSource:
+    """Call the task once (fixed values, each varied one at its first extreme); its roles from the Task."""
+    values = {key: value for key, value in fixed.items() if source.parameter(key) is not None}
+    values.update({key: dist.extremes()[0] for key, dist in vary.items() if source.parameter(key) is not None})
+    return with_roles(source, call_task(source.target, start, values))
 
 
 def _table(document: Any, name: str) -> Mapping:
@@ -277,11 +278,20 @@ def _table(document: Any, name: str) -> Mapping:
     return document
 
 
-def _fixed(document: Any, fields: dict[str, str], base: Conditions) -> dict[str, Any]:
+def _valid_names(fields: dict[str, str], source: TaskSource) -> str:
+    own = [parameter.name for parameter in source.parameters]
+    return f"valid: the task's {', '.join(own) or '(none)'}; a Conditions field: {', '.join(fields)}"
+
+
+def _fixed(document: Any, fields: dict[str, str], base: Conditions, source: TaskSource) -> dict[str, Any]:
     fixed = {}
     for key, value in _table(document, "fixed").items():
+        parameter = source.parameter(key)
+        if parameter is not None:
+            fixed[key] = parameter.check(f"fixed.{key}", value)
+            continue
         if key not in fields:
-            raise ParameterError(f"fixed.{key}: unknown condition; valid: {', '.join(fields)}")
+            raise ParameterError(f"fixed.{key}: unknown condition or task parameter; {_valid_names(fields, source)}")
         fixed[key] = _coerce(f"fixed.{key}", value, fields[key])
         try:
             dataclasses.replace(base, **{key: fixed[key]})
@@ -290,13 +300,22 @@ def _fixed(document: Any, fields: dict[str, str], base: Conditions) -> dict[str,
     return fixed
 
 
-def _vary(document: Any, fields: dict[str, str], fixed: dict, start: Conditions) -> dict[str, Distribution]:
+def _vary(
+    document: Any, fields: dict[str, str], fixed: dict, start: Conditions, source: TaskSource
+) -> dict[str, Distribution]:
     vary = {}
     for key, value in _table(document, "vary").items():
-        if key not in fields:
-            raise ParameterError(f"vary.{key}: unknown condition; valid: {', '.join(fields)}")
+        parameter = source.parameter(key)
+        if parameter is None and key not in fields:
+            raise ParameterError(f"vary.{key}: unknown condition or task parameter; {_valid_names(fields, source)}")
         if key in fixed:
             raise ParameterError(f"vary.{key}: also in [fixed]; a field is either fixed or varied")
+        if parameter is not None:
+            distribution = parse_distribution(key, value, numeric=parameter.numeric)
+            for extreme in distribution.extremes():
+                parameter.check(f"vary.{key}: {distribution.kind} reaches {extreme!r}", extreme)
+            vary[key] = distribution
+            continue
         distribution = parse_distribution(key, value, numeric=fields[key] == "float")
         if distribution.kind == "choice":
             choices = tuple(_coerce(f"vary.{key}", item, fields[key]) for item in distribution.parameters)

@@ -1,7 +1,7 @@
 """The tuning objective: one gain set run on every training sample, its scores aggregated.
 
 `evaluate(controller, gains, samples)` is a pure function of its arguments (picklable, so
-Dask workers run it); the scenarios it needs are built once per process and cached (the campaign's `scenario_for`).
+Dask workers run it); the tasks it needs are built once per process and cached (`Sample.task`).
 A run that diverges ends the evaluation: the trial is then told to Optuna as failed
 (`TrialState.FAIL`), never scored with a made-up large number.
 """
@@ -56,19 +56,13 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
         The per-sample scores; `diverged` set (and the remaining samples skipped) at the
         first divergence.
     """
-    from t3kr.experiments.campaign.runner import scenario_for  # the campaign extra: pyarrow
-
     started = time.perf_counter()
     rmse: list[float] = []
     noise: list[float] = []
     options: dict[str, Any] = dict(gains)  # gain fields as the controller's keyword options
     for sample in samples:
         try:
-            indices = (
-                scenario_for(sample.scenario, sample.conditions)
-                .run(controller, seed=sample.noise_seed, **options)
-                .indices()
-            )
+            indices = sample.task().run(controller, seed=sample.noise_seed, **options).indices()
         except DivergenceError as error:
             message = f"sample {sample.index}: {str(error).split(': q =')[0]}"
             return Evaluation(tuple(rmse), tuple(noise), message, time.perf_counter() - started)

@@ -1,11 +1,12 @@
 """Training and held-out conditions: samples of a campaign spec (`t3kr.experiments.campaign`).
 
 The tuner sees conditions only through `draw_samples(spec, seed)`: a list of `Sample`
-(scenario, `Conditions`, noise seed), sample i drawn by the campaign's paired sampling (it
+(the task's source, `Conditions`, task parameters, noise seed), sample i drawn by the campaign's paired sampling (it
 depends only on the seed and i, DESIGN §6.2). The spec is a campaign file (`t3kr campaign`'s
 TOML): its `samples` are the training conditions every trial runs; the held-out set is the
 same spec drawn with another seed (and, optionally, another number of samples). The spec's
-`controllers` are the default of `t3kr tune --controllers`; its `gains` are not used.
+task is any a campaign takes (`scenario`, `task = "package.module:callable"`, `[robot]` with
+`[task]`). Its `controllers` are the default of `t3kr tune --controllers`; its `gains` are not used.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from t3kr.errors import ParameterError
 from t3kr.experiments.scenarios import Conditions
@@ -24,17 +26,29 @@ class Sample:
 
     Attributes:
         index: the sample's index i in its campaign.
-        scenario: scenario number (1: 4.2 G, 2: 9 G).
+        scenario: scenario number (1: 4.2 G, 2: 9 G), or None for another task.
         conditions: the run conditions.
         noise_seed: seed of the measurement noise of this sample's runs.
         varied: the varied fields and their drawn values.
+        parameters: the task's own parameters (fixed and drawn).
+        source: the task's source (`t3kr.experiments.campaign.task_source.TaskSource`);
+            None: the scenario `scenario`.
     """
 
     index: int
-    scenario: int
+    scenario: int | None
     conditions: Conditions
     noise_seed: int
     varied: dict
+    parameters: dict = dataclasses.field(default_factory=dict)
+    source: Any = None
+
+    def task(self):
+        """The `t3kr.Task` this sample runs (built once per process and key, like a campaign's)."""
+        from t3kr.experiments.campaign.task_source import build_task, scenario_source
+
+        source = self.source if self.source is not None else scenario_source(self.scenario)
+        return build_task(source, self.conditions, self.parameters)
 
 
 def load_spec(path: Path):
@@ -73,5 +87,10 @@ def draw_samples(spec, seed: int | None = None, samples: int | None = None) -> l
         sample = sample_conditions(spec, index)
         if sample.error:
             raise ParameterError(sample.error)
-        drawn.append(Sample(index, spec.scenario, sample.conditions, sample.noise_seed, dict(sample.values)))
+        drawn.append(
+            Sample(
+                index, spec.scenario, sample.conditions, sample.noise_seed, dict(sample.values),
+                dict(sample.parameters), spec.task,
+            )
+        )  # fmt: skip
     return drawn
