@@ -22,16 +22,16 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
 
-from t3kr.control import JointReference, make_controller
+from t3kr.control import FiniteDifference, JointReference, make_controller
 from t3kr.control.reference import rest_to_rest_moves
 from t3kr.errors import ParameterError
 from t3kr.experiments.closed_loop_task import transferred_gains
-from t3kr.experiments.conditions import Conditions
+from t3kr.experiments.conditions import Conditions, EstimatorTerm
 from t3kr.experiments.scenarios import CONTROLLER_KEYS, display_name
 from t3kr.experiments.task import Task
 from t3kr.model.loop_plant import ClosedLoopPlant
@@ -39,6 +39,34 @@ from t3kr.model.mechanism import ClosedLoopRobot
 
 PLANT_LINK_SCALE = "link_mass_scale"
 MODEL_LINK_SCALE = "model_link_mass_scale"
+
+T3KR_ONLY_CONDITIONS = (
+    "inertia_error",
+    "ff_model",
+    "identified_theta",
+    "identified_friction",
+    "actuator_inertia_error",
+    "rear_arm_inertia_error",
+    "forearm_inertia_error",
+    "plate_inertia_error",
+    "friction_coulomb",
+    "friction_viscous",
+    "friction_stribeck",
+    "passive_viscous",
+    "gear_efficiency",
+    "disturbance_force",
+    "payload_masses",
+    "plant",
+    "saturation",
+)
+"""`Conditions` fields that only the T3KR's scenarios model (its model errors, plant effects,
+throws and torque limit); a joint-move task on another robot refuses them away from their defaults."""
+
+
+def unsupported_conditions(conditions: Conditions) -> list[str]:
+    """The fields of `T3KR_ONLY_CONDITIONS` that `conditions` sets away from their defaults."""
+    defaults = Conditions()
+    return [name for name in T3KR_ONLY_CONDITIONS if getattr(conditions, name) != getattr(defaults, name)]
 
 
 def _floats(text: str | None, count: int) -> np.ndarray:
@@ -137,8 +165,9 @@ def rest_to_rest_task(
         waypoints: actuated joint positions [rad or m], shape (K, n_a), K >= 2; row 0 is the start.
         move_time: duration of each move [s], > 0.
         dwell: rest after each move [s], >= 0.
-        conditions: run conditions (control rate, sensor, drive, duration; defaults if None);
-            the T3KR's model errors and plant effects do not apply to this robot.
+        conditions: run conditions (control rate, plant step, sensor, drive, the controllers'
+            discretisation, duration; defaults if None); the fields of `T3KR_ONLY_CONDITIONS`
+            must keep their defaults.
         parameters: named parameters of the module docstring (`payload_mass`,
             `link_mass_scale.<link>`, `model_link_mass_scale.<link>`, and `move_time`,
             `dwell`, which override the arguments).
@@ -146,9 +175,14 @@ def rest_to_rest_task(
 
     Raises:
         ParameterError: waypoints of the wrong width (not n_a columns), bad durations, an
-            unknown parameter (names the valid ones) or an impossible value.
+            unknown parameter (names the valid ones), an impossible value, or a T3KR-only condition.
     """
     conditions = conditions or Conditions()
+    unsupported = unsupported_conditions(conditions)
+    if unsupported:
+        raise ParameterError(
+            f"rest_to_rest on {robot.name}: {', '.join(unsupported)} model(s) the T3KR only; keep the default(s)"
+        )
     parameters = dict(parameters or {})
     valid = parameter_names(robot)
     unknown = [key for key in parameters if key not in valid]
@@ -181,8 +215,12 @@ def rest_to_rest_task(
         key = CONTROLLER_KEYS[display_name(name)]
         if key not in nominal_gains:
             nominal_gains[key] = transferred_gains(_fresh(robot), key, reference)
-        gains = options.pop("gains", nominal_gains[key])
-        return make_controller(key, model=_fresh(model_robot), gains=gains, **options)
+        defaults: dict[str, Any] = {"gains": nominal_gains[key]}
+        if key in ("irc", "ipid") and conditions.estimator_input_term != "previous":
+            defaults["estimator"] = FiniteDifference(cast(EstimatorTerm, conditions.estimator_input_term))
+        if key in ("ff-rise", "ff-st-smc") and conditions.feedforward_offset:
+            defaults["feedforward_offset"] = conditions.feedforward_offset
+        return make_controller(key, model=_fresh(model_robot), **{**defaults, **options})
 
     return Task(
         name=f"rest_to_rest {robot.name}",

@@ -220,6 +220,8 @@ class CampaignSpec:
         vary = _vary(document.get("vary", {}), fields, fixed, start, source)
         if source.kind == "callable":
             source = _checked_callable(source, start, fixed, vary)
+        if source.kind == "rest_to_rest":
+            _check_t3kr_only(start, vary, fixed, source)
         return cls(
             scenario=source.scenario,
             controllers=controllers,
@@ -263,6 +265,19 @@ def _task_source(document: Mapping, base: Path) -> TaskSource:
     if isinstance(task, Mapping):
         raise ParameterError(f"task: a [task] table needs a [robot] table (urdf, closures), got task = {dict(task)!r}")
     return callable_source(task)
+
+
+def _check_t3kr_only(start: Conditions, vary: dict, fixed: dict, source: TaskSource) -> None:
+    """Refuse the T3KR-only conditions (friction, model errors, throws, ...) for joint moves on another robot."""
+    from t3kr.experiments.joint_task import T3KR_ONLY_CONDITIONS, unsupported_conditions
+
+    varied = [key for key in vary if key in T3KR_ONLY_CONDITIONS]
+    for key in varied + unsupported_conditions(start):
+        table = "vary" if key in vary else "fixed" if key in fixed else "preset"
+        raise ParameterError(
+            f"{table}.{key}: a condition of the T3KR's scenarios only, not of {source.label} "
+            f"(value {getattr(start, key)!r}); valid for this task: its own parameters and the other Conditions fields"
+        )
 
 
 def _checked_callable(source: TaskSource, start: Conditions, fixed: dict, vary: dict) -> TaskSource:

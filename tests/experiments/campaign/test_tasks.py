@@ -12,6 +12,8 @@ from t3kr.experiments.campaign import load_spec, run_campaign
 from t3kr.experiments.campaign.runner import plan_batches, run_batch
 from t3kr.experiments.campaign.sampling import Distribution
 from t3kr.experiments.campaign.spec import CampaignSpec
+from t3kr.experiments.campaign.task_source import CONDITION_ROLES
+from t3kr.experiments.conditions import Conditions
 from t3kr.experiments.tuning.objective import evaluate
 from t3kr.experiments.tuning.training import draw_samples
 
@@ -91,6 +93,12 @@ def test_the_five_bar_example_validates_and_its_varied_link_mass_changes_the_res
     assert all(row["max_landing_error_mm"] != row["max_landing_error_mm"] for row in rows)  # NaN: nothing thrown
 
 
+def test_every_conditions_field_says_what_it_shapes():
+    assert set(CONDITION_ROLES) == {field.name for field in dataclasses.fields(Conditions)}
+    assert set(CONDITION_ROLES.values()) == {"plant", "model", "sensor", "drive", "controller", "task"}
+    assert CONDITION_ROLES["friction_coulomb"] == "plant" and CONDITION_ROLES["inertia_error"] == "model"
+
+
 def test_the_spec_written_to_the_folder_reads_back_as_the_same_spec():
     spec = robot_spec(vary={"payload_mass": {"uniform": [0.0, 0.1]}})
     again = CampaignSpec.from_dict(json.loads(json.dumps(spec.as_dict())))
@@ -145,6 +153,9 @@ def test_tuning_samples_run_on_the_five_bar():
         ({"task": {k: v for k, v in TASK.items() if k != "move_time"}}, "task.move_time: required key missing"),
         ({"task": {**TASK, "kind": "circle"}}, "task.kind: expected one of rest_to_rest, got 'circle'"),
         ({"task": {**TASK, "speed": 2}}, "task.speed: unknown key"),
+        ({"vary": {"friction_coulomb": {"uniform": [0, 1]}}}, "vary.friction_coulomb: a condition of the T3KR's"),
+        ({"fixed": {"rear_arm_inertia_error": 0.1}}, "fixed.rear_arm_inertia_error: a condition of the T3KR's"),
+        ({"preset": "realistic"}, "preset.friction_coulomb: a condition of the T3KR's scenarios only"),
     ],
 )
 def test_bad_robot_specs_are_one_line_errors_naming_the_key(changes, match):
