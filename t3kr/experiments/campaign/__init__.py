@@ -1,6 +1,8 @@
 """Monte-Carlo campaigns: controllers compared over distributions of conditions (issue 13).
 
-One concept per module: `spec` (the TOML spec, validated), `sampling` (distributions and the
+One concept per module: `spec` (the TOML spec, validated), `task_source` (the spec's task:
+the T3KR's scenarios, a task callable, or joint moves on a robot of files via `robot_table`,
+and the names `[vary]` takes with their roles), `sampling` (distributions and the
 paired draw of sample i from (seed, i)), `runner` (`run_campaign` on a Dask cluster, local or
 remote), `results` (the campaign folder and its Parquet table), `statistics` (per controller
 and paired), `report` (summary.json, report.md) and `figures` (ECDF, RMSE vs factors).
@@ -52,6 +54,7 @@ def __getattr__(name: str):
         "CampaignSpec": "spec",
         "load_spec": "spec",
         "condition_fields": "spec",
+        "TaskSource": "task_source",
         "Sample": "sampling",
         "sample_conditions": "sampling",
         "run_campaign": "runner",
@@ -74,6 +77,7 @@ __all__ = [
     "CampaignSpec",
     "MissingExtraError",
     "Sample",
+    "TaskSource",
     "condition_fields",
     "controller_statistics",
     "load_spec",

@@ -117,8 +117,7 @@ def tune(
     backend = open_storage(url)
     executor = executor or InProcess()
     keyed = {key: value for key, value in asdict(settings).items() if key not in ("controllers", "trials")}
-    study_settings = {**keyed, "samples": [asdict(sample) | {"conditions": repr(sample.conditions)}
-                                            for sample in samples]}  # fmt: skip
+    study_settings = {**keyed, "samples": [sample.description() for sample in samples]}
     study_settings = json.loads(json.dumps(study_settings))  # as the storage gives it back (tuples as lists)
     studies = {
         name: open_study(

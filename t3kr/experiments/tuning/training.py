@@ -43,6 +43,19 @@ class Sample:
     parameters: dict = dataclasses.field(default_factory=dict)
     source: Any = None
 
+    def description(self) -> dict:
+        """JSON-ready form stored with a study (the task's source and parameters unless the scenario's alone)."""
+        values = {
+            "index": self.index,
+            "scenario": self.scenario,
+            "conditions": repr(self.conditions),
+            "noise_seed": self.noise_seed,
+            "varied": self.varied,
+        }
+        if self.parameters or (self.source is not None and self.source.kind != "scenario"):
+            values.update(parameters=self.parameters, task=self.source.as_dict() if self.source else None)
+        return values
+
     def task(self):
         """The `t3kr.Task` this sample runs (built once per process and key, like a campaign's)."""
         from t3kr.experiments.campaign.task_source import build_task, scenario_source
