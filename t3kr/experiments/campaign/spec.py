@@ -30,7 +30,7 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -40,8 +40,9 @@ else:  # Python 3.10: the `campaign` extra installs tomli
 from t3kr.errors import ParameterError
 from t3kr.experiments.campaign.robot_table import robot_source
 from t3kr.experiments.campaign.sampling import Distribution, parse_distribution
-from t3kr.experiments.campaign.spec_values import _coerce, _gains, condition_fields, preset_conditions
+from t3kr.experiments.campaign.spec_values import coerce, condition_fields, gains_table, preset_conditions
 from t3kr.experiments.campaign.task_source import (
+    CONDITION_ROLES,
     TaskSource,
     call_task,
     callable_source,
@@ -119,8 +120,7 @@ class CampaignSpec:
     @property
     def task(self) -> TaskSource:
         """The task source (`source`, never None once built)."""
-        assert self.source is not None
-        return self.source
+        return cast(TaskSource, self.source)
 
     def base_conditions(self) -> Conditions:
         """The preset's conditions with the fixed `Conditions` values: every sample starts from them."""
@@ -142,8 +142,6 @@ class CampaignSpec:
 
     def roles(self) -> dict[str, str]:
         """What each varied and fixed quantity shapes: "plant", "model", "task", "sensor", "drive", "controller"."""
-        from t3kr.experiments.campaign.task_source import CONDITION_ROLES
-
         roles = {}
         for key in [*self.vary, *self.fixed]:
             parameter = self.task.parameter(key)
@@ -231,7 +229,7 @@ class CampaignSpec:
             fixed=fixed,
             preset=preset,
             reference=reference,
-            gains=_gains(document.get("gains", {}), base, controllers),
+            gains=gains_table(document.get("gains", {}), base, controllers),
             samples_per_task=_integer(document, "samples_per_task", 1) if "samples_per_task" in document else 1,
             bootstrap_resamples=_integer(document, "bootstrap_resamples", 100)
             if "bootstrap_resamples" in document
@@ -307,7 +305,7 @@ def _fixed(document: Any, fields: dict[str, str], base: Conditions, source: Task
             continue
         if key not in fields:
             raise ParameterError(f"fixed.{key}: unknown condition or task parameter; {_valid_names(fields, source)}")
-        fixed[key] = _coerce(f"fixed.{key}", value, fields[key])
+        fixed[key] = coerce(f"fixed.{key}", value, fields[key])
         try:
             dataclasses.replace(base, **{key: fixed[key]})
         except ParameterError as error:
@@ -333,7 +331,7 @@ def _vary(
             continue
         distribution = parse_distribution(key, value, numeric=fields[key] == "float")
         if distribution.kind == "choice":
-            choices = tuple(_coerce(f"vary.{key}", item, fields[key]) for item in distribution.parameters)
+            choices = tuple(coerce(f"vary.{key}", item, fields[key]) for item in distribution.parameters)
             distribution = Distribution("choice", choices)
         for extreme in distribution.extremes():
             try:

@@ -32,7 +32,12 @@ def condition_fields() -> dict[str, str]:
     return kinds
 
 
-def _coerce(where: str, value: Any, kind: str) -> Any:
+def coerce(where: str, value: Any, kind: str) -> Any:
+    """`value` as a field of `kind` takes it ("float", "int", "bool", "str", "tuple", "any").
+
+    Raises:
+        ParameterError: a value of another type; names `where`, the expected type and the value.
+    """
     if kind == "float" and not isinstance(value, bool) and isinstance(value, (int, float)):
         return float(value)
     if kind == "int" and isinstance(value, int) and not isinstance(value, bool):
@@ -88,7 +93,12 @@ class _StubModel:
         return np.zeros(4)
 
 
-def _gains(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, dict[str, float]]:
+def gains_table(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, dict[str, float]]:
+    """The spec's `gains`: a JSON file (relative to `base`) or a table per controller, checked by name.
+
+    Raises:
+        ParameterError: not a file name or table, or a gain its controller does not take.
+    """
     if isinstance(value, str):
         value = load_gains((base / value).resolve())
     if not isinstance(value, Mapping):
@@ -101,7 +111,7 @@ def _gains(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, di
         display = display_name(name)
         if display not in controllers:
             continue
-        values = {key: _coerce(f"gains.{name}.{key}", number, "float") for key, number in entry.items()}
+        values = {key: coerce(f"gains.{name}.{key}", number, "float") for key, number in entry.items()}
         try:
             make_controller(CONTROLLER_KEYS[display], model=_StubModel(), **values)
         except (ParameterError, TypeError) as error:
