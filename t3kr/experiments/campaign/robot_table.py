@@ -1,14 +1,16 @@
 """A spec's `[robot]` table (a URDF and its closures) with its `[task]` table (joint moves).
 
-[robot]
-urdf = "../urdf/examples/five_bar.urdf"       # relative to the spec file
-closures = "../urdf/examples/five_bar_3d.yaml"
-end_frame = "tip_1"                           # optional
-[task]
-kind = "rest_to_rest"
-waypoints = [[0.0, 0.0], [0.35, -0.15], [0.0, 0.0]]   # rad, one row per waypoint
-move_time = 0.4                               # s, > 0
-dwell = 0.1                                   # s, >= 0 (default 0)
+    [robot]
+    urdf = "../urdf/examples/five_bar.urdf"       # relative to the spec file
+    closures = "../urdf/examples/five_bar_3d.yaml"
+    end_frame = "tip_1"                           # optional
+    [task]
+    kind = "rest_to_rest"
+    waypoints = [[0.0, 0.0], [0.35, -0.15], [0.0, 0.0]]   # rad, one row per waypoint
+    move_time = 0.4                               # s, > 0
+    dwell = 0.1                                   # s, >= 0 (default 0)
+
+The task is `t3kr.experiments.joint_task.rest_to_rest_task` on the robot loaded once per process.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from typing import Any
 
 from t3kr.errors import ParameterError, T3KRError
 from t3kr.experiments.campaign.task_source import TASK_KINDS, TaskParameter, TaskSource, load_robot
+from t3kr.experiments.joint_task import parameter_names
 
 
 def robot_source(robot: Any, task: Any, base: Path) -> TaskSource:
@@ -29,8 +32,6 @@ def robot_source(robot: Any, task: Any, base: Path) -> TaskSource:
         ParameterError: a missing or unknown key, a missing file, a robot that does not load,
             waypoints of the wrong width or a bad duration; the message names the key.
     """
-    from t3kr.experiments.joint_task import parameter_names
-
     if not isinstance(robot, Mapping):
         raise ParameterError(f"robot: expected a table with urdf, closures (and end_frame), got {robot!r}")
     unknown = [key for key in robot if key not in ("urdf", "closures", "end_frame")]

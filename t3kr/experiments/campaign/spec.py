@@ -49,6 +49,7 @@ from t3kr.experiments.campaign.task_source import (
     scenario_source,
     with_roles,
 )
+from t3kr.experiments.joint_task import T3KR_ONLY_CONDITIONS, unsupported_conditions
 from t3kr.experiments.scenarios import Conditions, display_name
 
 SPEC_KEYS = (
@@ -267,8 +268,6 @@ def _task_source(document: Mapping, base: Path) -> TaskSource:
 
 def _check_t3kr_only(start: Conditions, vary: dict, fixed: dict, source: TaskSource) -> None:
     """Refuse the T3KR-only conditions (friction, model errors, throws, ...) for joint moves on another robot."""
-    from t3kr.experiments.joint_task import T3KR_ONLY_CONDITIONS, unsupported_conditions
-
     varied = [key for key in vary if key in T3KR_ONLY_CONDITIONS]
     for key in varied + unsupported_conditions(start):
         table = "vary" if key in vary else "fixed" if key in fixed else "preset"

@@ -44,6 +44,7 @@ from typing import Any
 
 from t3kr.errors import ParameterError
 from t3kr.experiments.conditions import Conditions
+from t3kr.experiments.joint_task import rest_to_rest_task
 from t3kr.experiments.scenarios import BODY_GROUPS, Scenario
 from t3kr.experiments.task import Task
 
@@ -298,8 +299,6 @@ def build_task(source: TaskSource, conditions: Conditions, values: Mapping[str, 
         scales = {key.split(".", 1)[1]: value for key, value in values.items() if key.startswith("mass_scale.")}
         return scenario.task(scales)
     if source.kind == "rest_to_rest":
-        from t3kr.experiments.joint_task import rest_to_rest_task
-
         robot = load_robot(source.urdf, source.closures, source.end_frame)
         return rest_to_rest_task(robot, source.waypoints, source.move_time, source.dwell, conditions, values)
     return call_task(source.target, conditions, values)
