@@ -167,7 +167,7 @@ def evaluate(task: Task, key: str, gains, seeds: int, save: Path | None, label: 
         try:
             run = run_once(task, key, gains, seed)
         except DivergenceError as error:
-            return {"diverged": str(error).split(":")[0]}
+            return {"diverged": error.headline}
         if save is not None:
             run.save(save / f"{task.robot.name}_{key}_{label}_seed{seed}.npz", overwrite=overwrite)
         rows.append(run.indices())

@@ -27,7 +27,7 @@ def _rmse(scenario: Scenario, name: str) -> str:
     try:
         return f"{scenario.run(name, seed=0).indices().rmse_x_mm:.4f}"
     except DivergenceError as error:
-        return "diverged at " + str(error).split(" at t = ")[1].split(":")[0]
+        return f"diverged at {error.time:.4f} s"
 
 
 def _row(label: str, number: int, conditions, names=PAPER_CONTROLLERS) -> None:

@@ -77,7 +77,7 @@ def _run(args: argparse.Namespace) -> int:
         if error.run is None:
             raise
         error.run.save(path, overwrite=args.overwrite)
-        raise DivergenceError(f"{error} (the run up to then is saved in {path}: `t3kr replay` shows it)") from None
+        raise error.with_note(f"the run up to then is saved in {path}: `t3kr replay` shows it") from None
     path = run.save(path, overwrite=args.overwrite)
     indices = run.indices()
     print(f"wrote {path}")

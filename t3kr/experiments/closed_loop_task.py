@@ -162,7 +162,7 @@ def compare_controllers(
         try:
             run, residual = run_controller(robot, name, reference, plant_step, metadata=metadata)
         except DivergenceError as error:
-            yield name, None, f"| {name} | diverged: {str(error)[:80]} | | | |"
+            yield name, None, f"| {name} | {error.headline} | | | |"
             continue
         indices = run.indices()
         peak = ", ".join(f"{v:.2f}" for v in indices.peak_torque_nm)

@@ -125,6 +125,15 @@ def _one_run(folder: ResultFolder, name: str, runner: Scenario, label: str, seed
     return run
 
 
+def _divergence_headline(name: str, diverged: dict | None) -> str:
+    """The headline of a divergence ("irc diverged at t = 0.3510 s") from a run's metadata["diverged"]."""
+    if not diverged:
+        return f"{name} diverged at t = 0"
+    if "reason" not in diverged:  # a run saved before the record named its reason
+        return str(diverged["message"])
+    return DivergenceError(diverged["reason"], time=diverged["time_s"]).headline
+
+
 def reproduce(
     out: Path,
     seeds: int = 3,
@@ -248,8 +257,7 @@ def reproduce(
                     bar.update(1)
                 diverged = None if run is None else run.metadata.get("diverged")
                 if run is None or diverged:
-                    message = diverged["message"] if diverged else f"{name} diverged at t = 0"
-                    divergences.append(f"seed {seed}: {message.split(': q =')[0]}")
+                    divergences.append(f"seed {seed}: {_divergence_headline(name, diverged)}")
                     continue
                 replay_name = f"replays/{Path(run_name).stem}.html"
                 if replays and not folder.done(replay_name):

@@ -70,7 +70,7 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
                 .indices()
             )
         except DivergenceError as error:
-            message = f"sample {sample.index}: {str(error).split(': q =')[0]}"
+            message = f"sample {sample.index}: {error.headline}"
             return Evaluation(tuple(rmse), tuple(noise), message, time.perf_counter() - started)
         rmse.append(indices.rmse_x_mm)
         noise.append(math.sqrt(float(np.mean(np.square(indices.torque_noise_nm)))))
