@@ -1,5 +1,5 @@
-"""The simulation engine: the `Plant` protocol every plant satisfies."""
+"""The simulation engine: the `Plant` protocol every plant satisfies, and its optional parts."""
 
-from t3kr.engine.protocol import AcceptsWrench, Plant
+from t3kr.engine.protocol import AcceptsWrench, DescribedRobot, Plant, ShowsItsRobot
 
-__all__ = ["AcceptsWrench", "Plant"]
+__all__ = ["AcceptsWrench", "DescribedRobot", "Plant", "ShowsItsRobot"]

@@ -11,7 +11,7 @@ rate [m/s, rad/s].
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -77,3 +77,23 @@ class AcceptsWrench(Protocol):
     def set_plate_wrench(self, wrench: np.ndarray) -> None:
         """Hold the wrench (F_x, F_y, F_z [N], torque about z [N·m]), shape (4,), until changed."""
         ...
+
+
+@runtime_checkable
+class DescribedRobot(Protocol):
+    """A robot that can describe itself for a run's record, so that a replay can rebuild it."""
+
+    def metadata(self) -> dict[str, Any]:
+        """JSON-ready description (`ClosedLoopRobot.metadata()`, `SerialRobot.metadata()`)."""
+        ...
+
+
+@runtime_checkable
+class ShowsItsRobot(Protocol):
+    """A plant of a robot other than the T3KR: `simulate` records `robot.metadata()` with its runs.
+
+    Attributes:
+        robot: the robot the plant simulates (a `DescribedRobot`).
+    """
+
+    robot: Any

@@ -128,10 +128,22 @@ class ClosedLoopRobot:
         return self.model.name
 
     def metadata(self) -> dict:
-        """What a run of this robot stores so that a replay can load it again (JSON-ready)."""
-        urdf, closures = self.files if self.files else ("", "")
+        """What a run of this robot stores so that a replay can load it again, anywhere (JSON-ready).
+
+        The text of the URDF and closure files, not their paths (a run copied to another
+        machine replays), with the files' names and the URDF's folder, where its meshes
+        are looked for; empty texts for a robot not loaded from files.
+        """
+        urdf, closures = self.files if self.files else (None, None)
         return {
-            "closed_loop": {"urdf": str(urdf), "closures": str(closures), "end_frame": self.end_frame},
+            "closed_loop": {
+                "urdf": "" if urdf is None else Path(urdf).name,
+                "closures": "" if closures is None else Path(closures).name,
+                "urdf_text": "" if urdf is None else Path(urdf).read_text(encoding="utf-8"),
+                "closures_text": "" if closures is None else Path(closures).read_text(encoding="utf-8"),
+                "mesh_folder": "" if urdf is None else str(Path(urdf).parent),
+                "end_frame": self.end_frame,
+            },
             "robot": self.name,
             "joint_names": list(self.joint_names),
         }

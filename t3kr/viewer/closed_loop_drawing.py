@@ -2,7 +2,10 @@
 
 A run of a `t3kr.model.mechanism.ClosedLoopRobot` stores `robot.metadata()`: the robot's
 name and joint names (so the replay treats it as the serial arms' runs: q of shape
-(N, n_a)) and "closed_loop", the URDF and closure files it was loaded from. The drawing
+(N, n_a)) and "closed_loop", the text of the URDF and closure files it was loaded from,
+so that the run replays wherever it is copied, without the files (meshes, if the URDF
+draws any, are looked for in the URDF's recorded folder). Runs saved before the texts
+were recorded name the files by path, and are loaded from there. The drawing
 assembles the full tree at each frame (Newton warm-started from the previous frame, so
 the assembly mode of the run is kept) and poses the URDF's visuals, primitives and
 meshes (.dae, .stl, .obj) alike, with `t3kr.viewer.serial_drawing.SerialRobotVisual`'s code.
@@ -13,12 +16,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from t3kr.errors import ModelFileError, ParameterError, RunFileError
 from t3kr.experiments.run import Run
+from t3kr.model.closures import parse_closure_text
 from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.viewer.serial_drawing import SerialRobotVisual
 
@@ -42,19 +47,27 @@ class ClosedLoopVisual(SerialRobotVisual):
     """The visual geometry of a closed-loop robot's URDF, posed at actuated values (a `RobotDrawing`).
 
     Args:
-        robot: the robot, loaded from a URDF file (`robot.files`).
+        robot: the robot.
+        urdf_text: the text of its URDF; None: read from the file it was loaded from (`robot.files`).
+        mesh_folders: folders where the URDF's relative and `package://` mesh paths are
+            looked for, with `urdf_text` (the URDF's own folder otherwise).
 
     Raises:
-        ModelFileError: the robot has no URDF file, or a geometry cannot be drawn.
+        ModelFileError: no URDF text and no URDF file, or a geometry cannot be drawn.
     """
 
-    def __init__(self, robot: ClosedLoopRobot) -> None:
-        if not robot.files:
-            raise ModelFileError(f"{robot.source}: a replay draws a robot loaded from a URDF file")
-        urdf = Path(robot.files[0])
-        geometry = pin.buildGeomFromUrdf(
-            robot.model, str(urdf), pin.GeometryType.VISUAL, package_dirs=[str(urdf.parent)]
-        )
+    def __init__(self, robot: ClosedLoopRobot, urdf_text: str | None = None, mesh_folders: Sequence[str] = ()) -> None:
+        if urdf_text is None:
+            if not robot.files:
+                raise ModelFileError(f"{robot.source}: a replay draws a robot loaded from a URDF file or text")
+            urdf = Path(robot.files[0])
+            urdf_text, mesh_folders = urdf.read_text(encoding="utf-8"), [str(urdf.parent)]
+        try:
+            geometry = pin.buildGeomFromUrdfString(
+                robot.model, urdf_text, pin.GeometryType.VISUAL, package_dirs=list(mesh_folders)
+            )
+        except (RuntimeError, ValueError) as error:
+            raise ModelFileError(f"{robot.source}: cannot build its visual geometry: {error}") from error
         adapter = _TreeView(n=robot.model.nv, name=robot.name, end_effector=robot.end_frame, model=robot.model)
         super().__init__(adapter, geometry)
         self.closed_loop = robot
@@ -80,21 +93,56 @@ class ClosedLoopVisual(SerialRobotVisual):
         return np.array([placement.homogeneous for placement in self._geometry_data.oMg]).reshape(-1, 4, 4)
 
 
+def closed_loop_visual_of(
+    runs: Sequence[Run], robot: ClosedLoopRobot | None = None, names: Sequence[str] | None = None
+) -> ClosedLoopVisual:
+    """The drawing of closed-loop runs: of `robot`, or of the robot their metadata records.
+
+    Raises:
+        RunFileError: the recorded robot cannot be rebuilt, or the runs' joints are not the robot's.
+    """
+    if robot is not None:
+        return ClosedLoopVisual(closed_loop_robot_of(runs, robot, names))
+    robot = closed_loop_robot_of(runs, None, names)
+    entry = runs[0].metadata["closed_loop"]
+    if not _has_texts(entry):
+        return ClosedLoopVisual(robot)
+    folder = entry.get("mesh_folder")
+    folders = [folder] if isinstance(folder, str) and folder and Path(folder).is_dir() else []
+    try:
+        return ClosedLoopVisual(robot, entry["urdf_text"], folders)
+    except ModelFileError as error:
+        name = names[0] if names else "run 1"
+        raise RunFileError(f"run {name}: cannot draw its closed-loop robot {robot.name!r}: {error}") from error
+
+
+def _has_texts(entry: Any) -> bool:
+    return isinstance(entry, dict) and all(isinstance(entry.get(key), str) and entry[key] for key in TEXT_KEYS)
+
+
+TEXT_KEYS = ("urdf_text", "closures_text")
+"""Entries of metadata["closed_loop"] that hold the robot's files (`ClosedLoopRobot.metadata()`)."""
+
+
 def closed_loop_robot_of(
     runs: Sequence[Run], robot: ClosedLoopRobot | None = None, names: Sequence[str] | None = None
 ) -> ClosedLoopRobot:
-    """The robot that closed-loop runs are of: `robot`, or loaded from the files in their metadata.
+    """The robot that closed-loop runs are of: `robot`, or rebuilt from their metadata.
+
+    From the recorded texts of its URDF and closure files if the metadata has them, else
+    (a run saved before they were recorded) from the files it names.
 
     Raises:
-        RunFileError: the files cannot be loaded, or the runs' joints are not the robot's.
+        RunFileError: the robot cannot be rebuilt, or the runs' joints are not the robot's.
     """
     names = list(names) if names is not None else [f"run {i + 1}" for i in range(len(runs))]
     if robot is None:
         entry = runs[0].metadata["closed_loop"]
         try:
-            robot = load_closed_loop(entry["urdf"], entry["closures"], entry.get("end_frame"))
+            robot = _recorded_robot(entry, names[0]) if _has_texts(entry) else _robot_from_files(entry)
         except (ModelFileError, KeyError, TypeError) as error:
-            raise RunFileError(f"run {names[0]}: cannot load its closed-loop robot ({entry!r}): {error}") from error
+            shown = {key: value for key, value in entry.items() if key not in TEXT_KEYS} if _has_texts(entry) else entry
+            raise RunFileError(f"run {names[0]}: cannot load its closed-loop robot ({shown!r}): {error}") from error
     for name, run in zip(names, runs, strict=True):
         joints = tuple(run.metadata.get("joint_names", ()))
         if joints != robot.joint_names:
@@ -102,3 +150,19 @@ def closed_loop_robot_of(
                 f"run {name}: its joints {list(joints)} are not those of {robot.name}: {robot.joint_names}"
             )
     return robot
+
+
+def _recorded_robot(entry: dict, run_name: str) -> ClosedLoopRobot:
+    source = f"{entry.get('urdf') or 'the URDF'} recorded in run {run_name}"
+    try:
+        model = pin.buildModelFromXML(entry["urdf_text"])
+    except (RuntimeError, ValueError) as error:
+        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {error}") from error
+    spec = parse_closure_text(
+        entry["closures_text"], f"{entry.get('closures') or 'the closures'} recorded in run {run_name}"
+    )
+    return ClosedLoopRobot(model, spec, source, entry.get("end_frame"))
+
+
+def _robot_from_files(entry: dict) -> ClosedLoopRobot:
+    return load_closed_loop(entry["urdf"], entry["closures"], entry.get("end_frame"))

@@ -101,10 +101,13 @@ def _summary(run: Run) -> str:
 
 
 def heading_of(run: Run, visual: RobotDrawing) -> str:
-    """What the runs are of: "Scenario 1" (a T3KR run), "ur5 (example-robot-data)" (a serial arm's)."""
+    """What the runs are of: "Scenario 1" (a T3KR run), "ur5 (example-robot-data)" (a serial arm's).
+
+    A T3KR run without a scenario (a bare `simulate` run) is of "Simulation".
+    """
     scenario = run.metadata.get("scenario")
     if not is_serial_run(run):
-        return f"Scenario {scenario}"
+        return "Simulation" if scenario is None else f"Scenario {scenario}"
     return visual.title + (f", scenario {scenario}" if scenario is not None else "")
 
 

@@ -110,14 +110,17 @@ def write_replay(
         if not any(is_serial_run(run) for run in runs):
             listing = ", ".join(f"{name} is {task}" for name, task in zip(names, tasks, strict=True))
             raise ReplayError(f"a comparison overlays runs of one scenario: {listing}")
-        kinds = [task if is_serial_run(run) else f"T3KR {task}" for run, task in zip(runs, tasks, strict=True)]
+        kinds = [
+            f"T3KR {task}" if not is_serial_run(run) and "scenario" in run.metadata else task
+            for run, task in zip(runs, tasks, strict=True)
+        ]
         listing = ", ".join(f"{name} is of {kind}" for name, kind in zip(names, kinds, strict=True))
         raise ReplayError(f"a comparison overlays runs of one robot and scenario: {listing}")
     visual = robot_drawing(runs, robot, names)
     camera = camera or default_camera(runs, visual)
     entries = entries_of(runs)
     scene = build_scene(entries, fps, visual, camera)
-    heading = heading_of(runs[0], visual) if is_serial_run(runs[0]) else f"T3KR scenario {runs[0].metadata['scenario']}"
+    heading = heading_of(runs[0], visual) if is_serial_run(runs[0]) else f"T3KR {heading_of(runs[0], visual).lower()}"
     title = f"{heading}: " + ", ".join(entry.label for entry in entries)
     text = page_html(scene, title, legend_html(entries, visual))
     with atomic_path(out, overwrite=overwrite) as partial:

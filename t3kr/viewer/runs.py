@@ -12,14 +12,16 @@ from t3kr.experiments.run import Run
 from t3kr.model.mechanism import ClosedLoopRobot
 from t3kr.model.robot import T3KR
 from t3kr.serial.robot import SerialRobot
-from t3kr.viewer.closed_loop_drawing import ClosedLoopVisual, closed_loop_robot_of, is_closed_loop_run
+from t3kr.viewer.closed_loop_drawing import closed_loop_visual_of, is_closed_loop_run
 from t3kr.viewer.drawing import T3KR_JOINTS, RobotDrawing, RobotVisual
 from t3kr.viewer.serial_drawing import SerialRobotVisual, serial_robot_of
 
 REPLAY_KEYS = ("t", "q", "X", "X_d", "release_times", "release_states")
 """Arrays of a run file that a replay needs (`payload`, if present, gives the pick times)."""
-REPLAY_METADATA = ("controller", "scenario", "target")
-"""Metadata entries that a replay of a T3KR run needs."""
+REPLAY_METADATA: tuple[str, ...] = ()
+"""Metadata entries that a replay of a T3KR run needs: none, so any `simulate` run of the T3KR
+replays; "controller", "seed", "scenario" and "target" (where thrown objects land) are used if
+present."""
 SERIAL_REPLAY_METADATA = ("robot", "joint_names")
 """Metadata entries that a replay of a serial arm's run needs (`SerialRobot.metadata()` gives
 them; "controller", "seed" and "target" are used if present)."""
@@ -33,7 +35,7 @@ def is_serial_run(run: Run) -> bool:
 def check_replay_run(run: Run, name: str) -> Run:
     """Check that `run` has what a replay draws; return it.
 
-    A T3KR run needs the metadata of `REPLAY_METADATA` and q of shape (N, 4); a serial
+    A T3KR run needs q of shape (N, 4) (and the metadata of `REPLAY_METADATA`: none); a serial
     arm's run (`is_serial_run`) those of `SERIAL_REPLAY_METADATA` and q of shape (N, n)
     with n its number of joint names. The target, if there is one, is 3 finite coordinates.
 
@@ -124,7 +126,7 @@ def robot_drawing(
     if is_closed_loop_run(runs[0]):
         if robot is not None and not isinstance(robot, ClosedLoopRobot):
             raise ReplayError(f"the runs are of the closed-loop robot {runs[0].metadata['robot']!r}, not {robot!r}")
-        return ClosedLoopVisual(closed_loop_robot_of(runs, robot, names))
+        return closed_loop_visual_of(runs, robot, names)
     name = runs[0].metadata["robot"]
     if isinstance(robot, T3KR):
         raise ReplayError(f"the runs are of the serial arm {name!r}, and the robot given is a T3KR")
@@ -136,8 +138,8 @@ def robot_drawing(
 
 
 def task_of(run: Run) -> str:
-    """What a comparison's runs must share: "scenario 1" (T3KR), "ur5" (a serial arm)."""
+    """What a comparison's runs must share: "scenario 1" (T3KR), "the T3KR" (no scenario), "ur5" (a serial arm)."""
     if not is_serial_run(run):
-        return f"scenario {run.metadata['scenario']}"
+        return f"scenario {run.metadata['scenario']}" if "scenario" in run.metadata else "the T3KR"
     scenario = f" scenario {run.metadata['scenario']}" if "scenario" in run.metadata else ""
     return f"{run.metadata['robot']}{scenario}"

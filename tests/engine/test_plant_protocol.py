@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from t3kr.engine import AcceptsWrench, Plant
+from t3kr.engine import AcceptsWrench, DescribedRobot, Plant, ShowsItsRobot
 from t3kr.model.example_robots import example_path
 from t3kr.model.loop_plant import ClosedLoopPlant
 from t3kr.model.mechanism import load_closed_loop
@@ -60,3 +60,14 @@ def test_an_object_without_advance_is_not_a_plant():
         def set_payload(self, mass): ...
 
     assert not isinstance(Frozen(), Plant)
+
+
+@pytest.mark.parametrize(("name", "shows"), [("T3KR", False), ("five-bar", True), ("UR5", True)])
+def test_the_plants_of_other_robots_show_a_robot_that_describes_itself(name, shows):
+    factory, q = PLANTS[name]
+    plant = factory()
+    plant.reset(q)
+    assert isinstance(plant, ShowsItsRobot) is shows
+    if shows:
+        assert isinstance(plant.robot, DescribedRobot)
+        assert plant.robot.metadata()["joint_names"] and plant.robot.metadata()["robot"]

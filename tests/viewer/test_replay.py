@@ -259,8 +259,6 @@ def test_run_file_with_only_the_replay_keys_is_enough(tmp_path, robot, run):
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda r: dataclasses.replace(r, metadata={k: v for k, v in r.metadata.items() if k != "target"}),
-         r"lacks the metadata key\(s\) target"),
         (lambda r: dataclasses.replace(r, q=r.q[:, :3].copy()), r"q has shape \(301, 3\): expected \(301, 4\)"),
         (lambda r: dataclasses.replace(r, release_states=np.zeros((2, 8))), r"release_states has shape \(2, 8\)"),
         (lambda r: dataclasses.replace(r, metadata={**r.metadata, "target": [0.0, 1.0]}), "metadata target"),

@@ -48,8 +48,10 @@ def test_a_saved_run_is_replayed_from_its_metadata(saved_run, tmp_path):
     assert "five_bar (closed loop)" in text
 
 
-def test_a_run_whose_files_are_gone_is_named(saved_run, tmp_path):
+def test_an_old_run_whose_files_are_gone_is_named(saved_run, tmp_path):
     run = Run.load(saved_run)
-    run.metadata["closed_loop"]["urdf"] = str(tmp_path / "missing.urdf")
+    entry = run.metadata["closed_loop"]
+    entry.pop("urdf_text"), entry.pop("closures_text")  # as saved before the texts were recorded
+    entry["urdf"] = str(tmp_path / "missing.urdf")
     with pytest.raises(RunFileError, match="missing.urdf"):
         robot_drawing([run], names=["gone.npz"])

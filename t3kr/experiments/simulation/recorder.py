@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from t3kr.control import JointReference
-from t3kr.engine import Plant
+from t3kr.engine import DescribedRobot, Plant, ShowsItsRobot
 from t3kr.errors import DivergenceError
 from t3kr.experiments.run import Run
 
@@ -23,7 +23,8 @@ class Recorder:
         cartesian_reference: X_d, shape (N, 4), or None (stored as NaN).
         release_times: the run's release times [s], shape (K,).
         release_states: the TCP state at each release, shape (K, 8) (filled by the schedule).
-        metadata: stored with the run.
+        metadata: stored with the run, after the description of the plant's robot if it has
+            one (`t3kr.engine.ShowsItsRobot`: its runs replay without further metadata).
     """
 
     def __init__(
@@ -41,7 +42,8 @@ class Recorder:
         self._cartesian = cartesian_reference
         self._release_times = release_times
         self._release_states = release_states
-        self._metadata = dict(metadata or {})
+        robot = plant.robot if isinstance(plant, ShowsItsRobot) else None
+        self._metadata = {**(robot.metadata() if isinstance(robot, DescribedRobot) else {}), **(metadata or {})}
         self.q, self.qd = np.empty((n_samples, n)), np.empty((n_samples, n))
         self.q_meas, self.tau = np.empty((n_samples, n)), np.empty((n_samples, n))
         self.pose, self.pose_rate = np.empty((n_samples, 4)), np.empty((n_samples, 4))

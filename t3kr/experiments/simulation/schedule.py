@@ -102,7 +102,7 @@ def _segments(changes: list[float], dt: float, n_samples: int, sub_steps: int) -
     only the others (a change inside or at the end, or a lag's sub-steps) one by one.
     """
     splits = _split_points(changes, dt, n_samples)
-    starts = (np.arange(n_samples) * dt).tolist()  # k·dt and (k + 1)·dt, as the loop below computes them
+    starts = (np.arange(n_samples) * dt).tolist()  # k·dt and (k + 1)·dt: the same float64 products as k * dt
     ends = (np.arange(1, n_samples + 1) * dt).tolist()
     periods: list[tuple[Segment, ...]] = [((end - start, end, False),) for start, end in zip(starts, ends, strict=True)]
     pending = iter([*changes, math.inf])
@@ -110,23 +110,18 @@ def _segments(changes: list[float], dt: float, n_samples: int, sub_steps: int) -
     while upcoming <= TIME_TOLERANCE:
         upcoming = next(pending)
     reach = (np.asarray(ends) + TIME_TOLERANCE).tolist()  # a change at or before reach[k] is due in period k
-    special = sorted(splits)
+    split = sorted(splits)
     k = 0
     while k < n_samples:
         if sub_steps == 1:  # jump to the next period with a split or a change due
-            k = min(
-                bisect.bisect_left(reach, upcoming, lo=k),
-                special[bisect.bisect_left(special, k)] if special and special[-1] >= k else n_samples,
-            )
+            next_split = bisect.bisect_left(split, k)
+            k_split = split[next_split] if next_split < len(split) else n_samples
+            k = min(bisect.bisect_left(reach, upcoming, lo=k), k_split)
             if k >= n_samples:
                 break
-        start, end = starts[k], ends[k]
-        instants = [*splits[k], end] if k in splits else [end]
-        if sub_steps > 1:
-            grid = [start + (end - start) * (i + 1) / sub_steps for i in range(sub_steps - 1)]
-            instants = sorted(set(instants) | {g for g in grid if all(abs(g - c) > TIME_TOLERANCE for c in instants)})
+        start = starts[k]
         segments = []
-        for instant in instants:
+        for instant in _instants(start, ends[k], splits.get(k, []), sub_steps):
             due = upcoming <= instant + TIME_TOLERANCE
             while upcoming <= instant + TIME_TOLERANCE:  # every change made at this instant
                 upcoming = next(pending)
@@ -135,6 +130,15 @@ def _segments(changes: list[float], dt: float, n_samples: int, sub_steps: int) -
         periods[k] = tuple(segments)
         k += 1
     return periods
+
+
+def _instants(start: float, end: float, splits: list[float], sub_steps: int) -> list[float]:
+    """The ends of the sub-intervals of the period [start, end] [s]: its split points, sub-steps and end."""
+    instants = [*splits, end]
+    if sub_steps > 1:
+        grid = [start + (end - start) * (i + 1) / sub_steps for i in range(sub_steps - 1)]
+        instants = sorted(set(instants) | {g for g in grid if all(abs(g - c) > TIME_TOLERANCE for c in instants)})
+    return instants
 
 
 def _split_points(changes: list[float], dt: float, n_samples: int) -> dict[int, list[float]]:
