@@ -15,6 +15,8 @@ from t3kr.experiments.simulation.sensor import is_real
 MAX_TRACKING_ERROR = 0.5
 """A joint error above this [rad] stops the run as diverged."""
 
+_largest = np.maximum.reduce
+
 
 @dataclass(frozen=True)
 class Saturation:
@@ -75,10 +77,9 @@ class ControllerStage:
         if self._limit is not None:
             command = np.clip(command, -self._limit, self._limit)
         error = self._q_reference[k] - q
-        # One dot product checks that τ is finite (NaN/inf propagate; a finite |τ|² does not).
-        if not (
-            math.isfinite(command @ command) and error.max() < MAX_TRACKING_ERROR and error.min() > -MAX_TRACKING_ERROR
-        ):
+        # One dot product checks that τ is finite (NaN/inf propagate; a finite |τ|² does not), one
+        # reduction the error (max |e| < limit, NaN failing it), the ufunc's own: no wrapper per step.
+        if not (math.isfinite(command @ command) and _largest(np.abs(error)) < MAX_TRACKING_ERROR):
             raise self._diverged(k, q, command, error)
         return command
 
