@@ -62,3 +62,18 @@ def test_reproduce_lists_a_divergence_by_its_recorded_fields():
     old = {"time_s": 0.351, "message": "irc diverged at t = 0.3510 s: q = [1. 2.] rad"}  # saved by an older version
     assert _divergence_headline("IRC", old) == old["message"]
     assert _divergence_headline("IRC", None) == "IRC diverged at t = 0"
+
+
+def test_the_tuning_objective_reports_a_divergence_by_its_fields(monkeypatch):
+    runner = pytest.importorskip("t3kr.experiments.campaign.runner")  # the campaign extra
+    from t3kr.experiments.scenarios import Conditions
+    from t3kr.experiments.tuning.objective import evaluate
+    from t3kr.experiments.tuning.training import Sample
+
+    class Diverging:
+        def run(self, controller, seed, **gains):
+            raise DivergenceError("irc diverged", time=0.25, q=np.ones(4), detail="joint error 0.6 rad > 0.5 rad")
+
+    monkeypatch.setattr(runner, "scenario_for", lambda number, conditions: Diverging())
+    evaluation = evaluate("IRC", {}, [Sample(3, 1, Conditions(), 0, {})])
+    assert evaluation.diverged == "sample 3: irc diverged at t = 0.2500 s"
