@@ -51,7 +51,8 @@ class SensorStage:
 
     The whole run's noise is drawn at construction, shape (N, n), so the draws do not depend
     on where a run stops. Before the first sample the sensor is taken to have read the
-    reference's first angles (the robot at rest there), so the first rate is the noise's.
+    reference's first angles with the first sample's noise, so the first rate is zero for a
+    plant that starts there (`simulate` resets it there).
 
     Args:
         sensor: the encoders.
