@@ -64,7 +64,7 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
         try:
             indices = sample.task().run(controller, seed=sample.noise_seed, **options).indices()
         except DivergenceError as error:
-            message = f"sample {sample.index}: {str(error).split(': q =')[0]}"
+            message = f"sample {sample.index}: {error.headline}"
             return Evaluation(tuple(rmse), tuple(noise), message, time.perf_counter() - started)
         rmse.append(indices.rmse_x_mm)
         noise.append(math.sqrt(float(np.mean(np.square(indices.torque_noise_nm)))))
