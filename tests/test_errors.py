@@ -65,7 +65,7 @@ def test_reproduce_lists_a_divergence_by_its_recorded_fields():
 
 
 def test_the_tuning_objective_reports_a_divergence_by_its_fields(monkeypatch):
-    runner = pytest.importorskip("t3kr.experiments.campaign.runner")  # the campaign extra
+    pytest.importorskip("t3kr.experiments.campaign.runner")  # the campaign extra
     from t3kr.experiments.scenarios import Conditions
     from t3kr.experiments.tuning.objective import evaluate
     from t3kr.experiments.tuning.training import Sample
@@ -74,6 +74,6 @@ def test_the_tuning_objective_reports_a_divergence_by_its_fields(monkeypatch):
         def run(self, controller, seed, **gains):
             raise DivergenceError("irc diverged", time=0.25, q=np.ones(4), detail="joint error 0.6 rad > 0.5 rad")
 
-    monkeypatch.setattr(runner, "scenario_for", lambda number, conditions: Diverging())
+    monkeypatch.setattr(Sample, "task", lambda self: Diverging())
     evaluation = evaluate("IRC", {}, [Sample(3, 1, Conditions(), 0, {})])
     assert evaluation.diverged == "sample 3: irc diverged at t = 0.2500 s"
