@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
@@ -11,6 +12,9 @@ from t3kr.errors import ParameterError
 
 GainValue = float | np.ndarray
 """A gain: one float for every joint, or a per-joint read-only vector of shape (n,)."""
+
+GainSpace = Mapping[str, tuple[float, float]]
+"""Log-uniform search bounds per gain keyword, in the gain's unit: {"Kp": (low, high)}, 0 < low < high."""
 
 
 def coerce_gain(owner: str, name: str, value: Any, *, strict: bool) -> GainValue:

@@ -23,10 +23,30 @@ class Controller(Protocol):
     The simulator calls ``reset(reference)`` once per run, then ``step(k, q, qd)``
     for k = k0, k0 + 1, ... (consecutive samples); the returned torque is held
     for one control period ``reference.dt``.
+
+    A controller written outside this package is named by its import path,
+    ``"package.module:Class"``, wherever a controller name is accepted (``t3kr run
+    --controller``, ``t3kr tune --controllers``, a campaign's ``controllers``, gains
+    files, :func:`t3kr.control.make_controller`, ``Scenario.run``). Its class must:
+
+    - build with ``Class(model=model, **gains)``: ``model`` is the task's dynamics model
+      for the controllers (``M(q)``, ``C(q, qd)``, ``G(q)``; possibly wrong on purpose)
+      or None, and each gain is a keyword with a default;
+    - have a class attribute ``name`` (letters, digits and ``_ . + -``, not a built-in
+      short name): its label in every table, run file and replay;
+    - have ``reset(reference)`` and ``step(k, q, qd) -> tau`` as below;
+    - optionally, declare ``GAIN_SPACE = {"kp": (low, high), ...}``: log-uniform search
+      bounds of gain keywords of the constructor (0 < low < high, finite, in the units
+      its docstring gives), which makes it tunable by ``t3kr tune``; the search starts
+      at the constructor's defaults.
+
+    The module must be importable wherever it runs: installed, or on ``PYTHONPATH`` of
+    this process and of every Dask worker. :mod:`t3kr.control.plugins` checks the
+    contract and names the path in every error.
     """
 
     name: str
-    """Short name, as accepted by :func:`t3kr.control.make_controller`."""
+    """Label: a built-in short name (:data:`t3kr.control.CONTROLLER_NAMES`) or a plug-in's own."""
 
     def reset(self, reference: JointReference) -> None:
         """Clear the internal state and precompute what depends only on the reference.

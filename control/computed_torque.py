@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
 
-from ._validation import Gains, GainValue
+from ._validation import Gains, GainSpace, GainValue
 from .base import _TrackingBase
 from .model import DynamicsModel, check_model
 from .reference import JointReference
@@ -67,9 +68,18 @@ class ComputedTorqueController(_TrackingBase[ComputedTorqueGains]):
     Args:
         model: dynamics model.
         gains: outer-loop gains.
+
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint): with an exact
+    model the error obeys ë1 + Kd ė1 + Kp e1 = 0, critically damped at ω for Kp = ω²,
+    Kd = 2ω; the bounds hold ω from 5 to 500 rad/s (half the rate of a 1 kHz loop) and
+    leave Kd a decade of damping either side:
+
+    - Kp: [10, 3e5] 1/s²: ω² from 25 to 2.5e5.
+    - Kd: [1, 1000] 1/s: 2ω from 10 to 1000.
     """
 
     name = "computed-torque"
+    GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType({"Kp": (10.0, 3e5), "Kd": (1.0, 1000.0)})
 
     def __init__(self, model: DynamicsModel, gains: ComputedTorqueGains | None = None) -> None:
         super().__init__()

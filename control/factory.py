@@ -1,44 +1,15 @@
-"""Build a controller from its short name: ``make_controller("irc", alpha=2.0)``."""
+"""Build a controller from its name: ``make_controller("irc", alpha=2.0)``, or a plug-in by its path."""
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 from t3kr.errors import ParameterError
 
-from ._validation import Gains
 from .base import Controller
-from .computed_torque import ComputedTorqueController, ComputedTorqueGains
-from .ff_rise import FfRiseController
-from .ipid import IpidController, IpidGains
-from .irc import IrcController, IrcGains
 from .model import DynamicsModel
-from .pd import PdController, PdGains
-from .rise import RiseGains
-from .st_smc import FfStSmcController, StSmcGains
-
-
-@dataclass(frozen=True)
-class _Entry:
-    cls: type
-    gains: type[Gains]
-    model: Literal["required", "optional", "unused"]
-    options: tuple[str, ...] = ()
-
-
-_REGISTRY: dict[str, _Entry] = {
-    "irc": _Entry(IrcController, IrcGains, "unused", ("estimator",)),
-    "ff-rise": _Entry(FfRiseController, RiseGains, "required", ("feedforward_offset",)),
-    "ff-st-smc": _Entry(FfStSmcController, StSmcGains, "required", ("feedforward_offset",)),
-    "ipid": _Entry(IpidController, IpidGains, "unused", ("estimator",)),
-    "pd": _Entry(PdController, PdGains, "optional"),
-    "computed-torque": _Entry(ComputedTorqueController, ComputedTorqueGains, "required"),
-}
-
-CONTROLLER_NAMES: tuple[str, ...] = tuple(_REGISTRY)
-"""Names accepted by :func:`make_controller`."""
+from .plugins import CONTROLLER_NAMES, accepted_options, builtin_entry, controller_class
 
 
 def make_controller(name: str, model: DynamicsModel | None = None, **options: Any) -> Controller:
@@ -50,23 +21,29 @@ def make_controller(name: str, model: DynamicsModel | None = None, **options: An
     ``estimator=`` (a FiniteDifference / Algebraic instance or its name); for
     "ff-rise" and "ff-st-smc", ``feedforward_offset=`` (0 at the sample, 0.5 mid-period).
 
+    A plug-in, named ``"package.module:Class"`` (see :mod:`t3kr.control.plugins`), is
+    built as ``Class(model=model, **options)``.
+
     Args:
-        name: one of "irc", "ff-rise", "ff-st-smc", "ipid", "pd", "computed-torque".
+        name: one of "irc", "ff-rise", "ff-st-smc", "ipid", "pd", "computed-torque", or
+            a plug-in's import path.
         model: dynamics model: required by "ff-rise", "ff-st-smc" and
             "computed-torque"; optional for "pd" (gravity compensation); not used
-            (and ignored, so one call fits all names) by "irc" and "ipid".
-        **options: gains, gain fields, estimator (see above).
+            (and ignored, so one call fits all names) by "irc" and "ipid"; given as is
+            to a plug-in.
+        **options: gains, gain fields, estimator (see above); a plug-in's keywords.
 
     Returns:
         A fresh controller; call ``reset(reference)`` before stepping it.
 
     Raises:
         ParameterError: unknown name or option (the message lists the valid
-            ones), a model-based controller without a model, or invalid gains.
+            ones), a model-based controller without a model, invalid gains, or a
+            plug-in that cannot be imported or breaks the contract.
     """
-    entry = _REGISTRY.get(name)
+    entry = builtin_entry(name) if isinstance(name, str) else None
     if entry is None:
-        raise ParameterError(f"unknown controller {name!r}; valid names: {', '.join(CONTROLLER_NAMES)}")
+        return _make_plugin(name, controller_class(name), model, options)
     fields = [f.name for f in dataclasses.fields(entry.gains)]
     unknown = sorted(set(options) - {"gains", *fields, *entry.options})
     if unknown:
@@ -92,3 +69,20 @@ def make_controller(name: str, model: DynamicsModel | None = None, **options: An
         kwargs["model"] = model
     controller: Controller = entry.cls(**kwargs)
     return controller
+
+
+def _make_plugin(path: str, cls: type, model: DynamicsModel | None, options: dict[str, Any]) -> Controller:
+    valid = accepted_options(cls)
+    unknown = [] if valid is None else sorted(set(options) - set(valid))
+    if unknown:
+        raise ParameterError(f"{path}: unknown option(s) {', '.join(unknown)}; valid: {', '.join(valid or ())}")
+    try:
+        controller: Controller = cls(model=model, **options)
+    except ParameterError:
+        raise
+    except (TypeError, ValueError) as error:  # the plug-in's own checks, as ours
+        raise ParameterError(f"{path}: {' '.join(str(error).split())}") from error
+    return controller
+
+
+__all__ = ["CONTROLLER_NAMES", "make_controller"]

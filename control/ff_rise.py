@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from types import MappingProxyType
+from typing import ClassVar
+
 import numpy as np
 
+from ._validation import GainSpace
 from .base import _FeedforwardTracking, filtered_error
 from .model import DynamicsModel
 from .reference import JointReference
@@ -21,9 +25,22 @@ class FfRiseController(_FeedforwardTracking[RiseGains]):
         gains: RISE gains, torque units ((Ks + 1) in N·m·s/rad); default Table 2.
         feedforward_offset: where in the period the feedforward is evaluated (fraction of
             dt; 0 at the sample, 0.5 mid-period), see :class:`~t3kr.control.base._FeedforwardTracking`.
+
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint; IRC's bounds for
+    the same gains):
+
+    - lam: [10, 3000] 1/s: e2 = ė1 + λ e1; 3000/s is a 0.3 ms time constant.
+    - Lambda: [1e-3, 10] 1/s: RISE's integral weight of e2, four decades around 0.3.
+    - Ks: [1, 1000], (Ks + 1) in N·m·s/rad: (Ks + 1)λ up to 3e6 N·m/rad, past what a
+      1 kHz loop holds.
+    - beta: [1e-3, 100] N·m/s: the integral of sgn(e2), up to the peak torques of
+      Scenario 1 within a second.
     """
 
     name = "ff-rise"
+    GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType(
+        {"lam": (10.0, 3000.0), "Lambda": (1e-3, 10.0), "Ks": (1.0, 1000.0), "beta": (1e-3, 100.0)}
+    )
 
     def __init__(self, model: DynamicsModel, gains: RiseGains | None = None, feedforward_offset: float = 0.0) -> None:
         super().__init__(model, feedforward_offset)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-from ._validation import Gains, GainValue
+from ._validation import Gains, GainSpace, GainValue
 from .estimators import EstimatorSpec
 from .mfc import ModelFreeController
 from .reference import JointReference
@@ -73,9 +74,24 @@ class IpidController(ModelFreeController[IpidGains]):
     Args:
         gains: iPID gains.
         estimator: F estimator (default finite differences).
+
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint): with F̂ exact the
+    loop is s³ + Kd s² + Kp s + Ki; the bounds hold (s + ω)³ for ω from 3 to 300 rad/s
+    (Kd = 3ω, Kp = 3ω², Ki = ω³; the defaults are ω = 30) and leave each gain a decade
+    beyond, so unequal poles are reachable too:
+
+    - Kp: [10, 3e5] 1/s²: 3ω² from 27 to 2.7e5.
+    - Ki: [1, 3e7] 1/s³: ω³ from 27 to 2.7e7; 1 (not 0: the search is in log scale) is
+      an integral too small to matter over a run.
+    - Kd: [1, 1000] 1/s: 3ω from 9 to 900.
+    - alpha: [0.1, 10] rad/s² per N·m: IRC's bounds (1/α covers the T3KR's joint
+      inertias, 0.6–2.7 kg·m², with a factor 4 either side).
     """
 
     name = "ipid"
+    GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType(
+        {"Kp": (10.0, 3e5), "Ki": (1.0, 3e7), "Kd": (1.0, 1000.0), "alpha": (0.1, 10.0)}
+    )
 
     def __init__(self, gains: IpidGains | None = None, estimator: EstimatorSpec | str = "finite-difference") -> None:
         super().__init__(estimator)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
 
-from ._validation import GainValue
+from ._validation import GainSpace, GainValue
 from .base import filtered_error
 from .estimators import EstimatorSpec
 from .mfc import ModelFreeController
@@ -44,9 +45,29 @@ class IrcController(ModelFreeController[IrcGains]):
         estimator: F estimator: :class:`FiniteDifference` (default), :class:`Algebraic`,
             or one of their names. DESIGN §3: α = 1.6 is expected to diverge with
             an algebraic window of more than a few samples; retune α for it.
+
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint; λ, Λ, Ks and β
+    have FF-RISE's numeric bounds, so neither gets a wider search, though IRC's act on the
+    torque through 1/α):
+
+    - lam: [10, 3000] 1/s: e2 = ė1 + λ e1; 3000/s is a 0.3 ms time constant.
+    - Lambda: [1e-3, 10] 1/s: RISE's integral weight of e2, four decades around 0.3.
+    - Ks: [1, 1000], (Ks + 1) in 1/s: (Ks + 1)λ up to 3e6 /s², past what a 1 kHz loop holds.
+    - beta: [1e-3, 100] rad/s³: the integral of sgn(e2).
+    - alpha: [0.1, 10] rad/s² per N·m: 1/α covers the T3KR's joint inertias
+      (0.6–2.7 kg·m²) with a factor 4 either side.
     """
 
     name = "irc"
+    GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType(
+        {
+            "lam": (10.0, 3000.0),
+            "Lambda": (1e-3, 10.0),
+            "Ks": (1.0, 1000.0),
+            "beta": (1e-3, 100.0),
+            "alpha": (0.1, 10.0),
+        }
+    )
 
     def __init__(self, gains: IrcGains | None = None, estimator: EstimatorSpec | str = "finite-difference") -> None:
         super().__init__(estimator)

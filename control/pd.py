@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
 
-from ._validation import Gains, GainValue
+from ._validation import Gains, GainSpace, GainValue
 from .base import _TrackingBase
 from .model import DynamicsModel, gravity_torque
 from .reference import JointReference
@@ -45,9 +46,17 @@ class PdController(_TrackingBase[PdGains]):
         model: if given, the gravity torque G(q_d[k]) along the reference is
             precomputed at reset and added (PD with gravity compensation);
             if None, a plain PD.
+
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint): a joint of
+    inertia m critically damped at ω has Kp = mω², Kd = 2mω; the bounds hold ω from 5 to
+    500 rad/s (half the rate of a 1 kHz loop) for m over the T3KR's 0.6–2.7 kg·m²:
+
+    - Kp: [10, 1e6] N·m/rad: mω² from 15 to 6.8e5.
+    - Kd: [1, 3000] N·m·s/rad: 2mω from 6 to 2700.
     """
 
     name = "pd"
+    GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType({"Kp": (10.0, 1e6), "Kd": (1.0, 3000.0)})
 
     def __init__(self, gains: PdGains | None = None, model: DynamicsModel | None = None) -> None:
         super().__init__()

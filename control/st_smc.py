@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-from ._validation import Gains, GainValue
+from ._validation import Gains, GainSpace, GainValue
 from .base import _FeedforwardTracking, filtered_error
 from .model import DynamicsModel
 from .reference import JointReference
@@ -80,9 +81,19 @@ class FfStSmcController(_FeedforwardTracking[StSmcGains]):
         gains: super-twisting gains; default Table 2.
         feedforward_offset: where in the period the feedforward is evaluated (fraction of
             dt; 0 at the sample, 0.5 mid-period), see :class:`~t3kr.control.base._FeedforwardTracking`.
+
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint):
+
+    - K1: [1, 3000] N·m·s/rad: the proportional term on s = ė1 + λ e1.
+    - K2: [1e-3, 100] N·m·(s/rad)^½: the super-twisting |s|^½ sgn(s) term.
+    - K3: [1e-3, 100] N·m/s: the integral of sgn(s).
+    - lam: [10, 3000] 1/s: RISE's bounds for λ (3000/s is a 0.3 ms time constant).
     """
 
     name = "ff-st-smc"
+    GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType(
+        {"K1": (1.0, 3000.0), "K2": (1e-3, 100.0), "K3": (1e-3, 100.0), "lam": (10.0, 3000.0)}
+    )
 
     def __init__(self, model: DynamicsModel, gains: StSmcGains | None = None, feedforward_offset: float = 0.0) -> None:
         super().__init__(model, feedforward_offset)

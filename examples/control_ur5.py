@@ -36,8 +36,8 @@ import numpy as np
 from t3kr.control import JointReference, make_controller
 
 from t3kr.errors import DivergenceError
+from t3kr.experiments.controllers import BUILTIN_CONTROLLERS, PAPER_CONTROLLERS, resolve_controller
 from t3kr.experiments.run import Run, improvement
-from t3kr.experiments.scenarios import CONTROLLER_KEYS, PAPER_CONTROLLERS, display_name
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
 from t3kr.serial import (
     SerialDynamics,
@@ -134,7 +134,7 @@ def run_once(task: Task, key: str, gains, seed: int) -> Run:
     controller = make_controller(key, model=task.model, gains=gains)
     metadata = {
         **task.robot.metadata(),
-        "controller": display_name(key),
+        "controller": resolve_controller(key).label,
         "seed": int(seed),
         "conditions": task.conditions,
         "gains": gain_dict(gains),
@@ -274,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         "--controllers",
         nargs="+",
         default=["IRC", "FF-RISE", "FF-ST-SMC", "iPID"],
-        choices=list(CONTROLLER_KEYS),
+        choices=list(BUILTIN_CONTROLLERS),
         help="display names (default: IRC FF-RISE FF-ST-SMC iPID)",
     )
     parser.add_argument("--gains", nargs="+", default=["paper", "transferred"], choices=["paper", "transferred"])
@@ -304,7 +304,7 @@ def main(argv: list[str] | None = None) -> int:
     results: dict = {}
     gain_sets: dict = {}
     for display in args.controllers:
-        key = CONTROLLER_KEYS[display]
+        key = BUILTIN_CONTROLLERS[display]
         candidates = {}
         if "paper" in args.gains:
             candidates["paper"] = GAIN_CLASSES[key]()

@@ -1,4 +1,6 @@
+import os
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -112,3 +114,34 @@ def _synthetic_replay_run(
 def synthetic_t3kr_run():
     """Factory of short synthetic T3KR runs for replay tests: `synthetic_t3kr_run(robot, duration=...)`."""
     return _synthetic_replay_run
+
+
+PLUGINS = Path(__file__).resolve().parent / "plugins"
+"""Folder of `foreign_controllers.py`: controllers imported by path, as a user's would be."""
+
+BROKEN_MODULES = {
+    "broken_syntax": 'class Broken:\n    name = "broken"\n    def step(self, k, q, qd)\n        return q\n',
+    "failing_import": "import a_module_that_does_not_exist  # noqa: F401\n",
+}
+"""Plug-in modules written at test time (a syntax error cannot sit in the tree: ruff parses it)."""
+
+
+@pytest.fixture
+def foreign_controllers(monkeypatch, tmp_path) -> str:
+    """Put `tests/plugins` (and a folder of broken modules) on sys.path and PYTHONPATH.
+
+    PYTHONPATH is set in this process's environment, so that processes started later (a
+    Dask worker, the CLI in a subprocess) import the module by its path too.
+
+    Returns:
+        The module name to write paths with: "foreign_controllers".
+    """
+    broken = tmp_path / "broken_plugins"
+    broken.mkdir()
+    for name, text in BROKEN_MODULES.items():
+        (broken / f"{name}.py").write_text(text)
+    for folder in (broken, PLUGINS):
+        monkeypatch.syspath_prepend(str(folder))
+    paths = [str(PLUGINS), str(broken), *filter(None, [os.environ.get("PYTHONPATH")])]
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(paths))
+    return "foreign_controllers"

@@ -54,18 +54,19 @@ def _identified_model(args: argparse.Namespace, out: Path):
 
 
 def _run(args: argparse.Namespace) -> int:
+    from t3kr.experiments.controllers import resolve_controller
     from t3kr.experiments.records import check_writable
-    from t3kr.experiments.scenarios import Scenario, display_name
+    from t3kr.experiments.scenarios import Scenario
     from t3kr.jobs.reproduce import load_gains
 
-    display = display_name(args.controller)
+    label = resolve_controller(args.controller).label
     out = Path(args.out)
-    path = out / f"s{args.scenario}_{display.lower()}_seed{args.seed}.npz"
+    path = out / f"s{args.scenario}_{label.lower()}_seed{args.seed}.npz"
     if path.exists() and not args.overwrite:
         raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
     check_writable(path)
     types.check_budget(_conditions(args, ff_model="pinocchio").control_rate, runs=1)  # the preset's rate unless given
-    overrides = load_gains(args.gains).get(display, {}) if args.gains else {}
+    overrides = load_gains(args.gains).get(label, {}) if args.gains else {}
     theta, friction = _identified_model(args, out) if args.ff_model == "identified" else (None, None)
     conditions = _conditions(args, identified_theta=theta)
     if friction is not None:
@@ -106,12 +107,12 @@ def _simulate(args: argparse.Namespace, scenario, overrides: dict):
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from t3kr.experiments.controllers import resolve_controller
     from t3kr.experiments.records import staging_path
-    from t3kr.experiments.scenarios import display_name
     from t3kr.identification import load_friction, load_theta
     from t3kr.jobs.reproduce import load_gains, reproduce
 
-    controllers = [display_name(name) for name in args.controllers]
+    controllers = [resolve_controller(name).source for name in args.controllers]
     rows = len(controllers) + (2 if args.ff_model == "identified" else 0)
     conditions = _conditions(args, ff_model="pinocchio" if args.ff_model == "identified" else None)
     types.check_budget(conditions.control_rate, runs=2 * rows * args.seeds)
@@ -204,7 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="simulate one controller on one scenario and save the run")
     run.add_argument("--scenario", type=int, choices=(1, 2), required=True, help="1: 4.2 G, 2: 9 G")
     run.add_argument(
-        "--controller", default="irc", help="irc, ff-rise, ff-st-smc, ipid, computed-torque or pd (default irc)"
+        "--controller",
+        default="irc",
+        help="irc, ff-rise, ff-st-smc, ipid, computed-torque, pd, or a plug-in's package.module:Class (default irc)",
     )
     run.add_argument("--seed", type=types.SEED, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")
@@ -248,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--controllers",
         nargs="+",
         default=["IRC", "FF-RISE", "FF-ST-SMC"],
-        help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD)",
+        help="controllers (default: the paper's three; also IRC-alg, iPID, CT, PD, or package.module:Class)",
     )
     reproduce.add_argument("--gains", help="JSON file of gains per controller (e.g. the gains.json of `t3kr tune`)")
     reproduce.add_argument(

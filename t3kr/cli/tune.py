@@ -48,7 +48,12 @@ def _tune(args: argparse.Namespace) -> int:
 def add_tune_command(commands: Any) -> None:
     """Add the `tune` subcommand to the subparsers `commands`."""
     tune = commands.add_parser("tune", help="tune every controller alike (Optuna), evaluate on held-out conditions")
-    tune.add_argument("--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC"], help="one study each")
+    tune.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["IRC", "FF-RISE", "FF-ST-SMC"],
+        help="one study each (a label, or package.module:Class)",
+    )
     tune.add_argument("--trials", type=TRIALS, default=50, help="trials per controller, Table 2 first (default 50)")
     tune.add_argument("--train", required=True, help="campaign spec (TOML) of the training conditions")
     tune.add_argument("--out", default="tuning", help="output folder (default tuning)")

@@ -2,7 +2,8 @@
 
 One concept per module: `simulation` (`simulate`: a plant, a controller, a reference, a
 sensor → a `Run`), `run` (the `Run` record, its indices, saving and loading), `conditions`
-(the `Conditions` of a run), `scenarios` (the paper's Scenarios 1 and 2), `gain_sets` (gain sets as
+(the `Conditions` of a run), `controllers` (a controller's label and factory from its name or
+import path), `scenarios` (the paper's Scenarios 1 and 2), `gain_sets` (gain sets as
 JSON-ready data) and `figures` (the paper's figures from runs); the subpackages `campaign`
 (Monte-Carlo campaigns on Dask, extra `[campaign]`) and `tuning` (Optuna studies, extra
 `[tune]`) are imported on their own.
@@ -11,21 +12,23 @@ Layer: imports `t3kr.errors`, `t3kr.control`, `t3kr.model`, `t3kr.serial` and
 `t3kr.trajectory`; `t3kr.identification`, `t3kr.viewer`, `t3kr.jobs` and `t3kr.cli` build on it.
 """
 
+from t3kr.experiments.controllers import ControllerChoice, resolve_controller
 from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Indices, Run, improvement
-from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario, display_name
+from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 
 __all__ = [
     "PAPER_CONTROLLERS",
     "Conditions",
+    "ControllerChoice",
     "Indices",
     "Run",
     "Saturation",
     "Scenario",
     "Sensor",
-    "display_name",
     "gains_dict",
     "improvement",
+    "resolve_controller",
     "simulate",
 ]

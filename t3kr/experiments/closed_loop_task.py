@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.control import DynamicsModel, JointReference, make_controller
+from t3kr.control import DynamicsModel, JointReference
 from t3kr.errors import DivergenceError
+from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.run import Run
-from t3kr.experiments.scenarios import CONTROLLER_KEYS, display_name
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
 from t3kr.model.loop_plant import ClosedLoopPlant
 from t3kr.model.mechanism import ClosedLoopRobot
@@ -118,22 +118,25 @@ def run_controller(
 
     Args:
         robot: the robot (its plant is made here).
-        name: a controller name ("irc", "FF-RISE", ...).
+        name: a controller name ("irc", "FF-RISE", ...) or a plug-in's "package.module:Class".
         reference: the joint reference at the control period.
         plant_step: the plant's RK4 step [s].
         seed: noise seed.
         noise_std: encoder noise [rad or m].
         model: the controllers' dynamics model (the robot itself if None).
-        gains: the controller's gains (`transferred_gains` if None).
+        gains: the controller's gains (`transferred_gains` if None); for a plug-in, a
+            mapping of its gain keywords (its defaults if None).
         metadata: more metadata for the run (the robot's and the controller's are added).
 
     Raises:
         DivergenceError: the run diverged.
     """
-    display = display_name(name)
-    key = CONTROLLER_KEYS[display]
-    gains = transferred_gains(robot, key, reference) if gains is None else gains
-    controller = make_controller(key, model=model or robot, gains=gains)
+    choice = resolve_controller(name)
+    if choice.is_plugin:
+        controller = choice.build(model or robot, **dict(gains or {}))
+    else:
+        gains = transferred_gains(robot, choice.key, reference) if gains is None else gains
+        controller = choice.build(model or robot, gains=gains)
     plant = ClosedLoopPlant(robot, step=plant_step)
     run = simulate(
         plant,
@@ -142,7 +145,7 @@ def run_controller(
         sensor=Sensor(noise_std),
         rng=np.random.default_rng(seed),
         cartesian_reference=robot.poses(reference.q),
-        metadata={**robot.metadata(), "controller": display, "seed": int(seed), **(metadata or {})},
+        metadata={**robot.metadata(), "controller": choice.label, "seed": int(seed), **(metadata or {})},
     )
     return run, plant.closure_residual()
 

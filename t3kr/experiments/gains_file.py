@@ -3,16 +3,22 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 
 
-def load_gains(path: Path) -> dict[str, dict]:
-    """Gains per controller display name from a JSON file.
+def load_gains(path: Path, plugins: Mapping[str, str] | None = None) -> dict[str, dict]:
+    """Gains per controller label from a JSON file.
 
     Accepts {"IRC": {"lam": 300, "Ks": [20, 22, 22, 20], ...}, ...} (a gain is a number, or
     a list of one number per joint where the controller takes per-joint gains) or the
     `gains.json` of `t3kr tune` ({"IRC": {"tuned": {...}, "table2": {...}, ...}}), whose
-    "tuned" set is taken.
+    "tuned" set is taken. A controller is named as anywhere else: a built-in label or short
+    name, or a plug-in's "package.module:Class" (or its label, if `plugins` maps it to its path).
+
+    Args:
+        path: the JSON file.
+        plugins: {label: path} of the plug-ins named elsewhere (e.g. in the same spec).
 
     Raises:
         ParameterError: unreadable file, or a controller or gain it does not know, or a
@@ -20,7 +26,7 @@ def load_gains(path: Path) -> dict[str, dict]:
             are refused, not read as 1.0 / NaN).
     """
     from t3kr.errors import ParameterError
-    from t3kr.experiments.scenarios import display_name
+    from t3kr.experiments.controllers import resolve_controller
 
     try:
         document = json.loads(Path(path).read_text())
@@ -33,7 +39,11 @@ def load_gains(path: Path) -> dict[str, dict]:
         values = entry.get("tuned", entry) if isinstance(entry, dict) else None
         if not isinstance(values, dict):
             raise ParameterError(f"gains file {path}: the entry of {name!r} is not a mapping of gains")
-        gains[display_name(name)] = {key: _gain_value(path, name, key, value) for key, value in values.items()}
+        try:
+            label = resolve_controller(name, plugins).label
+        except ParameterError as error:
+            raise ParameterError(f"gains file {path}: {error}") from None
+        gains[label] = {key: _gain_value(path, name, key, value) for key, value in values.items()}
     return gains
 
 

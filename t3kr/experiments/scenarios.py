@@ -18,16 +18,19 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import Any, cast
 
 import numpy as np
 
-from t3kr.control import Algebraic, Controller, FiniteDifference, make_controller
+from t3kr.control import Controller, FiniteDifference
 from t3kr.errors import ParameterError
 from t3kr.experiments.conditions import FF_MODELS as FF_MODELS
 from t3kr.experiments.conditions import PLANTS as PLANTS
 from t3kr.experiments.conditions import Conditions as Conditions
 from t3kr.experiments.conditions import EstimatorTerm
+from t3kr.experiments.controllers import PAPER_CONTROLLERS as PAPER_CONTROLLERS
+from t3kr.experiments.controllers import label_of, resolve_controller
 from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, simulate
@@ -43,39 +46,6 @@ from t3kr.trajectory.pick_and_throw import (
     sample_reference,
     scenario_task,
 )
-
-PAPER_CONTROLLERS = ("IRC", "FF-RISE", "FF-ST-SMC")
-"""The three controllers of the paper's Table 3, by their display names."""
-
-CONTROLLER_KEYS = {
-    "IRC": "irc",
-    "IRC-alg": "irc",
-    "FF-RISE": "ff-rise",
-    "FF-ST-SMC": "ff-st-smc",
-    "iPID": "ipid",
-    "CT": "computed-torque",
-    "PD": "pd",
-}
-"""Display name → `make_controller` name."""
-
-ALGEBRAIC_WINDOW = 5
-"""Samples of the algebraic F estimator of "IRC-alg" (T = 4 ms at 1 kHz)."""
-
-ALGEBRAIC_ALPHA = 0.6
-"""α of "IRC-alg": Table 2's 1.6 is too large for this estimator's delay; 0.6 is the smallest
-stable value of the scan in `studies/alpha_scan.py` (paper §5.4 step ii), with Table 2's
-other gains."""
-
-CONTROLLER_OPTIONS = {"IRC-alg": {"estimator": Algebraic(window=ALGEBRAIC_WINDOW), "alpha": ALGEBRAIC_ALPHA}}
-"""Options that distinguish a display name from the plain `make_controller` one."""
-
-
-def display_name(name: str) -> str:
-    """The display name of a controller given by either name ("irc" → "IRC")."""
-    for display, key in CONTROLLER_KEYS.items():
-        if name in (display, key):
-            return display
-    raise ParameterError(f"unknown controller {name!r}; valid: {', '.join(CONTROLLER_KEYS)}")
 
 
 class Scenario:
@@ -144,21 +114,23 @@ class Scenario:
         return self.params.drive.joint_torque_limit
 
     def controller(self, name: str, **options: Any) -> Controller:
-        """A controller by name ("irc" or "IRC", …) with the scenario's model and `options`."""
-        display = display_name(name)
-        defaults = dict(CONTROLLER_OPTIONS.get(display, {}))
-        if "gains" in options:  # a full gain set replaces the display name's default gains
-            defaults = {key: value for key, value in defaults.items() if key == "estimator"}
-        key = CONTROLLER_KEYS[display]
+        """A controller by name ("IRC", "irc", …, or "package.module:Class") on the scenario's model.
+
+        Args:
+            name: a built-in label or short name, or a plug-in's import path.
+            **options: gains and options of the controller (`t3kr.control.make_controller`).
+        """
+        choice = resolve_controller(name)
+        defaults: dict[str, Any] = {}
         if (
-            key in ("irc", "ipid")
-            and "estimator" not in defaults
+            choice.key in ("irc", "ipid")
+            and "estimator" not in choice.options
             and self.conditions.estimator_input_term != "previous"
         ):
             defaults["estimator"] = FiniteDifference(cast(EstimatorTerm, self.conditions.estimator_input_term))
-        if key in ("ff-rise", "ff-st-smc") and self.conditions.feedforward_offset:
+        if choice.key in ("ff-rise", "ff-st-smc") and self.conditions.feedforward_offset:
             defaults["feedforward_offset"] = self.conditions.feedforward_offset
-        return make_controller(CONTROLLER_KEYS[display], model=self.model, **{**defaults, **options})
+        return choice.build(self.model, **{**defaults, **options})
 
     def make_plant(self) -> Any:
         """A fresh plant of the conditions' engine for this scenario's robot.
@@ -191,7 +163,7 @@ class Scenario:
 
     def run(
         self,
-        name: str,
+        name: str | None = None,
         seed: int = 0,
         controller: Controller | None = None,
         plant: T3KRPlant | None = None,
@@ -199,18 +171,38 @@ class Scenario:
     ) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`.
 
-        `plant` replaces the scenario's plant (`make_plant()`: the conditions' engine).
+        Args:
+            name: the controller to build (`controller`), or None with `controller`.
+            seed: noise seed.
+            controller: a controller object to run instead; the run is labelled by its
+                ``name`` (the built-in label for a built-in short name), or by `name`'s
+                label when `name` names a controller of that same ``name`` (an "IRC-alg").
+            plant: replaces the scenario's plant (`make_plant()`: the conditions' engine).
+            **options: gains and options of the controller built from `name`.
+
+        Raises:
+            ParameterError: neither `name` nor `controller`, or a controller without a
+                string ``name``.
         """
-        controller = controller or self.controller(name, **options)
+        if controller is None:
+            if name is None:
+                raise ParameterError("Scenario.run needs a controller name or a controller object")
+            label = resolve_controller(name).label
+            controller = self.controller(name, **options)
+        else:
+            label = label_of(controller)
+            if name is not None:
+                choice = resolve_controller(name)
+                label = choice.label if choice.cls.name == controller.name else label
         conditions = self.conditions
         plant = plant or self.make_plant()
         metadata = {
             "scenario": self.number,
-            "controller": display_name(name),
+            "controller": label,
             "seed": int(seed),
             "conditions": conditions.as_dict()
             | ({"plant_settings": plant.settings} if hasattr(plant, "settings") else {}),
-            "gains": gains_dict(gains) if dataclasses.is_dataclass(gains := getattr(controller, "gains", None)) else {},
+            "gains": _recorded_gains(getattr(controller, "gains", None)),
             "target": list(self.plan.task.target),
             "masses": list(self.plan.task.masses),
             "acceleration_g": self.plan.task.acceleration_g,
@@ -230,3 +222,12 @@ class Scenario:
             disturbances=conditions.disturbances(),
             estimator_input=conditions.estimator_input,
         )
+
+
+def _recorded_gains(gains: Any) -> dict[str, Any]:
+    """A controller's `gains` for the run's metadata: a gain dataclass or a mapping, else {}."""
+    if dataclasses.is_dataclass(gains) and not isinstance(gains, type):
+        return gains_dict(gains)
+    if isinstance(gains, Mapping):
+        return {str(key): np.asarray(value).tolist() for key, value in gains.items()}
+    return {}

@@ -151,12 +151,13 @@ def reproduce(
         seeds: number of noise seeds (0 … seeds − 1) per scenario and controller, >= 1.
         conditions: run conditions (defaults if None).
         scenarios: scenario numbers.
-        controllers: display names (see `CONTROLLER_KEYS`).
+        controllers: labels (`t3kr.experiments.controllers.BUILTIN_CONTROLLERS`) or short
+            names, or plug-ins' "package.module:Class" (their rows are labelled by their `name`).
         overwrite: replace the result set of an earlier call in `out` as a whole (and
             discard an interrupted one).
         progress: a tqdm-like factory `progress(total=..., desc=...)`, or None.
         figures: write the figures.
-        gains: per display name, gain fields overriding the defaults (Table 2), as
+        gains: per label, gain fields overriding the defaults (Table 2), as
             read by `load_gains`.
         replays: write an HTML replay of every run (`replays/`) and a comparison of the
             controllers per scenario (`replays/compare_s{scenario}.html`, seed 0).
@@ -181,7 +182,7 @@ def reproduce(
         OutputExistsError, OutputError: see `ResultFolder`.
     """
     from t3kr.errors import ParameterError
-    from t3kr.experiments.scenarios import display_name
+    from t3kr.experiments.controllers import resolve_controller
 
     conditions = conditions or Conditions()
     if isinstance(seeds, bool) or not isinstance(seeds, (int, np.integer)) or seeds < 1:
@@ -189,12 +190,24 @@ def reproduce(
     bad = [n for n in scenarios if n not in (1, 2)]
     if bad or not scenarios:
         raise ParameterError(f"scenarios = {list(scenarios)!r}: expected a non-empty list of 1 and 2")
-    controllers = [display_name(name) for name in controllers]
+    choices = [resolve_controller(name) for name in controllers]
+    controllers = [choice.label for choice in choices]
+    sources = {choice.label: choice.source for choice in choices}
+    if len(set(controllers)) != len(controllers):
+        raise ParameterError(f"controllers = {controllers!r}: each controller once")
     folder = ResultFolder(
         out,
         tool="t3kr reproduce",
         config=job_config(
-            seeds, conditions, scenarios, controllers, gains, figures, replays, identified_theta, identify_model
+            seeds,
+            conditions,
+            scenarios,
+            list(sources.values()),
+            gains,
+            figures,
+            replays,
+            identified_theta,
+            identify_model,
         )
         | {"identified_friction": None if identified_friction is None else np.asarray(identified_friction).tolist()},
         overwrite=overwrite,
@@ -226,7 +239,7 @@ def reproduce(
         per_controller: dict[str, dict] = {}
         shown: dict[str, Run] = {}  # the first run of each controller that did not diverge
         gains_used: dict[str, dict] = {}
-        rows = [(name, name, scenario) for name in controllers]
+        rows = [(name, name, sources[name], scenario) for name in controllers]  # (row, gains key, source, runner)
         if identified and identified_theta is not None:  # identified is empty without a θ
             with_identified = Scenario(
                 number,
@@ -237,18 +250,18 @@ def reproduce(
                     identified_friction=None if identified_friction is None else tuple(identified_friction),
                 ),
             )
-            rows += [(f"{name} (identified)", name, with_identified) for name in identified]
-        for label, name, runner in rows:
+            rows += [(f"{name} (identified)", name, name, with_identified) for name in identified]
+        for label, key, name, runner in rows:
             indices, divergences = [], []
             stem = label.lower().replace(" (identified)", "-identified")
             for seed in range(seeds):
                 run_name = f"runs/s{number}_{stem}_seed{seed}.npz"
-                run = _one_run(folder, run_name, runner, name, seed, (gains or {}).get(name, {}))
+                run = _one_run(folder, run_name, runner, name, seed, (gains or {}).get(key, {}))
                 if bar is not None:
                     bar.update(1)
                 diverged = None if run is None else run.metadata.get("diverged")
                 if run is None or diverged:
-                    message = diverged["message"] if diverged else f"{name} diverged at t = 0"
+                    message = diverged["message"] if diverged else f"{label} diverged at t = 0"
                     divergences.append(f"seed {seed}: {message.split(': q =')[0]}")
                     continue
                 replay_name = f"replays/{Path(run_name).stem}.html"

@@ -74,9 +74,9 @@ def run_tuning(
             started = time.perf_counter()
             gain_sets = {}
             for name, entry in results["controllers"].items():
-                gain_sets[f"{name} Table 2"] = (name, entry["table2"])
+                gain_sets[f"{name} Table 2"] = (entry["source"], entry["table2"])
                 if entry["tuned"] is not None:
-                    gain_sets[f"{name} tuned"] = (name, entry["tuned"])
+                    gain_sets[f"{name} tuned"] = (entry["source"], entry["tuned"])
             rows = heldout_rows(pool, gain_sets, draw_samples(spec, heldout_seed, heldout_samples))
             heldout = _statistics(rows, list(results["controllers"]), gain_sets)
             heldout.update(seed=heldout_seed, samples=heldout_samples, seconds=time.perf_counter() - started)

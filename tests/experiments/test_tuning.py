@@ -8,7 +8,7 @@ import pytest
 optuna = pytest.importorskip("optuna")
 
 from t3kr.errors import ParameterError  # noqa: E402
-from t3kr.experiments.tuning import GAIN_BOUNDS, Evaluation, TuneSettings, search_space, start_gains, tune  # noqa: E402
+from t3kr.experiments.tuning import Evaluation, TuneSettings, search_space, start_gains, tune  # noqa: E402
 from t3kr.experiments.tuning.space import check_within  # noqa: E402
 from t3kr.experiments.tuning.study import EVALUATED, open_storage, storage_url  # noqa: E402
 from t3kr.experiments.tuning.training import draw_samples, make_spec  # noqa: E402
@@ -127,12 +127,13 @@ def test_bounds_are_respected_and_hold_table2():
 
 def test_trials_stay_within_the_bounds(tmp_path):
     run(tmp_path, TuneSettings(PAPER, 12, sampler="random"))
-    for study in studies(tmp_path).values():
+    for name, study in studies(tmp_path).items():
+        space = search_space(name)
         for trial in evaluated(study):
             for key, value in trial.params.items():
-                assert GAIN_BOUNDS[key].low <= value <= GAIN_BOUNDS[key].high
+                assert value in space[key]
                 distribution = trial.distributions[key]
-                assert distribution.log and distribution.low == GAIN_BOUNDS[key].low
+                assert distribution.log and distribution.low == space[key].low
 
 
 def test_pareto_objective_and_constraint(tmp_path):

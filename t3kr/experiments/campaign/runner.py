@@ -133,7 +133,7 @@ def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...])
             try:
                 scenario = scenario or scenario_for(spec.scenario, sample.conditions)
                 gains: dict[str, Any] = dict(spec.gains.get(controller, {}))
-                run = scenario.run(controller, seed=sample.noise_seed, **gains)
+                run = scenario.run(spec.plugins.get(controller, controller), seed=sample.noise_seed, **gains)
                 indices = run.indices()
                 row = _nan_row(sample, controller, "ok", "")
                 landing = [float(value) for value in indices.landing_error_mm]

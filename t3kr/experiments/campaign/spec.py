@@ -1,7 +1,7 @@
 """A campaign's specification: the TOML file, validated once at the boundary.
 
     scenario = 1                              # 1: 4.2 G, 2: 9 G
-    controllers = ["IRC", "FF-RISE", "FF-ST-SMC"]
+    controllers = ["IRC", "FF-RISE", "FF-ST-SMC"]    # or a plug-in's "package.module:Class"
     samples = 333                             # sampled conditions; each runs every controller
     seed = 0
     preset = "paper"                          # optional
@@ -36,11 +36,11 @@ if sys.version_info >= (3, 11):
 else:  # Python 3.10: the `campaign` extra installs tomli
     import tomli as tomllib
 
-from t3kr.control import make_controller
 from t3kr.errors import ParameterError
 from t3kr.experiments.campaign.sampling import Distribution, parse_distribution
+from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.gains_file import load_gains
-from t3kr.experiments.scenarios import CONTROLLER_KEYS, Conditions, display_name
+from t3kr.experiments.scenarios import Conditions
 
 SPEC_KEYS = (
     "scenario",
@@ -134,9 +134,11 @@ class _StubModel:
         return np.zeros(4)
 
 
-def _gains(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, dict[str, float]]:
+def _gains(
+    value: Any, base: Path, controllers: tuple[str, ...], plugins: Mapping[str, str]
+) -> dict[str, dict[str, float]]:
     if isinstance(value, str):
-        value = load_gains((base / value).resolve())
+        value = load_gains((base / value).resolve(), plugins)
     if not isinstance(value, Mapping):
         raise ParameterError(f"gains: expected a JSON file name or a table per controller, got {value!r}")
     gains = {}
@@ -144,15 +146,18 @@ def _gains(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, di
         entry = entry.get("tuned", entry) if isinstance(entry, Mapping) else entry
         if not isinstance(entry, Mapping):
             raise ParameterError(f"gains.{name}: expected a table of gains, got {entry!r}")
-        display = display_name(name)
-        if display not in controllers:
+        try:
+            choice = resolve_controller(name, plugins)
+        except ParameterError as error:
+            raise ParameterError(f"gains.{name}: {error}") from None
+        if choice.label not in controllers:
             continue
         values = {key: _coerce(f"gains.{name}.{key}", number, "float") for key, number in entry.items()}
         try:
-            make_controller(CONTROLLER_KEYS[display], model=_StubModel(), **values)
+            choice.build(_StubModel(), **values)
         except (ParameterError, TypeError) as error:
             raise ParameterError(f"gains.{name}: {error}") from error
-        gains[display] = values
+        gains[choice.label] = values
     return gains
 
 
@@ -169,7 +174,7 @@ class CampaignSpec:
 
     Attributes:
         scenario: 1 (4.2 G) or 2 (9 G).
-        controllers: display names ("IRC", "FF-RISE", …), each run on every sample.
+        controllers: labels ("IRC", "FF-RISE", …, a plug-in's `name`), each run on every sample.
         samples: number of sampled conditions (runs = samples × controllers).
         seed: campaign seed; sample i's draw depends only on (seed, i).
         vary: {Conditions field: Distribution}.
@@ -180,6 +185,7 @@ class CampaignSpec:
         samples_per_task: samples a worker runs per task (all their controllers).
         bootstrap_resamples: resamples of the bootstrap intervals.
         description: free text, copied into the report.
+        plugins: {label: "package.module:Class"} of the controllers named by import path.
     """
 
     scenario: int
@@ -194,6 +200,7 @@ class CampaignSpec:
     samples_per_task: int = 1
     bootstrap_resamples: int = 2000
     description: str = ""
+    plugins: dict[str, str] = dataclasses.field(default_factory=dict)
 
     def base_conditions(self) -> Conditions:
         """The preset's conditions with the fixed values: every sample starts from them."""
@@ -205,9 +212,14 @@ class CampaignSpec:
         return self.samples * len(self.controllers)
 
     def as_dict(self) -> dict:
-        """JSON-ready form (stored as DIR/spec.json; `--resume` checks it is unchanged)."""
-        values = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
-        values["controllers"] = list(self.controllers)
+        """JSON-ready form (stored as DIR/spec.json; `--resume` checks it is unchanged).
+
+        A plug-in is written by its path, so that `from_dict` reads the form back.
+        """
+        values = {
+            field.name: getattr(self, field.name) for field in dataclasses.fields(self) if field.name != "plugins"
+        }
+        values["controllers"] = [self.plugins.get(name, name) for name in self.controllers]
         values["vary"] = {key: distribution.as_dict() for key, distribution in self.vary.items()}
         values["fixed"] = {key: list(value) if isinstance(value, tuple) else value for key, value in self.fixed.items()}
         return json.loads(json.dumps(values))
@@ -237,12 +249,17 @@ class CampaignSpec:
         if not (isinstance(names, list) and names and all(isinstance(name, str) for name in names)):
             raise ParameterError(f"controllers: expected a non-empty list of names, got {names!r}")
         try:
-            controllers = tuple(display_name(name) for name in names)
+            choices = [resolve_controller(name) for name in names]
         except ParameterError as error:
             raise ParameterError(f"controllers: {error}") from None
+        controllers = tuple(choice.label for choice in choices)
+        plugins = {choice.label: choice.source for choice in choices if choice.is_plugin}
         if len(set(controllers)) != len(controllers):
             raise ParameterError(f"controllers: each controller once, got {names!r}")
-        reference = display_name(document.get("reference", controllers[0]))
+        try:
+            reference = resolve_controller(document.get("reference", controllers[0]), plugins).label
+        except ParameterError as error:
+            raise ParameterError(f"reference: {error}") from None
         if reference not in controllers:
             raise ParameterError(f"reference: {reference!r} is not one of the controllers {list(controllers)}")
         preset = document.get("preset")
@@ -262,12 +279,13 @@ class CampaignSpec:
             fixed=fixed,
             preset=preset,
             reference=reference,
-            gains=_gains(document.get("gains", {}), base, controllers),
+            gains=_gains(document.get("gains", {}), base, controllers, plugins),
             samples_per_task=_integer(document, "samples_per_task", 1) if "samples_per_task" in document else 1,
             bootstrap_resamples=_integer(document, "bootstrap_resamples", 100)
             if "bootstrap_resamples" in document
             else 2000,
             description=str(document.get("description", "")),
+            plugins=plugins,
         )
 
 

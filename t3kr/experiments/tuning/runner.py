@@ -16,11 +16,11 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from t3kr.errors import ParameterError
-from t3kr.experiments.scenarios import display_name
+from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.tuning.objective import Evaluation, evaluate
 from t3kr.experiments.tuning.parallel import InProcess
 from t3kr.experiments.tuning.space import check_within, start_gains, suggest
@@ -45,13 +45,15 @@ class TuneSettings:
     """What makes a tuning comparison: the same for every controller.
 
     Attributes:
-        controllers: display names, one study each.
+        controllers: labels, one study each (given as labels, short names or
+            "package.module:Class"; each must declare a ``GAIN_SPACE`` that holds its defaults).
         trials: evaluated trials per controller (Table 2's start included), >= 1.
         sampler: "tpe", "cmaes", "random" or "nsga2".
         objective: "rmse" (RMSE_x) or "pareto" (RMSE_x and the torque's high-frequency RMS).
         quantile: aggregate the training samples by this quantile in (0, 1]; None: the mean.
         max_torque_noise: a trial whose torque noise exceeds this [N·m] is infeasible; None: no constraint.
         seed: the samplers' seed.
+        plugins: {label: "package.module:Class"} of the controllers named by import path.
     """
 
     controllers: tuple[str, ...]
@@ -61,9 +63,14 @@ class TuneSettings:
     quantile: float | None = None
     max_torque_noise: float | None = None
     seed: int = 0
+    plugins: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "controllers", tuple(display_name(name) for name in self.controllers))
+        choices = [resolve_controller(name, self.plugins) for name in self.controllers]
+        object.__setattr__(self, "controllers", tuple(choice.label for choice in choices))
+        object.__setattr__(self, "plugins", {c.label: c.source for c in choices if c.is_plugin})
+        for choice in choices:  # tunable, and its start inside its space: before any trial
+            check_within(choice.source, start_gains(choice.source))
         if not self.controllers or len(set(self.controllers)) != len(self.controllers):
             raise ParameterError(f"--controllers must name distinct controllers, got {list(self.controllers)}")
         if not (isinstance(self.trials, int) and self.trials >= 1):
@@ -76,6 +83,10 @@ class TuneSettings:
             raise ParameterError(f"--quantile must be in (0, 1], got {self.quantile!r}")
         if self.max_torque_noise is not None and not self.max_torque_noise > 0:
             raise ParameterError(f"--max-torque-noise must be > 0 N·m, got {self.max_torque_noise!r}")
+
+    def source(self, label: str) -> str:
+        """What builds the controller of `label`: the label itself, or a plug-in's path."""
+        return self.plugins.get(label, label)
 
 
 def tune(
@@ -116,7 +127,7 @@ def tune(
     url = storage_url(storage, out)
     backend = open_storage(url)
     executor = executor or InProcess()
-    keyed = {key: value for key, value in asdict(settings).items() if key not in ("controllers", "trials")}
+    keyed = {key: value for key, value in asdict(settings).items() if key not in ("controllers", "trials", "plugins")}
     study_settings = {**keyed, "samples": [asdict(sample) | {"conditions": repr(sample.conditions)}
                                             for sample in samples]}  # fmt: skip
     study_settings = json.loads(json.dumps(study_settings))  # as the storage gives it back (tuples as lists)
@@ -127,7 +138,7 @@ def tune(
             settings.sampler,
             settings.objective,
             settings.seed,
-            start_gains(name),
+            start_gains(settings.source(name)),
             resume,
             study_settings,
             constrained=settings.max_torque_noise is not None,
@@ -146,10 +157,10 @@ def tune(
     def launch(name: str) -> None:
         for _ in range(min(sizes[name], to_launch[name])):
             trial = studies[name].ask()
-            gains = suggest(trial, name)
-            check_within(name, gains)
+            gains = suggest(trial, settings.source(name))
+            check_within(settings.source(name), gains)
             to_launch[name] -= 1
-            future = executor.submit(evaluate_fn, name, gains, list(samples))
+            future = executor.submit(evaluate_fn, settings.source(name), gains, list(samples))
             owner[future] = name
             batches[name].append((trial, future))
 
@@ -242,7 +253,8 @@ def _results(
         best = best_trials(study, settings.max_torque_noise)
         chosen = min(best, key=lambda t: t.values[0]) if best else None
         controllers[name] = {
-            "table2": start_gains(name),
+            "source": settings.source(name),
+            "table2": start_gains(settings.source(name)),
             "tuned": dict(chosen.params) if chosen else None,
             "train_rmse_x_mm": scores(chosen)["rmse_x_mm"] if chosen else None,
             "train_torque_noise_nm": scores(chosen)["torque_noise_nm"] if chosen else None,
@@ -275,8 +287,8 @@ def _results(
 
 
 def _write(out: Path, results: dict, studies: dict) -> None:
-    gains = {
-        name: {key: entry[key] for key in ("tuned", "table2", "train_rmse_x_mm", "trials", "failed")}
+    gains = {  # by source: a plug-in's path, so that `--gains` files read it back
+        entry["source"]: {key: entry[key] for key in ("tuned", "table2", "train_rmse_x_mm", "trials", "failed")}
         for name, entry in results["controllers"].items()
         if entry["tuned"] is not None
     }
