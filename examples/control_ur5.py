@@ -275,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
         nargs="+",
         default=["IRC", "FF-RISE", "FF-ST-SMC", "iPID"],
         choices=list(BUILTIN_CONTROLLERS),
-        help="display names (default: IRC FF-RISE FF-ST-SMC iPID)",
+        help="labels (default: IRC FF-RISE FF-ST-SMC iPID)",
     )
     parser.add_argument("--gains", nargs="+", default=["paper", "transferred"], choices=["paper", "transferred"])
     parser.add_argument("--tune", type=int, default=0, metavar="N", help="tune each controller with N runs (0: off)")

@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC", "iPID"],
-        choices=["IRC", "FF-RISE", "FF-ST-SMC", "iPID", "CT", "PD"], help="controllers (display names)",
+        choices=["IRC", "FF-RISE", "FF-ST-SMC", "iPID", "CT", "PD"], help="controllers (labels)",
     )  # fmt: skip
     parser.add_argument("--move-time", type=float, default=0.6, help="duration of each move [s] (default 0.6)")
     parser.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")

@@ -28,7 +28,7 @@ SPEC = "spec.json"
 
 BASE_COLUMNS = (
     ("sample", pa.int64()),  # sample index
-    ("controller", pa.string()),  # display name
+    ("controller", pa.string()),  # label ("IRC", a plug-in's name)
     ("status", pa.string()),  # "ok", "diverged" or "failed"
     ("diverged_at_s", pa.float64()),  # time of a divergence [s], NaN otherwise
     ("error", pa.string()),  # the error message of a diverged or failed run, "" if ok

@@ -48,7 +48,7 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
     """Run `controller` with `gains` on every sample.
 
     Args:
-        controller: display name ("IRC", "FF-RISE", ...).
+        controller: a label ("IRC", "FF-RISE", ...) or a plug-in's "package.module:Class".
         gains: {gain field: value}, e.g. from `space.suggest`.
         samples: the training samples.
 
