@@ -124,7 +124,7 @@ def load_controller_class(path: str) -> type[Controller]:
         raise ParameterError(
             f"controller {path!r}: cannot import module {module_name!r} ({reason}); "
             "it must be importable here (installed, or on PYTHONPATH)"
-        ) from None
+        ) from error  # the chain keeps the plug-in's traceback for its author
     for part in attribute.split("."):
         if not hasattr(target, part):
             owner = getattr(target, "__name__", type(target).__name__)
