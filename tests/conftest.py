@@ -126,8 +126,17 @@ BROKEN_MODULES = {
 """Plug-in modules written at test time (a syntax error cannot sit in the tree: ruff parses it)."""
 
 
+@pytest.fixture(scope="session")
+def plugin_folders(tmp_path_factory) -> list[str]:
+    """The folders to put on sys.path for the plug-in tests: `tests/plugins` and one of broken modules."""
+    broken = tmp_path_factory.mktemp("broken_plugins")
+    for name, text in BROKEN_MODULES.items():
+        (broken / f"{name}.py").write_text(text)
+    return [str(PLUGINS), str(broken)]
+
+
 @pytest.fixture
-def foreign_controllers(monkeypatch, tmp_path) -> str:
+def foreign_controllers(monkeypatch, plugin_folders) -> str:
     """Put `tests/plugins` (and a folder of broken modules) on sys.path and PYTHONPATH.
 
     PYTHONPATH is set in this process's environment, so that processes started later (a
@@ -136,12 +145,7 @@ def foreign_controllers(monkeypatch, tmp_path) -> str:
     Returns:
         The module name to write paths with: "foreign_controllers".
     """
-    broken = tmp_path / "broken_plugins"
-    broken.mkdir()
-    for name, text in BROKEN_MODULES.items():
-        (broken / f"{name}.py").write_text(text)
-    for folder in (broken, PLUGINS):
-        monkeypatch.syspath_prepend(str(folder))
-    paths = [str(PLUGINS), str(broken), *filter(None, [os.environ.get("PYTHONPATH")])]
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(paths))
+    for folder in reversed(plugin_folders):
+        monkeypatch.syspath_prepend(folder)
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([*plugin_folders, *filter(None, [os.environ.get("PYTHONPATH")])]))
     return "foreign_controllers"

@@ -27,8 +27,8 @@ def short_runs(monkeypatch):
     monkeypatch.setattr(commands, "_conditions", lambda *a, **k: dataclasses.replace(full(*a, **k), duration=0.2))
 
 
-def _spec(tmp_path, controllers, extra=""):
-    path = tmp_path / "spec.toml"
+def _spec(tmp_path, controllers, extra="", name="spec.toml"):
+    path = tmp_path / name
     path.write_text(
         textwrap.dedent(
             f"""
@@ -109,16 +109,19 @@ BAD = {
 }  # fmt: skip
 
 
-@pytest.fixture
-def bad_outcomes(foreign_controllers, tmp_path):
+@pytest.fixture(scope="module")
+def bad_outcomes(plugin_folders, tmp_path_factory):
+    """Every case of `BAD`, each its own `t3kr` process (four at a time), the plug-ins on PYTHONPATH."""
+    tmp_path = tmp_path_factory.mktemp("bad_plugins")
     (tmp_path / "gains.json").write_text(json.dumps({"foreign_controllers:Missing": {"kp": 1.0}}))
-    _spec(tmp_path, ["PD"]).rename(tmp_path / "spec.toml")
-    _spec(tmp_path, ["foreign_controllers:NoName"]).rename(tmp_path / "noname.toml")
-    _spec(tmp_path, ["PD"], '[gains."foreign_controllers:Missing"]\nkp = 1.0').rename(tmp_path / "gains.toml")
+    _spec(tmp_path, ["PD"])
+    _spec(tmp_path, ["foreign_controllers:NoName"], name="noname.toml")
+    _spec(tmp_path, ["PD"], '[gains."foreign_controllers:Missing"]\nkp = 1.0', name="gains.toml")
+    paths = os.pathsep.join([*plugin_folders, *filter(None, [os.environ.get("PYTHONPATH")])])
+    env = {**os.environ, "PYTHONWARNINGS": "ignore", "PYTHONPATH": paths}
 
     def one(case):
         argv = [arg.replace("{tmp}", str(tmp_path)) for arg in BAD[case][0]]
-        env = {**os.environ, "PYTHONWARNINGS": "ignore"}
         return subprocess.run([sys.executable, "-m", "t3kr.cli", *argv], capture_output=True, text=True,
                               timeout=300, cwd=tmp_path, env=env)  # fmt: skip
 
@@ -126,9 +129,11 @@ def bad_outcomes(foreign_controllers, tmp_path):
         return dict(zip(BAD, pool.map(one, BAD), strict=True))
 
 
-def test_a_broken_plugin_on_the_command_line_is_one_line_naming_it(bad_outcomes):
-    for case, result in bad_outcomes.items():
-        lines = result.stderr.strip().splitlines()
-        assert result.returncode == 2, (case, result.stderr)
-        assert len(lines) == 1 and lines[0].startswith("t3kr"), (case, result.stderr)
-        assert BAD[case][1] in lines[0], (case, lines[0])
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_a_broken_plugin_on_the_command_line_is_one_line_naming_it(case, bad_outcomes):
+    result = bad_outcomes[case]
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    assert len(lines) == 1 and lines[0].startswith("t3kr"), result.stderr
+    assert BAD[case][1] in lines[0], lines[0]
