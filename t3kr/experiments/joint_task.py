@@ -27,12 +27,12 @@ from typing import Any, cast
 import numpy as np
 import pinocchio as pin
 
-from t3kr.control import FiniteDifference, JointReference, make_controller
+from t3kr.control import FiniteDifference, JointReference
 from t3kr.control.reference import rest_to_rest_moves
 from t3kr.errors import ParameterError
 from t3kr.experiments.closed_loop_task import transferred_gains
 from t3kr.experiments.conditions import Conditions, EstimatorTerm
-from t3kr.experiments.scenarios import CONTROLLER_KEYS, display_name
+from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.task import Task
 from t3kr.model.loop_plant import ClosedLoopPlant
 from t3kr.model.mechanism import ClosedLoopRobot
@@ -212,7 +212,10 @@ def rest_to_rest_task(
     nominal_gains: dict[str, Any] = {}
 
     def controller_factory(name: str, **options: Any):
-        key = CONTROLLER_KEYS[display_name(name)]
+        choice = resolve_controller(name)
+        if choice.is_plugin:  # a plug-in's own defaults: no paper gains to carry over
+            return choice.build(_fresh(model_robot), **options)
+        key = choice.key
         if key not in nominal_gains:
             nominal_gains[key] = transferred_gains(_fresh(robot), key, reference)
         defaults: dict[str, Any] = {"gains": nominal_gains[key]}
@@ -220,7 +223,7 @@ def rest_to_rest_task(
             defaults["estimator"] = FiniteDifference(cast(EstimatorTerm, conditions.estimator_input_term))
         if key in ("ff-rise", "ff-st-smc") and conditions.feedforward_offset:
             defaults["feedforward_offset"] = conditions.feedforward_offset
-        return make_controller(key, model=_fresh(model_robot), **{**defaults, **options})
+        return choice.build(_fresh(model_robot), **{**defaults, **options})
 
     return Task(
         name=f"rest_to_rest {robot.name}",

@@ -30,6 +30,7 @@ from t3kr.control import Controller, DynamicsModel, JointReference
 from t3kr.engine.protocol import Plant
 from t3kr.errors import ParameterError
 from t3kr.experiments.conditions import Conditions
+from t3kr.experiments.controllers import label_of, resolve_controller
 from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, simulate
@@ -157,11 +158,11 @@ class Task:
             ParameterError: options given with a controller instance, or bad options.
         """
         if isinstance(controller, str):
-            display, instance = controller, self.controller(controller, **options)
+            display, instance = _label(controller), self.controller(controller, **options)
         else:
             if options:
                 raise ParameterError(f"Task.run: options {sorted(options)} need a controller name, not an instance")
-            display, instance = getattr(controller, "name", type(controller).__name__), controller
+            display, instance = label_of(controller), controller
         plant = plant if plant is not None else self.plant()
         conditions = self.conditions
         gains = getattr(instance, "gains", None)
@@ -190,6 +191,14 @@ class Task:
             disturbances=conditions.disturbances(),
             estimator_input=conditions.estimator_input,
         )
+
+
+def _label(name: str) -> str:
+    """The label of a controller name: a built-in's or a plug-in's, else the task's own name."""
+    try:
+        return resolve_controller(name).label
+    except ParameterError:  # a name only this task's controller_factory knows
+        return name
 
 
 def _json_ready(value: Any) -> Any:

@@ -81,7 +81,7 @@ def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...])
             try:
                 task = task or spec.task.build(sample.conditions, sample.parameters)
                 gains: dict[str, Any] = dict(spec.gains.get(controller, {}))
-                run = task.run(controller, seed=sample.noise_seed, **gains)
+                run = task.run(spec.plugins.get(controller, controller), seed=sample.noise_seed, **gains)
                 row = _nan_row(sample, controller, "ok", "")
                 row.update(index_values(run.indices(), task.indices))
             except DivergenceError as error:

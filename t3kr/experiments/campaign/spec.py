@@ -2,7 +2,7 @@
 
     scenario = 1                              # 1: 4.2 G, 2: 9 G; or task = "pkg.module:callable",
                                               # or a [robot] table with a [task] table
-    controllers = ["IRC", "FF-RISE", "FF-ST-SMC"]
+    controllers = ["IRC", "FF-RISE", "FF-ST-SMC"]    # or a plug-in's "package.module:Class"
     samples = 333                             # sampled conditions; each runs every controller
     seed = 0
     preset = "paper"                          # optional
@@ -49,8 +49,9 @@ from t3kr.experiments.campaign.task_source import (
     scenario_source,
     with_roles,
 )
+from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.joint_task import T3KR_ONLY_CONDITIONS, unsupported_conditions
-from t3kr.experiments.scenarios import Conditions, display_name
+from t3kr.experiments.scenarios import Conditions
 
 SPEC_KEYS = (
     "scenario",
@@ -86,7 +87,7 @@ class CampaignSpec:
 
     Attributes:
         scenario: 1 (4.2 G) or 2 (9 G), or None for another task.
-        controllers: display names ("IRC", "FF-RISE", …), each run on every sample.
+        controllers: labels ("IRC", "FF-RISE", …, a plug-in's `name`), each run on every sample.
         samples: number of sampled conditions (runs = samples × controllers).
         seed: campaign seed; sample i's draw depends only on (seed, i).
         vary: {Conditions field: Distribution}.
@@ -98,6 +99,7 @@ class CampaignSpec:
         bootstrap_resamples: resamples of the bootstrap intervals.
         description: free text, copied into the report.
         source: the task and its parameters (the scenario's if None and `scenario` is given).
+        plugins: {label: "package.module:Class"} of the controllers named by import path.
     """
 
     scenario: int | None
@@ -113,6 +115,7 @@ class CampaignSpec:
     bootstrap_resamples: int = 2000
     description: str = ""
     source: TaskSource | None = None
+    plugins: dict[str, str] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.source is None:
@@ -155,10 +158,13 @@ class CampaignSpec:
         return self.samples * len(self.controllers)
 
     def as_dict(self) -> dict:
-        """JSON-ready form (stored as DIR/spec.json; `--resume` checks it is unchanged)."""
+        """JSON-ready form (stored as DIR/spec.json; `--resume` checks it is unchanged).
+
+        A plug-in is written by its path, so that `from_dict` reads the form back.
+        """
         values = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
-        values["controllers"] = list(self.controllers)
-        del values["source"]
+        values["controllers"] = [self.plugins.get(name, name) for name in self.controllers]
+        del values["source"], values["plugins"]
         source = self.task
         if source.kind != "scenario":
             del values["scenario"]
@@ -201,12 +207,17 @@ class CampaignSpec:
         if not (isinstance(names, list) and names and all(isinstance(name, str) for name in names)):
             raise ParameterError(f"controllers: expected a non-empty list of names, got {names!r}")
         try:
-            controllers = tuple(display_name(name) for name in names)
+            choices = [resolve_controller(name) for name in names]
         except ParameterError as error:
             raise ParameterError(f"controllers: {error}") from None
+        controllers = tuple(choice.label for choice in choices)
+        plugins = {choice.label: choice.source for choice in choices if choice.is_plugin}
         if len(set(controllers)) != len(controllers):
             raise ParameterError(f"controllers: each controller once, got {names!r}")
-        reference = display_name(document.get("reference", controllers[0]))
+        try:
+            reference = resolve_controller(document.get("reference", controllers[0]), plugins).label
+        except ParameterError as error:
+            raise ParameterError(f"reference: {error}") from None
         if reference not in controllers:
             raise ParameterError(f"reference: {reference!r} is not one of the controllers {list(controllers)}")
         preset = document.get("preset")
@@ -230,13 +241,14 @@ class CampaignSpec:
             fixed=fixed,
             preset=preset,
             reference=reference,
-            gains=gains_table(document.get("gains", {}), base, controllers),
+            gains=gains_table(document.get("gains", {}), base, controllers, plugins),
             samples_per_task=_integer(document, "samples_per_task", 1) if "samples_per_task" in document else 1,
             bootstrap_resamples=_integer(document, "bootstrap_resamples", 100)
             if "bootstrap_resamples" in document
             else 2000,
             description=str(document.get("description", "")),
             source=source,
+            plugins=plugins,
         )
 
 

@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from t3kr.control import make_controller
 from t3kr.errors import ParameterError
+from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.gains_file import load_gains
-from t3kr.experiments.scenarios import CONTROLLER_KEYS, Conditions, display_name
+from t3kr.experiments.scenarios import Conditions
 
 
 def condition_fields() -> dict[str, str]:
@@ -93,14 +93,16 @@ class _StubModel:
         return np.zeros(4)
 
 
-def gains_table(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[str, dict[str, float]]:
+def gains_table(
+    value: Any, base: Path, controllers: tuple[str, ...], plugins: Mapping[str, str] | None = None
+) -> dict[str, dict[str, float]]:
     """The spec's `gains`: a JSON file (relative to `base`) or a table per controller, checked by name.
 
     Raises:
         ParameterError: not a file name or table, or a gain its controller does not take.
     """
     if isinstance(value, str):
-        value = load_gains((base / value).resolve())
+        value = load_gains((base / value).resolve(), plugins)
     if not isinstance(value, Mapping):
         raise ParameterError(f"gains: expected a JSON file name or a table per controller, got {value!r}")
     gains = {}
@@ -108,13 +110,16 @@ def gains_table(value: Any, base: Path, controllers: tuple[str, ...]) -> dict[st
         entry = entry.get("tuned", entry) if isinstance(entry, Mapping) else entry
         if not isinstance(entry, Mapping):
             raise ParameterError(f"gains.{name}: expected a table of gains, got {entry!r}")
-        display = display_name(name)
-        if display not in controllers:
+        try:
+            choice = resolve_controller(name, plugins)
+        except ParameterError as error:
+            raise ParameterError(f"gains.{name}: {error}") from None
+        if choice.label not in controllers:
             continue
         values = {key: coerce(f"gains.{name}.{key}", number, "float") for key, number in entry.items()}
         try:
-            make_controller(CONTROLLER_KEYS[display], model=_StubModel(), **values)
+            choice.build(_StubModel(), **values)
         except (ParameterError, TypeError) as error:
             raise ParameterError(f"gains.{name}: {error}") from error
-        gains[display] = values
+        gains[choice.label] = values
     return gains
