@@ -59,6 +59,11 @@ def _run(args: argparse.Namespace) -> int:
     from t3kr.experiments.scenarios import Scenario
     from t3kr.jobs.reproduce import load_gains
 
+    if args.spec is not None:
+        from t3kr.cli.run_spec import run_spec
+
+        return run_spec(args)
+    args.controller = args.controller or "irc"
     label = resolve_controller(args.controller).label
     out = Path(args.out)
     path = out / f"s{args.scenario}_{label.lower()}_seed{args.seed}.npz"
@@ -202,12 +207,19 @@ def build_parser() -> argparse.ArgumentParser:
     info = commands.add_parser("info", help="print the model summary and a kinematics/dynamics check")
     info.set_defaults(handler=_info)
 
-    run = commands.add_parser("run", help="simulate one controller on one scenario and save the run")
-    run.add_argument("--scenario", type=int, choices=(1, 2), required=True, help="1: 4.2 G, 2: 9 G")
+    run = commands.add_parser("run", help="simulate one controller on one scenario (or a spec's task) and save the run")
+    task = run.add_mutually_exclusive_group(required=True)
+    task.add_argument("--scenario", type=int, choices=(1, 2), help="1: 4.2 G, 2: 9 G")
+    task.add_argument(
+        "--spec",
+        help="a campaign spec (TOML): its task, controllers and conditions, at sample --sample; the condition "
+        "options below do not apply",
+    )
+    run.add_argument("--sample", type=types.SEED, default=0, help="with --spec: the campaign's sample (default 0)")
     run.add_argument(
         "--controller",
-        default="irc",
-        help="irc, ff-rise, ff-st-smc, ipid, computed-torque, pd, or a plug-in's package.module:Class (default irc)",
+        help="irc, ff-rise, ff-st-smc, ipid, computed-torque, pd, or a plug-in's package.module:Class "
+        "(default irc; with --spec, the spec's controllers)",
     )
     run.add_argument("--seed", type=types.SEED, default=0, help="noise seed (default 0)")
     run.add_argument("--out", default="results", help="output folder (default results)")

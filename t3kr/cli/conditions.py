@@ -117,6 +117,12 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
         default="pinocchio",
         help="engine of the simulated robot (default pinocchio); mujoco needs the extra: pip install -e '.[mujoco]'",
     )
+    parser.add_argument(
+        "--duration",
+        type=types.TIME,
+        default=None,
+        help="run only the first DURATION seconds of the task [s] (default: all of it; a quick smoke run)",
+    )
     parser.add_argument("--overwrite", action="store_true", help="replace existing results in the output folder")
 
 
@@ -142,6 +148,7 @@ _CONDITION_OPTIONS = {
     "estimator_term": "estimator_input_term",
     "estimator_input": "estimator_input",
     "feedforward_offset": "feedforward_offset",
+    "duration": "duration",
 }
 """CLI option (argparse dest) → Conditions field; an option left out keeps the preset's value."""
 

@@ -31,7 +31,7 @@ from t3kr.experiments.conditions import Conditions as Conditions
 from t3kr.experiments.conditions import EstimatorTerm
 from t3kr.experiments.controllers import PAPER_CONTROLLERS as PAPER_CONTROLLERS
 from t3kr.experiments.controllers import label_of, resolve_controller
-from t3kr.experiments.gain_sets import gains_dict
+from t3kr.experiments.gain_sets import recorded_gains
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, simulate
 from t3kr.experiments.task import INDEX_NAMES, Task
@@ -255,7 +255,7 @@ class Scenario:
             "seed": int(seed),
             "conditions": conditions.as_dict()
             | ({"plant_settings": plant.settings} if hasattr(plant, "settings") else {}),
-            "gains": _recorded_gains(getattr(controller, "gains", None)),
+            "gains": recorded_gains(getattr(controller, "gains", None)),
             "target": list(self.plan.task.target),
             "masses": list(self.plan.task.masses),
             "acceleration_g": self.plan.task.acceleration_g,
@@ -275,12 +275,3 @@ class Scenario:
             disturbances=conditions.disturbances(),
             estimator_input=conditions.estimator_input,
         )
-
-
-def _recorded_gains(gains: Any) -> dict[str, Any]:
-    """A controller's `gains` for the run's metadata: a gain dataclass or a mapping, else {}."""
-    if dataclasses.is_dataclass(gains) and not isinstance(gains, type):
-        return gains_dict(gains)
-    if isinstance(gains, Mapping):
-        return {str(key): np.asarray(value).tolist() for key, value in gains.items()}
-    return {}

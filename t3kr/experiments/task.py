@@ -31,7 +31,7 @@ from t3kr.engine.protocol import Plant
 from t3kr.errors import ParameterError
 from t3kr.experiments.conditions import Conditions
 from t3kr.experiments.controllers import label_of, resolve_controller
-from t3kr.experiments.gain_sets import gains_dict
+from t3kr.experiments.gain_sets import recorded_gains
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, simulate
 
@@ -173,7 +173,7 @@ class Task:
             "seed": int(seed),
             "conditions": conditions.as_dict()
             | ({"plant_settings": plant.settings} if hasattr(plant, "settings") else {}),
-            "gains": gains_dict(gains) if dataclasses.is_dataclass(gains) else {},
+            "gains": recorded_gains(gains),
             "task_parameters": {key: _json_ready(value) for key, value in self.parameters.items()},
         }
         return simulate(

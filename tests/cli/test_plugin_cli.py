@@ -16,17 +16,6 @@ from t3kr.experiments.run import Run
 PATH = "foreign_controllers:TestsPd"
 
 
-@pytest.fixture
-def short_runs(monkeypatch):
-    """`t3kr run` on the first 0.2 s of the scenario (the command has no duration option)."""
-    import dataclasses
-
-    from t3kr.cli import commands
-
-    full = commands._conditions
-    monkeypatch.setattr(commands, "_conditions", lambda *a, **k: dataclasses.replace(full(*a, **k), duration=0.2))
-
-
 def _spec(tmp_path, controllers, extra="", name="spec.toml"):
     path = tmp_path / name
     path.write_text(
@@ -48,10 +37,11 @@ def _spec(tmp_path, controllers, extra="", name="spec.toml"):
     return path
 
 
-def test_run_writes_the_plugins_run_file_under_its_label(foreign_controllers, short_runs, tmp_path, capsys):
+def test_run_writes_the_plugins_run_file_under_its_label(foreign_controllers, tmp_path, capsys):
     gains = tmp_path / "gains.json"
     gains.write_text(json.dumps({PATH: {"kp": 900.0}}))
-    argv = ["run", "--scenario", "1", "--controller", PATH, "--gains", str(gains), "--out", str(tmp_path)]
+    argv = ["run", "--scenario", "1", "--duration", "0.2", "--controller", PATH, "--gains", str(gains)]
+    argv += ["--out", str(tmp_path)]
     assert main(argv) == 0
     assert "RMSE_x" in capsys.readouterr().out
     run = Run.load(tmp_path / "s1_tests-pd_seed0.npz")

@@ -1,0 +1,61 @@
+"""`t3kr run --spec FILE`: one sample of a campaign spec, each controller run as the campaign runs it.
+
+The spec names the task (a T3KR scenario, a `task = "package.module:callable"`, or a `[robot]`
+with a `[task]`), the controllers (built-in labels or plug-in paths) and the conditions; sample
+`--sample I` is the campaign's sample I (the same draw, the same noise seed), so a row of a
+campaign's table can be run again, saved and replayed on its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from t3kr.errors import DivergenceError, OutputExistsError, ParameterError
+
+
+def run_spec(args: argparse.Namespace) -> int:
+    """Run sample `args.sample` of the spec `args.spec` for its controllers (or `args.controller`)."""
+    from t3kr.experiments.campaign.sampling import sample_conditions
+    from t3kr.experiments.campaign.spec import load_spec
+    from t3kr.experiments.controllers import resolve_controller
+    from t3kr.experiments.records import check_writable
+
+    spec_path = Path(args.spec)
+    spec = load_spec(spec_path)
+    sample = sample_conditions(spec, args.sample)
+    if sample.conditions is None:
+        raise ParameterError(f"{spec_path}: sample {args.sample} has no valid conditions: {sample.error}")
+    conditions = sample.conditions
+    if args.duration is not None:
+        conditions = dataclasses.replace(conditions, duration=args.duration)
+    task = spec.task.build(conditions, sample.parameters)
+    names = (args.controller,) if args.controller is not None else spec.controllers
+    out = Path(args.out)
+    for name in names:
+        source = spec.plugins.get(name, name)
+        label = resolve_controller(source, spec.plugins).label
+        path = out / f"{spec_path.stem}_sample{args.sample}_{label.lower()}.npz"  # the sample fixes the seed
+        if path.exists() and not args.overwrite:
+            raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
+        check_writable(path)
+        try:
+            gains: dict[str, Any] = dict(spec.gains.get(label, {}))
+            run = task.run(source, seed=sample.noise_seed, **gains)
+        except DivergenceError as error:
+            if error.run is None:
+                raise
+            error.run.save(path, overwrite=args.overwrite)
+            raise error.with_note(f"the run up to then is saved in {path}: `t3kr replay` shows it") from None
+        path = run.save(path, overwrite=args.overwrite)
+        indices = run.indices()
+        print(f"wrote {path}")
+        print(
+            f"  {label}: RMSE_x = {indices.rmse_x_mm:.4f} mm, RMSE_J = {indices.rmse_j_deg:.5f} deg, "
+            f"torque noise = {float(np.mean(indices.torque_noise_nm)):.3g} N·m"
+        )
+    return 0
