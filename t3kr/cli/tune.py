@@ -19,8 +19,14 @@ def _tune(args: argparse.Namespace) -> int:
     from t3kr.experiments.tuning.runner import TuneSettings
     from t3kr.jobs.tune import run_tuning
 
+    controllers = args.controllers
+    if controllers is None:  # the spec's, as a campaign of it would run them
+        from t3kr.experiments.tuning.training import load_spec
+
+        spec = load_spec(Path(args.train))
+        controllers = [spec.plugins.get(name, name) for name in spec.controllers]
     settings = TuneSettings(
-        controllers=tuple(args.controllers),
+        controllers=tuple(controllers),
         trials=args.trials,
         sampler=args.sampler or ("tpe" if args.objective == "pareto" else "cmaes"),
         objective=args.objective,
@@ -51,8 +57,7 @@ def add_tune_command(commands: Any) -> None:
     tune.add_argument(
         "--controllers",
         nargs="+",
-        default=["IRC", "FF-RISE", "FF-ST-SMC"],
-        help="one study each (a label, or package.module:Class)",
+        help="one study each (a label, or package.module:Class; default: the --train spec's controllers)",
     )
     tune.add_argument("--trials", type=TRIALS, default=50, help="trials per controller, Table 2 first (default 50)")
     tune.add_argument("--train", required=True, help="campaign spec (TOML) of the training conditions")

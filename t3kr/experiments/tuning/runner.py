@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -123,27 +124,33 @@ def tune(
     """
     optuna = require_optuna()
     out = Path(out)
+    starts = {name: start_gains(settings.source(name)) for name in settings.controllers}  # before any file
+    found = sorted(path.name for path in out.iterdir()) if out.is_dir() else None
     out.mkdir(parents=True, exist_ok=True)
     url = storage_url(storage, out)
-    backend = open_storage(url)
     executor = executor or InProcess()
     keyed = {key: value for key, value in asdict(settings).items() if key not in ("controllers", "trials", "plugins")}
     study_settings = {**keyed, "samples": [sample.description() for sample in samples]}
     study_settings = json.loads(json.dumps(study_settings))  # as the storage gives it back (tuples as lists)
-    studies = {
-        name: open_study(
-            backend,
-            name,
-            settings.sampler,
-            settings.objective,
-            settings.seed,
-            start_gains(settings.source(name)),
-            resume,
-            study_settings,
-            constrained=settings.max_torque_noise is not None,
-        )
-        for name in settings.controllers
-    }
+    try:
+        backend = open_storage(url)
+        studies = {
+            name: open_study(
+                backend,
+                name,
+                settings.sampler,
+                settings.objective,
+                settings.seed,
+                starts[name],
+                resume,
+                study_settings,
+                constrained=settings.max_torque_noise is not None,
+            )
+            for name in settings.controllers
+        }
+    except BaseException:  # a failed start leaves `out` as it was found, so the retry is not refused
+        _restore(out, found)
+        raise
     to_launch = {name: settings.trials - len(evaluated_trials(study)) for name, study in studies.items()}
     size = batch_size(executor.workers, len(studies))
     sizes = {name: _study_batch_size(study, size) for name, study in studies.items()}
@@ -199,6 +206,16 @@ def tune(
     results = _results(studies, settings, url, spec, time.perf_counter() - started, sizes)
     _write(out, results, studies)
     return results
+
+
+def _restore(out: Path, found: list[str] | None) -> None:
+    """Remove what a failed start wrote in `out`: the folder if it was absent, else the new entries."""
+    if found is None:
+        shutil.rmtree(out, ignore_errors=True)
+        return
+    for path in out.iterdir():
+        if path.name not in found:
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
 
 
 def batch_size(workers: int, studies: int) -> int:

@@ -1,0 +1,56 @@
+"""`t3kr tune` at its start: the spec's controllers by default, and a failed start leaves `--out` as found."""
+
+import json
+import textwrap
+
+import pytest
+
+from t3kr.cli import main
+
+pytest.importorskip("optuna")
+
+REFUSED = ["--sampler", "cmaes", "--max-torque-noise", "5"]  # CMA-ES takes no constraints: refused at the start
+
+
+@pytest.fixture
+def spec(tmp_path):
+    path = tmp_path / "train.toml"
+    path.write_text(
+        textwrap.dedent(
+            """
+            scenario = 1
+            controllers = ["PD", "CT"]
+            samples = 1
+            seed = 0
+            [fixed]
+            duration = 0.1
+            """
+        )
+    )
+    return path
+
+
+def test_a_failed_start_leaves_no_folder_and_the_retry_is_not_refused(spec, tmp_path, capsys):
+    out = tmp_path / "tuning"
+    assert main(["tune", "--train", str(spec), "--trials", "1", *REFUSED, "--out", str(out)]) == 2
+    assert "cmaes" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["tune", "--train", str(spec), "--trials", "1", "--heldout-samples", "0", "--out", str(out)]) == 0
+
+
+def test_a_failed_start_keeps_what_the_folder_held(spec, tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    assert main(["tune", "--train", str(spec), "--trials", "1", *REFUSED, "--out", str(out)]) == 2
+    assert list(out.iterdir()) == []
+
+
+def test_tune_takes_the_specs_controllers_unless_told(spec, tmp_path, capsys):
+    out = tmp_path / "tuning"
+    assert main(["tune", "--train", str(spec), "--trials", "1", "--heldout-samples", "0", "--out", str(out)]) == 0
+    assert sorted(json.loads((out / "gains.json").read_text())) == ["CT", "PD"]
+    other = tmp_path / "other"
+    argv = ["tune", "--train", str(spec), "--controllers", "PD", "--trials", "1", "--heldout-samples", "0"]
+    assert main([*argv, "--out", str(other)]) == 0
+    assert sorted(json.loads((other / "gains.json").read_text())) == ["PD"]
+    capsys.readouterr()
