@@ -14,10 +14,10 @@ from collections.abc import Sequence
 import numpy as np
 from t3kr.control import Controller, JointReference, make_controller
 
+from t3kr.engine.friction import JointFriction
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
-from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.plant import T3KRPlant
 

@@ -31,10 +31,10 @@ from typing import Any
 
 import numpy as np
 
+from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD
 from t3kr.model.codourey import THETA_NAMES, CodoureyModel, codourey_theta
-from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.robot import T3KR
 from t3kr.trajectory.pick_and_throw import plan_pick_and_throw, sample_reference, scenario_task

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError
 from t3kr.model.codourey import CodoureyModel
-from t3kr.model.friction import JointFriction
 
 from .errors import IdentificationError
 from .filters import lowpass_taps, zero_phase

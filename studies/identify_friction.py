@@ -17,8 +17,8 @@ from pathlib import Path
 
 from t3kr.identification import identify
 
+from t3kr.engine.friction import JointFriction
 from t3kr.experiments.presets import preset_conditions
-from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import Drive, RobotParameters
 
 

@@ -11,6 +11,9 @@ Quick start:
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _distribution_version
 
+from t3kr.engine.friction import FrictionCompensated, JointFriction
+from t3kr.engine.plant import ClosedLoopPlant
+from t3kr.engine.robot import ClosedLoopRobot, load_closed_loop
 from t3kr.errors import (
     DivergenceError,
     ModelFileError,
@@ -27,9 +30,6 @@ from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 from t3kr.model.codourey import CodoureyModel
-from t3kr.model.friction import FrictionCompensated, JointFriction
-from t3kr.model.loop_plant import ClosedLoopPlant
-from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR

@@ -24,7 +24,7 @@ def _info(args: argparse.Namespace) -> int:
     robot = t3kr.T3KR()
     model = robot.closed_loop.model
     print(f"T3KR model from {robot.closed_loop.source}")
-    print(f"  tree: {model.nq} joints, {len(robot.closed_loop.frame_pairs)} point closures, 4 actuated")
+    print(f"  tree: {model.nq} joints, {len(robot.closed_loop.constraints.pairs)} point closures, 4 actuated")
     pose = np.array([0.0, 0.0, -0.9, 0.0])
     q = robot.inverse_kinematics(pose)
     print(f"  IK of X = {pose} -> q = {np.round(q, 6)} rad")

@@ -1,4 +1,4 @@
-"""Controllers and checks on any closed-loop robot (`t3kr.model.mechanism.ClosedLoopRobot`).
+"""Controllers and checks on any closed-loop robot (`t3kr.engine.robot.ClosedLoopRobot`).
 
 - `passive_check`: the plant left to itself under gravity (zero efforts) from a moving
   start; its energy drift and closure residual are the integrator's figures of merit;
@@ -19,12 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from t3kr.control import DynamicsModel, JointReference, make_controller
+from t3kr.engine.plant import ClosedLoopPlant
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import DivergenceError
 from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import CONTROLLER_KEYS, display_name
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor, simulate
-from t3kr.model.loop_plant import ClosedLoopPlant
-from t3kr.model.mechanism import ClosedLoopRobot
 from t3kr.serial.gains import joint_inertias, scale_gains
 
 

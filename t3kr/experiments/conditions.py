@@ -8,11 +8,11 @@ from dataclasses import dataclass
 from typing import Any, Literal, cast
 
 from t3kr.control import FiniteDifference
+from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError
 from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD, Sensor
-from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import INERTIA_ERROR_FIELDS, Drive, RobotParameters
 
 EstimatorTerm = Literal["previous", "held"]

@@ -23,6 +23,7 @@ from typing import Any, cast
 import numpy as np
 
 from t3kr.control import Algebraic, Controller, FiniteDifference, make_controller
+from t3kr.engine.friction import FrictionCompensated
 from t3kr.errors import ParameterError
 from t3kr.experiments.conditions import FF_MODELS as FF_MODELS
 from t3kr.experiments.conditions import PLANTS as PLANTS
@@ -32,7 +33,6 @@ from t3kr.experiments.gain_sets import gains_dict
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, simulate
 from t3kr.model.codourey import CodoureyModel
-from t3kr.model.friction import FrictionCompensated
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR

@@ -7,6 +7,9 @@ closures to round-off. This is the plant's projection onto the constraint manifo
 called once per integration step, so it is written for speed: each chain is handled in
 its own (radial, tangential, vertical) axes and no small-array helper of numpy that
 costs more than an arithmetic operation (cross, einsum, stack) is used.
+
+`ClosedFormAssembly` plugs it into the closed-loop engine as the robot's `Assembler`
+(`t3kr.engine.assembly`); a test holds it to the engine's Newton assembly.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.errors import DivergenceError, SingularityError
-from t3kr.model.kinematics import Kinematics
+from t3kr.model.kinematics import CENTRAL_POSE, Kinematics
 from t3kr.model.urdf import POSE_JOINTS, SUBPLATE_NAMES
 
 MIN_REGULARITY = 0.02
@@ -138,3 +141,47 @@ class Assembly:
             velocity[columns[1]] = pose_rate[1] + sign * v0y * pose_rate[3]
             velocity[columns[2]] = pose_rate[2]
         return AssembledState(configuration, velocity, pose, pose_rate, float(regularity))
+
+
+class ClosedFormAssembly:
+    """The T3KR's closed-form assembly as the engine's `Assembler` (the plant's projection).
+
+    Args:
+        model: the Pinocchio tree built from the T3KR URDF.
+        kinematics: the kinematics of the same geometry.
+
+    Attributes:
+        closed_form: the `Assembly` it runs.
+    """
+
+    def __init__(self, model: pin.Model, kinematics: Kinematics) -> None:
+        self.closed_form = Assembly(model, kinematics)
+        self.kinematics = kinematics
+        self.pose_index = self.closed_form.pose_index
+
+    def assemble(
+        self, q_actuated: np.ndarray, qd_actuated: np.ndarray, guess: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The tree's (q, v) at actuated angles q [rad] and rates q̇ [rad/s], shapes (4,).
+
+        Args:
+            q_actuated: actuated joint angles [rad], shape (4,).
+            qd_actuated: their rates [rad/s], shape (4,).
+            guess: a tree configuration, shape (nq,), whose pose starts Newton; None for
+                the working assembly mode (forward kinematics from the central pose).
+
+        Raises:
+            WorkspaceError, SingularityError: q is not a regular assembly (guess None).
+            DivergenceError, SingularityError: no regular assembly near the guess.
+        """
+        if guess is None:
+            pose = self.kinematics.forward(q_actuated)
+            self.kinematics.check_regular(pose, q_actuated)
+        else:
+            pose = guess[self.pose_index]
+        state = self.closed_form.assemble(q_actuated, qd_actuated, pose)
+        return state.configuration, state.velocity
+
+    def home(self) -> np.ndarray:
+        """The tree's configuration at the central pose, shape (nq,) (an assembled start)."""
+        return self.assemble(self.kinematics.inverse(CENTRAL_POSE), np.zeros(4), None)[0]

@@ -1,4 +1,9 @@
-"""Build the closed-loop Pinocchio model of the T3KR from its URDF and closure file."""
+"""Build the T3KR as a robot of the closed-loop engine, from its URDF and closure file.
+
+The engine's `ClosedLoopRobot` gets the T3KR's accelerators: its closed-form assembly
+(`ClosedFormAssembly`), the TCP's virtual joints as the pose of the end frame, and an
+assembled configuration to start from (so no Newton runs at construction).
+"""
 
 from __future__ import annotations
 
@@ -9,17 +14,20 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from t3kr.engine.closures import parse_closures, read_closures
+from t3kr.engine.robot import ClosedLoopRobot, read_urdf
 from t3kr.errors import ModelFileError
-from t3kr.model.closed_loop import ClosedLoopModel
+from t3kr.model.assembly import ClosedFormAssembly
+from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.urdf import (
     DEFAULT_CLOSURES,
     DEFAULT_URDF,
+    POSE_JOINTS,
+    T3KR_CLOSURE_TYPES,
+    TCP_FRAME,
     generate_closures,
     generate_urdf,
-    parse_closures,
-    read_closures,
-    read_urdf,
 )
 
 PAYLOAD_JOINT = "psi"
@@ -39,11 +47,11 @@ def _parsed_tree(urdf_params: RobotParameters, urdf_path: Path | None, closures_
         if closures_path is None:
             raise ModelFileError(f"URDF {urdf_path} was given without its closure file")
         text = read_urdf(urdf_path)
-        closures = read_closures(closures_path)
+        closures = read_closures(closures_path, T3KR_CLOSURE_TYPES)
         source = str(urdf_path)
     else:
         text = generate_urdf(urdf_params)
-        closures = parse_closures(generate_closures(urdf_params), "generated closures")
+        closures = parse_closures(generate_closures(urdf_params), "generated closures", T3KR_CLOSURE_TYPES)
         source = "generated T3KR URDF"
     try:
         model = pin.buildModelFromXML(text)
@@ -56,7 +64,7 @@ def build_closed_loop_model(
     params: RobotParameters,
     urdf_path: Path | None = None,
     closures_path: Path | None = None,
-) -> ClosedLoopModel:
+) -> ClosedLoopRobot:
     """The T3KR tree with its closures, gravity, rotor inertia, payload and inertia scale.
 
     Args:
@@ -66,7 +74,8 @@ def build_closed_loop_model(
         closures_path: the closure file that goes with `urdf_path`.
 
     Raises:
-        ModelFileError: a missing or malformed file, or one Pinocchio cannot parse.
+        ModelFileError: a missing or malformed file, one Pinocchio cannot parse, or a
+            tree that is not the T3KR's (a closure, an actuated or a pose joint missing).
     """
     inertias = params.inertias
     # Payload and inertia errors are applied to the built model, not written in the URDF.
@@ -82,13 +91,23 @@ def build_closed_loop_model(
             if model.names[joint_id].startswith(prefix) and scale != 1.0:
                 body = model.inertias[joint_id]
                 model.inertias[joint_id] = pin.Inertia(scale * body.mass, body.lever, scale * body.inertia)
-    closed = ClosedLoopModel(model, closures, source)
-    model.armature[closed.actuated] = inertias.inertia_factor("actuators") * params.reflected_actuator_inertia
-    if not model.existJointName(PAYLOAD_JOINT):
-        raise ModelFileError(f"{source} has no joint '{PAYLOAD_JOINT}' to carry the payload")
+    missing = [name for name in (*closures.actuated_joints, PAYLOAD_JOINT) if not model.existJointName(name)]
+    if missing:
+        raise ModelFileError(f"{source} has no joint(s) {missing} (the actuators and '{PAYLOAD_JOINT}', the payload's)")
+    actuated = [model.joints[model.getJointId(name)].idx_v for name in closures.actuated_joints]
+    model.armature[actuated] = inertias.inertia_factor("actuators") * params.reflected_actuator_inertia
     if inertias.payload_mass > 0.0:
         set_payload(model, model.inertias[model.getJointId(PAYLOAD_JOINT)].copy(), inertias.payload_mass)
-    return closed
+    assembly = ClosedFormAssembly(model, Kinematics(params.geometry))
+    return ClosedLoopRobot(
+        model,
+        closures,
+        source,
+        end_frame=TCP_FRAME,
+        assembler=assembly,
+        neutral=assembly.home(),
+        pose_joints=POSE_JOINTS,
+    )
 
 
 def set_payload(model: pin.Model, bare_tcp_inertia: pin.Inertia, mass: float) -> None:

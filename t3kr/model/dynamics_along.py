@@ -1,6 +1,6 @@
 """Reduced dynamics of the T3KR along a trajectory, vectorised over the samples.
 
-The reference is `ClosedLoopModel.reduced_dynamics` (Pinocchio closure Jacobians and their
+The reference is the engine's `ClosedLoopRobot.reduced_dynamics` (Pinocchio closure Jacobians and their
 rates, one state at a time); this module gives the same terms for N states at once:
 
 - the closed mechanism in closed form, batched: the pose by Newton on the four closures
@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import SingularityError, WorkspaceError
 from t3kr.model.assembly import MIN_REGULARITY, Assembly
-from t3kr.model.closed_loop import ClosedLoopModel
 from t3kr.model.kinematics import SERIAL_MARGIN
 
 CENTRAL_POSE = np.array([0.0, 0.0, -0.85, 0.0])
@@ -230,7 +230,7 @@ class TrajectoryDynamics:
             inertias carry an error that the weights do not).
     """
 
-    def __init__(self, closed_loop: ClosedLoopModel, assembly: Assembly, gravity_model: ClosedLoopModel) -> None:
+    def __init__(self, closed_loop: ClosedLoopRobot, assembly: Assembly, gravity_model: ClosedLoopRobot) -> None:
         self.closed_loop, self.assembly, self.gravity_model = closed_loop, assembly, gravity_model
         self._pools: tuple | None = None
 

@@ -1,6 +1,6 @@
 """The project's own closed-loop example robots: a planar five-bar and a 3-DOF Delta.
 
-Each is an open-tree URDF plus a closure file (`t3kr.model.closures`), written so that
+Each is an open-tree URDF plus a closure file (`t3kr.engine.closures`), written so that
 the URDF's neutral configuration (every joint at 0) is an assembly of the mechanism.
 The committed files in `urdf/examples/` are the output of `write_example_files()`; a
 test keeps them in sync.

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import cast
 
 import numpy as np
 
+from t3kr.engine.dynamics import ReducedDynamics
 from t3kr.errors import ParameterError
-from t3kr.model.assembly import AssembledState, Assembly
+from t3kr.model.assembly import AssembledState, Assembly, ClosedFormAssembly
 from t3kr.model.build import build_closed_loop_model
-from t3kr.model.closed_loop import ReducedDynamics
 from t3kr.model.dynamics_along import TrajectoryDynamics
 from t3kr.model.kinematics import Kinematics, _as_vector
 from t3kr.model.parameters import RobotParameters
@@ -50,7 +51,8 @@ class T3KR:
         self.params = params or RobotParameters()
         self.kinematics = Kinematics(self.params.geometry)
         self.closed_loop = build_closed_loop_model(self.params)
-        self.assembly = Assembly(self.closed_loop.model, self.kinematics)
+        """The engine's `ClosedLoopRobot` of this T3KR (its Pinocchio tree and closures)."""
+        self.assembly: Assembly = cast(ClosedFormAssembly, self.closed_loop.assembler).closed_form
         if not self.params.inertias.is_exact:
             true_weights = dataclasses.replace(self.params, inertias=self.params.inertias.exact())
             self._gravity_model = build_closed_loop_model(true_weights)
@@ -125,8 +127,8 @@ class T3KR:
     def reduced_dynamics(self, q: np.ndarray, qd: np.ndarray) -> ReducedDynamics:
         """M, C, G of the actuated joints: M q̈ + C q̇ + G = τ (shapes 4×4, 4×4, 4).
 
-        The Pinocchio reference (closure Jacobians and their rates at one state), which
-        the tests hold `dynamics` and `dynamics_along` to.
+        The closed-loop engine's general path (closure Jacobians and their rates at one
+        state), which the tests hold the accelerators `dynamics` and `dynamics_along` to.
         """
         state = self.assemble(q, qd)
         terms = self.closed_loop.reduced_dynamics(state.configuration, state.velocity[self.closed_loop.actuated])
@@ -232,7 +234,7 @@ class T3KR:
             mass, coriolis, gravity = self.dynamics(q, qd)
             return np.linalg.solve(mass, tau - coriolis @ np.asarray(qd, dtype=float) - gravity)
         state = self.assemble(q, qd)
-        full = self.closed_loop.constrained_acceleration(
+        full = self.closed_loop.constraints.acceleration(
             state.configuration, state.velocity, self.closed_loop.actuated_torque(tau)
         )
         return full[self.closed_loop.actuated]
@@ -241,8 +243,8 @@ class T3KR:
         """Kinetic and potential energy (T, V) [J]; V is zero with every body at z = 0."""
         state = self.assemble(q, qd)
         return (
-            self.closed_loop.kinetic_energy(state.configuration, state.velocity),
-            self._gravity_model.potential_energy(state.configuration),
+            self.closed_loop.energy(state.configuration, state.velocity)[0],
+            self._gravity_model.energy(state.configuration, state.velocity)[1],
         )
 
     # --- copies --------------------------------------------------------------------

@@ -29,11 +29,11 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from t3kr.engine.robot import ClosedLoopRobot
+from t3kr.engine.tree_structure import constant_branches, constant_structure, tree_support
 from t3kr.model.assembly import MIN_REGULARITY, Assembly
-from t3kr.model.closed_loop import ClosedLoopModel
 from t3kr.model.dynamics_along import CENTRAL_POSE
 from t3kr.model.kinematics import SERIAL_MARGIN
-from t3kr.model.tree_structure import constant_branches, constant_structure, tree_support
 
 NEWTON_ITERATIONS = 5
 """Newton steps from the start guess: 4 reach ~4e-16 m over |x|, |y| ≤ 0.3 m, z in [-1.15, -0.65] m,
@@ -272,7 +272,7 @@ class SingleStateDynamics:
     """M, C, G of the actuated joints at one state, from a closed-form mechanism and Pinocchio.
 
     The result depends on (q, q̇) only (Newton starts from a guess computed from q at
-    every call), and equals `ClosedLoopModel.reduced_dynamics` to round-off.
+    every call), and equals the engine's `ClosedLoopRobot.reduced_dynamics` to round-off.
 
     Args:
         closed_loop: the Pinocchio model whose inertias give M and C.
@@ -280,7 +280,7 @@ class SingleStateDynamics:
         gravity_model: the model whose weights give G.
     """
 
-    def __init__(self, closed_loop: ClosedLoopModel, assembly: Assembly, gravity_model: ClosedLoopModel) -> None:
+    def __init__(self, closed_loop: ClosedLoopRobot, assembly: Assembly, gravity_model: ClosedLoopRobot) -> None:
         model = closed_loop.model
         if any(model.joints[joint].nq != 1 or model.joints[joint].nv != 1 for joint in range(1, model.njoints)):
             raise ValueError("the single-state path expects one-dimensional joints")

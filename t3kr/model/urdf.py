@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
@@ -51,23 +49,6 @@ COLORS = {
     "plate": (0.15, 0.35, 0.75, 1.0),
     "tcp": (0.85, 0.15, 0.15, 1.0),
 }
-
-
-@dataclass(frozen=True)
-class Closure:
-    """One loop closure: the origins of `frame_a` and `frame_b` coincide (type "3D")."""
-
-    frame_a: str
-    frame_b: str
-    kind: str = "3D"
-
-
-@dataclass(frozen=True)
-class ClosureSpec:
-    """Contents of a closure file: the closures and the actuated joints."""
-
-    closures: tuple[Closure, ...]
-    actuated_joints: tuple[str, ...]
 
 
 class _UrdfWriter:
@@ -305,85 +286,5 @@ def write_model_files(
     return urdf_path, closures_path
 
 
-def read_urdf(path: Path) -> str:
-    """Text of a URDF file, checked to be well-formed XML with a <robot> root.
-
-    Raises:
-        ModelFileError: missing, unreadable or malformed file.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise ModelFileError(f"cannot read URDF file {path}: {error.strerror or error}") from error
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as error:
-        raise ModelFileError(f"URDF file {path} is not well-formed XML: {error}") from error
-    if root.tag != "robot":
-        raise ModelFileError(f"URDF file {path} has root <{root.tag}>, expected <robot>")
-    return text
-
-
 T3KR_CLOSURE_TYPES = {"3D": "3D"}
 """Closure types of the T3KR's closure file (point closures only) → their normal form."""
-
-
-def read_closures(path: Path, types: Mapping[str, str] = T3KR_CLOSURE_TYPES) -> ClosureSpec:
-    """Parse a closure file whose closures are of `types` (spelling → normal form).
-
-    Raises:
-        ModelFileError: missing or unreadable file, or content `parse_closures` rejects;
-            the message names the file and the problem.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise ModelFileError(f"cannot read closure file {path}: {error.strerror or error}") from error
-    return parse_closures(text, f"closure file {path}", types)
-
-
-def parse_closures(
-    text: str, source: str = "closure text", types: Mapping[str, str] = T3KR_CLOSURE_TYPES
-) -> ClosureSpec:
-    """Parse the YAML text of a closure file; `source` names it in error messages.
-
-    Args:
-        text: the YAML document.
-        source: how messages name it.
-        types: the accepted closure types, spelling → normal form (the T3KR's: "3D").
-
-    Raises:
-        ModelFileError: invalid YAML, a missing key, entries of the wrong shape, or a
-            closure type not in `types` (the message names what was found).
-    """
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ModelFileError(f"{source} is not valid YAML: {error}") from error
-    if not isinstance(document, dict):
-        raise ModelFileError(f"{source} must hold a mapping, got {type(document).__name__}")
-    missing = [repr(key) for key in ("closed_loop", "type", "name_mot") if key not in document]
-    if missing:
-        raise ModelFileError(f"{source} lacks the key{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
-    pairs, kinds, motors = document["closed_loop"], document["type"], document["name_mot"]
-    if not isinstance(pairs, list) or not all(
-        isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p) for p in pairs
-    ):
-        raise ModelFileError(f"{source}: 'closed_loop' must be a list of [frame, frame] pairs, got {pairs!r}")
-    if not isinstance(kinds, list) or len(kinds) != len(pairs):
-        raise ModelFileError(
-            f"{source}: 'type' must list one constraint type per closure ({len(pairs)}), got {kinds!r}"
-        )
-    unsupported = [k for k in kinds if str(k) not in types]
-    if unsupported:
-        raise ModelFileError(f"{source}: unsupported closure type(s) {unsupported}; supported: {', '.join(types)}")
-    if not isinstance(motors, list) or not motors or not all(isinstance(m, str) for m in motors):
-        raise ModelFileError(f"{source}: 'name_mot' must be a non-empty list of joint names, got {motors!r}")
-    if len(set(motors)) != len(motors):
-        raise ModelFileError(f"{source}: 'name_mot' names a joint twice: {motors}")
-    return ClosureSpec(
-        closures=tuple(Closure(a, b, types[str(k)]) for (a, b), k in zip(pairs, kinds, strict=True)),
-        actuated_joints=tuple(motors),
-    )

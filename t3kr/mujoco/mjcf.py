@@ -28,11 +28,12 @@ import dataclasses
 import math
 import xml.etree.ElementTree as ET
 
+from t3kr.engine.closures import parse_closures
 from t3kr.errors import ModelFileError, ParameterError
 from t3kr.model.build import PAYLOAD_JOINT
 from t3kr.model.file_numbers import format_numbers as _fmt
 from t3kr.model.parameters import RobotParameters
-from t3kr.model.urdf import ACTUATED_JOINTS, generate_closures, generate_urdf, parse_closures
+from t3kr.model.urdf import ACTUATED_JOINTS, T3KR_CLOSURE_TYPES, generate_closures, generate_urdf
 
 INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
 """Values of MuJoCo's `option/integrator` that `mjcf` accepts."""
@@ -162,7 +163,7 @@ def mjcf(
     payload = params.inertias.payload_mass
     bare = dataclasses.replace(params, inertias=dataclasses.replace(params.inertias, payload_mass=0.0))
     urdf = ET.fromstring(generate_urdf(bare))
-    closures = parse_closures(generate_closures(bare), "generated closures")
+    closures = parse_closures(generate_closures(bare), "generated closures", T3KR_CLOSURE_TYPES)
     colors = {_attr(m, "name"): _attr(_find(m, "color"), "rgba") for m in urdf.findall("material")}
     links = {_attr(link, "name"): link for link in urdf.findall("link")}
     children: dict[str, list[ET.Element]] = {}

@@ -15,7 +15,8 @@ import math
 import mujoco  # type: ignore[import-untyped]  # mujoco ships no stubs nor py.typed
 import numpy as np
 
-from t3kr.errors import DivergenceError, ParameterError, T3KRError
+from t3kr.engine.state import PlantState
+from t3kr.errors import DivergenceError, ParameterError
 from t3kr.model.assembly import Assembly
 from t3kr.model.build import PAYLOAD_JOINT, build_closed_loop_model
 from t3kr.model.kinematics import Kinematics
@@ -55,7 +56,7 @@ def constraint_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarra
     return dense
 
 
-class MujocoPlant:
+class MujocoPlant(PlantState):
     """Simulated T3KR in MuJoCo, with the interface of `t3kr.T3KRPlant`.
 
     Args:
@@ -69,8 +70,6 @@ class MujocoPlant:
         iterations: Newton solver iterations per step.
         tolerance: solver tolerance.
     """
-
-    n_actuators = 4
 
     def __init__(
         self,
@@ -89,8 +88,8 @@ class MujocoPlant:
                 "the plant is the robot itself: its inertia_scale must be 1, got "
                 f"{params.inertias.inertia_scale} (use the scale for controller models only)"
             )
+        super().__init__(4, step, params.inertias.payload_mass)
         self.params = params
-        self.step_size = float(step)
         self.settings = {
             "engine": f"mujoco {mujoco.__version__}",
             "step": self.step_size,
@@ -126,76 +125,45 @@ class MujocoPlant:
         )
         """MuJoCo qpos index i holds Pinocchio configuration index from_pinocchio[i]."""
         self.actuated = np.array([model.joint(name).qposadr[0] for name in ACTUATED_JOINTS])
+        self._actuated = self.actuated  # qpos and qvel addresses agree: hinges and slides only
         self._pose_index = np.array([model.joint(name).qposadr[0] for name in POSE_JOINTS])
         self._tcp_body = int(model.joint(PAYLOAD_JOINT).bodyid[0])
         self._bare_tcp_mass = float(model.body_mass[self._tcp_body])
         self._sites = np.array([[model.eq_obj1id[k], model.eq_obj2id[k]] for k in range(model.neq)])
-        self._initial_payload = params.inertias.payload_mass
-        self._payload = 0.0
-        self._has_state = False
 
     # --- state ---------------------------------------------------------------------
 
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Place the robot at joint angles q [rad] with rates q̇ [rad/s] (zero if None), assembled exactly."""
-        q = np.asarray(q, dtype=float)
-        qd = np.zeros(4) if qd is None else np.asarray(qd, dtype=float)
-        for name, value in (("q", q), ("qd", qd)):
-            if value.shape != (4,) or not np.all(np.isfinite(value)):
-                raise ParameterError(f"plant reset: {name} must be 4 finite values, got {value!r}")
+        q, qd = self._reset_values(q, qd)
         pose = self.kinematics.forward(q)
         self.kinematics.check_regular(pose, q)
         state = self.assembly.assemble(q, qd, pose)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = state.configuration[self.from_pinocchio]
         self.data.qvel[:] = state.velocity[self.from_pinocchio]
-        self._has_state = True
-        self.set_payload(self._initial_payload)
-
-    def _require_state(self) -> None:
-        if not self._has_state:
-            raise T3KRError("the plant has no state yet: call reset(q) first")
-
-    @property
-    def q(self) -> np.ndarray:
-        """Actuated joint angles [rad], shape (4,)."""
-        self._require_state()
-        return self.data.qpos[self.actuated].copy()
-
-    @property
-    def qd(self) -> np.ndarray:
-        """Actuated joint rates [rad/s], shape (4,)."""
-        self._require_state()
-        return self.data.qvel[self.actuated].copy()
+        # MuJoCo's own arrays hold the state (views: mj_step updates them in place).
+        self._configuration, self._velocity = self.data.qpos, self.data.qvel
+        self._restore_payload()
 
     @property
     def pose(self) -> np.ndarray:
         """X = [x, y, z, ψ] [m, rad] (the TCP body's joints)."""
-        self._require_state()
-        return self.data.qpos[self._pose_index].copy()
+        return self._require_state()[self._pose_index]
 
     @property
     def pose_rate(self) -> np.ndarray:
         """Ẋ [m/s, rad/s]."""
         self._require_state()
-        return self.data.qvel[self._pose_index].copy()
+        return self._velocity[self._pose_index]
 
-    @property
-    def payload_mass(self) -> float:
-        """Mass carried at the TCP [kg]."""
-        return self._payload
-
-    def set_payload(self, mass: float) -> None:
-        """Attach (mass > 0) or release (mass = 0) a point mass at the TCP [kg]; the state is continuous."""
-        if not (np.isfinite(mass) and mass >= 0):
-            raise ParameterError(f"payload mass must be >= 0 kg, got {mass!r}")
+    def _apply_payload(self, mass: float) -> None:
         # The TCP body's COM is the TCP itself, so a point mass there adds mass, not inertia.
         self.model.body_mass[self._tcp_body] = self._bare_tcp_mass + float(mass)
         # MuJoCo derives mass-dependent constants at compile time (its inertia matrix keeps
         # the old mass without this; gravity does not): recompute them, on a scratch MjData
         # since mj_setConst evaluates the model at qpos0.
         mujoco.mj_setConst(self.model, self._scratch)
-        self._payload = float(mass)
 
     # --- dynamics ------------------------------------------------------------------
 
@@ -218,11 +186,9 @@ class MujocoPlant:
             DivergenceError: the state became non-finite or MuJoCo flagged a bad
                 acceleration (it would reset itself); the message gives the state before.
         """
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (4,) or not np.all(np.isfinite(tau)):
-            raise DivergenceError(f"torque command must be 4 finite values [N·m], got {tau!r}")
+        tau = self._torque(tau)
+        steps, _ = self._substeps(duration)
         self._require_state()
-        steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         model, data = self.model, self.data
         model.opt.timestep = duration / steps
         data.ctrl[:] = tau

@@ -18,16 +18,15 @@ becomes large.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
-from t3kr.errors import DivergenceError, ParameterError, T3KRError
+from t3kr.engine.state import PlantState
+from t3kr.errors import DivergenceError
 from t3kr.serial.robot import SerialRobot, add_point_mass, pose_of
 
 
-class SerialPlant:
+class SerialPlant(PlantState):
     """Simulated serial arm: the ground truth that controllers run against.
 
     Args:
@@ -42,22 +41,13 @@ class SerialPlant:
     """
 
     def __init__(self, robot: SerialRobot, step: float = 1e-3, payload_mass: float = 0.0) -> None:
-        if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
-            raise ParameterError(f"integration step must be > 0 s, got {step!r}")
-        if not (math.isfinite(payload_mass) and payload_mass >= 0):
-            raise ParameterError(f"payload mass must be >= 0 kg, got {payload_mass!r}")
+        super().__init__(robot.n, step, payload_mass)
         self.robot = robot
-        self.step_size = float(step)
-        self.n_actuators = robot.n
         self._model = pin.Model(robot.model)
         self._data = self._model.createData()
         self._frame_id = robot.end_effector_index
-        self._payload_joint = self._model.frames[self._frame_id].parentJoint
-        self._bare_inertia = self._model.inertias[self._payload_joint].copy()
-        self._initial_payload = float(payload_mass)
-        self._payload = 0.0
-        self._q: np.ndarray | None = None
-        self._v = np.zeros(robot.n)
+        self._bare_inertia = self._model.inertias[self._model.frames[self._frame_id].parentJoint].copy()
+        self._velocity = np.zeros(robot.n)
         self._cartesian: tuple[np.ndarray, np.ndarray] | None = None
 
     # --- state ----------------------------------------------------------------------
@@ -70,31 +60,9 @@ class SerialPlant:
         Raises:
             ParameterError: q or q̇ has the wrong shape or is not finite.
         """
-        n = self.robot.n
-        q = np.array(q, dtype=float)
-        qd = np.zeros(n) if qd is None else np.array(qd, dtype=float)
-        for label, value in (("q", q), ("qd", qd)):
-            if value.shape != (n,) or not np.all(np.isfinite(value)):
-                raise ParameterError(f"plant reset: {label} must be {n} finite values (shape ({n},)), got {value!r}")
-        self._q, self._v = q, qd
+        self._configuration, self._velocity = self._reset_values(q, qd)
         self._cartesian = None
-        self.set_payload(self._initial_payload)
-
-    def _state(self) -> np.ndarray:
-        if self._q is None:
-            raise T3KRError("the plant has no state yet: call reset(q) first")
-        return self._q
-
-    @property
-    def q(self) -> np.ndarray:
-        """Joint positions [rad or m], shape (n,) (a copy)."""
-        return self._state().copy()
-
-    @property
-    def qd(self) -> np.ndarray:
-        """Joint rates [rad/s or m/s], shape (n,) (a copy)."""
-        self._state()
-        return self._v.copy()
+        self._restore_payload()
 
     @property
     def pose(self) -> np.ndarray:
@@ -112,48 +80,33 @@ class SerialPlant:
     def _cartesian_state(self) -> tuple[np.ndarray, np.ndarray]:
         if self._cartesian is None:
             model, data = self._model, self._data
-            pin.forwardKinematics(model, data, self._state(), self._v)
+            pin.forwardKinematics(model, data, self._require_state(), self._velocity)
             placement = pin.updateFramePlacement(model, data, self._frame_id)
             twist = pin.getFrameVelocity(model, data, self._frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             self._cartesian = (pose_of(placement), _pose_rate(placement.rotation, twist))
         return self._cartesian
 
-    @property
-    def payload_mass(self) -> float:
-        """Mass carried at the end effector [kg]."""
-        return self._payload
-
-    def set_payload(self, mass: float) -> None:
-        """Attach (mass > 0) or release (mass = 0) a point mass [kg] at the end effector.
-
-        The velocity is continuous: a grasp or a release changes the inertia, not the state.
-
-        Raises:
-            ParameterError: mass is negative or not finite.
-        """
-        add_point_mass(self._model, self._frame_id, self._bare_inertia, float(mass))
-        self._payload = float(mass)
+    def _apply_payload(self, mass: float) -> None:
+        add_point_mass(self._model, self._frame_id, self._bare_inertia, mass)
 
     # --- dynamics -------------------------------------------------------------------
 
     def acceleration(self, tau: np.ndarray) -> np.ndarray:
         """Joint accelerations q̈ [rad/s²], shape (n,), at the current state under τ [N·m]."""
-        return pin.aba(self._model, self._data, self._state(), self._v, np.asarray(tau, dtype=float)).copy()
+        configuration = self._require_state()
+        return pin.aba(self._model, self._data, configuration, self._velocity, np.asarray(tau, dtype=float)).copy()
 
     def advance(self, tau: np.ndarray, duration: float) -> None:
         """Integrate for `duration` [s] with joint torques τ [N·m], shape (n,), held.
 
         Raises:
+            ParameterError: `duration` is not a finite time > 0.
             DivergenceError: τ or the state is not finite (the message gives the state
                 before the failing step).
         """
-        tau = np.asarray(tau, dtype=float)
-        n = self.robot.n
-        if tau.shape != (n,) or not np.all(np.isfinite(tau)):
-            raise DivergenceError(f"torque command must be {n} finite values [N·m], got {tau!r}")
-        q, v = self._state(), self._v
-        steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
-        h = duration / steps
+        tau = self._torque(tau)
+        steps, h = self._substeps(duration)
+        q, v = self._require_state(), self._velocity
         half, sixth = 0.5 * h, h / 6.0
         model, data, aba = self._model, self._data, pin.aba
         for _ in range(steps):
@@ -172,13 +125,13 @@ class SerialPlant:
                     f"q̇ = {np.array2string(v, precision=4)}"
                 )
             q, v = q_next, v_next
-        self._q, self._v = q, v
+        self._configuration, self._velocity = q, v
         self._cartesian = None
 
     def energy(self) -> tuple[float, float]:
         """Kinetic and potential energy (T, V) of the current state [J], payload included."""
-        q = self._state()
-        kinetic = pin.computeKineticEnergy(self._model, self._data, q, self._v)
+        q = self._require_state()
+        kinetic = pin.computeKineticEnergy(self._model, self._data, q, self._velocity)
         return float(kinetic), float(pin.computePotentialEnergy(self._model, self._data, q))
 
 

@@ -1,6 +1,6 @@
 """Any closed-loop robot in a replay: its URDF's visual geometry, posed at its actuated values.
 
-A run of a `t3kr.model.mechanism.ClosedLoopRobot` stores `robot.metadata()`: the robot's
+A run of a `t3kr.engine.robot.ClosedLoopRobot` stores `robot.metadata()`: the robot's
 name and joint names (so the replay treats it as the serial arms' runs: q of shape
 (N, n_a)) and "closed_loop", the URDF and closure files it was loaded from. The drawing
 assembles the full tree at each frame (Newton warm-started from the previous frame, so
@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from t3kr.engine.robot import ClosedLoopRobot, load_closed_loop
 from t3kr.errors import ModelFileError, ParameterError, RunFileError
 from t3kr.experiments.run import Run
-from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.viewer.serial_drawing import SerialRobotVisual
 
 

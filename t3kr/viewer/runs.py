@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import ReplayError, RunFileError
 from t3kr.experiments.run import Run
-from t3kr.model.mechanism import ClosedLoopRobot
 from t3kr.model.robot import T3KR
 from t3kr.serial.robot import SerialRobot
 from t3kr.viewer.closed_loop_drawing import ClosedLoopVisual, closed_loop_robot_of, is_closed_loop_run

@@ -67,7 +67,7 @@ def test_identify_recovers_coulomb_and_viscous_friction(tmp_path):
     """A plant with Coulomb and viscous friction only: both are recovered per joint."""
     from t3kr.identification import load_friction
 
-    from t3kr.model.friction import JointFriction
+    from t3kr.engine.friction import JointFriction
 
     friction = JointFriction(coulomb=4.0, viscous=1.0)
     result = identify(tmp_path, seed=1, settings=SHORT, friction=friction, noise_std=1e-7)

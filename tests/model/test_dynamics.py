@@ -2,7 +2,6 @@ import numpy as np
 import pytest
 
 from t3kr import T3KR, ParameterError, RobotParameters
-from t3kr.model.closed_loop import ClosedLoopModel
 
 POSES = [[0.0, 0.0, -0.9, 0.0], [0.15, -0.1, -1.0, 0.2], [-0.2, 0.15, -0.8, -0.25]]
 RATES = np.array([1.0, -2.0, 0.5, 1.5])
@@ -35,8 +34,8 @@ def test_reduced_dynamics_reproduce_constraint_dynamics(robot, pose):
 
 def test_closure_residual_is_round_off_after_assembly(robot):
     state = robot.assemble(robot.inverse_kinematics(POSES[1]), RATES)
-    assert np.max(np.abs(robot.closed_loop.closure_residual(state.configuration))) < 1e-12
-    assert np.max(np.abs(robot.closed_loop.closure_jacobian(state.configuration) @ state.velocity)) < 1e-10
+    assert robot.closed_loop.closure_residual(state.configuration) < 1e-12
+    assert np.max(np.abs(robot.closed_loop.constraints.jacobian(state.configuration) @ state.velocity)) < 1e-10
 
 
 def test_gravity_is_the_gradient_of_the_potential_energy(robot):
@@ -71,25 +70,6 @@ def test_inertia_error_scales_inertia_but_keeps_weights(robot):
 def test_negative_payload_is_rejected(robot):
     with pytest.raises(ParameterError, match="payload"):
         robot.with_payload(-1.0)
-
-
-def test_without_closures_the_reduction_is_pinocchios_own_dynamics():
-    import pinocchio as pin
-
-    from t3kr.model.urdf import ClosureSpec
-
-    model = pin.buildSampleModelManipulator()
-    closed = ClosedLoopModel(model, ClosureSpec(closures=(), actuated_joints=tuple(model.names[1:])))
-    rng = np.random.default_rng(0)
-    q = pin.randomConfiguration(model)
-    v = rng.normal(size=model.nv)
-    terms = closed.reduced_dynamics(q, v)
-    data = model.createData()
-    mass = pin.crba(model, data, q)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    np.testing.assert_allclose(terms.M, mass, atol=1e-12)
-    np.testing.assert_allclose(terms.C, pin.computeCoriolisMatrix(model, data, q, v), atol=1e-12)
-    np.testing.assert_allclose(terms.G, pin.computeGeneralizedGravity(model, data, q), atol=1e-12)
 
 
 def test_parameters_validate_their_fields():

@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
+from t3kr.engine.robot import load_closed_loop
 from t3kr.model.example_robots import FIVE_BAR, ROD_RADIUS, example_path
-from t3kr.model.mechanism import load_closed_loop
 
 GRAVITY = 9.81
 P = FIVE_BAR

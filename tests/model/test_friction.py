@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError
-from t3kr.model.friction import JointFriction
 from t3kr.model.parameters import Drive, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
@@ -93,7 +93,7 @@ def test_plate_wrench_acts_as_jacobian_transpose():
 
 
 def test_friction_compensated_model_adds_friction_to_the_feedforward():
-    from t3kr.model.friction import FrictionCompensated
+    from t3kr.engine.friction import FrictionCompensated
 
     robot = T3KR()
     q = robot.inverse_kinematics(HOME)

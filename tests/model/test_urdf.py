@@ -5,14 +5,15 @@ import pinocchio as pin
 import pytest
 
 from t3kr import ModelFileError, RobotParameters
+from t3kr.engine.closures import read_closures
 from t3kr.model.build import build_closed_loop_model
 from t3kr.model.file_numbers import format_numbers
 from t3kr.model.urdf import (
     DEFAULT_CLOSURES,
     DEFAULT_URDF,
+    T3KR_CLOSURE_TYPES,
     generate_closures,
     generate_urdf,
-    read_closures,
 )
 
 
@@ -41,8 +42,9 @@ def test_a_committed_file_edited_by_hand_is_caught(same_model_file):
 
 def test_tree_has_four_degrees_of_mobility_once_closed():
     closed = build_closed_loop_model(RobotParameters())
-    assert closed.model.nv - 3 * len(closed.frame_pairs) == 4
-    assert closed.n_actuated == 4
+    assert closed.model.nv - closed.constraints.n_rows == closed.mobility == 4
+    assert closed.rank == closed.constraints.n_rows  # independent rows: the plain KKT solve
+    assert closed.constraints.independent and closed.n_actuated == 4
 
 
 def test_every_moving_body_has_visual_geometry_meshcat_can_draw():
@@ -79,7 +81,7 @@ def test_malformed_closure_file_names_the_file_and_the_problem(tmp_path, text, m
     path = tmp_path / "closures.yaml"
     path.write_text(text)
     with pytest.raises(ModelFileError, match=message) as info:
-        read_closures(path)
+        read_closures(path, T3KR_CLOSURE_TYPES)
     assert "closures.yaml" in str(info.value)
 
 
@@ -93,4 +95,4 @@ def test_closure_naming_an_unknown_frame_is_a_clear_error(tmp_path):
 
 def test_missing_closure_file_is_a_clear_error(tmp_path):
     with pytest.raises(ModelFileError, match="missing.yaml"):
-        read_closures(Path(tmp_path) / "missing.yaml")
+        read_closures(Path(tmp_path) / "missing.yaml", T3KR_CLOSURE_TYPES)

@@ -12,11 +12,10 @@ import pinocchio as pin
 import pytest
 from t3kr.control import make_controller
 
+from t3kr.engine.dynamics import project_dynamics
 from t3kr.errors import ModelFileError, ParameterError
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Sensor, simulate
-from t3kr.model.closed_loop import ClosedLoopModel
-from t3kr.model.urdf import ClosureSpec
 from t3kr.serial import (
     SerialPlant,
     UnknownRobotError,
@@ -152,10 +151,10 @@ def test_a_known_payload_adds_the_weight_of_a_point_mass_at_the_end_effector(ur5
 
 def test_without_closures_the_t3kr_reduction_is_pinocchios_own_dynamics_on_a_ur5(ur5, states):
     model = pin.Model(ur5.model)
-    closed = ClosedLoopModel(model, ClosureSpec(closures=(), actuated_joints=ur5.joint_names), source="ur5")
     data = model.createData()
+    identity = np.eye(model.nv)
     for q, v, _ in states:
-        terms = closed.reduced_dynamics(q, v)
+        terms = project_dynamics(model, model.createData(), q, v, identity, np.zeros_like(identity))
         mass = pin.crba(model, data, q)
         np.testing.assert_allclose(terms.M, np.triu(mass) + np.triu(mass, 1).T, atol=1e-12)
         np.testing.assert_allclose(terms.C, pin.computeCoriolisMatrix(model, data, q, v), atol=1e-12)

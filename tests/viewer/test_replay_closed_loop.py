@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from t3kr.engine.robot import load_closed_loop
 from t3kr.errors import RunFileError
 from t3kr.experiments.closed_loop_task import run_controller
 from t3kr.experiments.run import Run
 from t3kr.model.example_robots import example_path
-from t3kr.model.mechanism import load_closed_loop
 from t3kr.trajectory import rest_to_rest_moves
 from t3kr.viewer.closed_loop_drawing import ClosedLoopVisual
 from t3kr.viewer.replay import write_replay

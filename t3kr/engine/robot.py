@@ -6,12 +6,11 @@
   configuration (the URDF's neutral one, assembled by Newton if it is not): the
   mechanism has nv − r degrees of freedom, which must equal the number of actuated
   joints. Redundant rows (m > r) are fine;
-- **assembly**: from actuated values q_a, the passive joints by Newton on the closures
-  with least-squares (SVD, minimum-norm) steps, from a guess (the last assembly, or the
-  neutral configuration): the assembly mode nearest that guess;
+- **assembly** by an `Assembler` (`t3kr.engine.assembly`): Newton on the closures by
+  default, or a robot's closed form plugged in (the T3KR's);
 - **nullspace**: with J = U Σ Vᵀ, the r independent rows J̃ = U_rᵀ J; v = S q̇_a with
   S[act] = I, S[pas] = −J̃_p⁻¹ J̃_a (J̃_p is r × r, since r = nv − n_a);
-- **reduced dynamics** as for the T3KR (DESIGN §1.3): M_a = Sᵀ M S,
+- **reduced dynamics** (`t3kr.engine.dynamics`): M_a = Sᵀ M S,
   C_a = Sᵀ (C S + M Ṡ), Ṡ[pas] = −J̃_p⁻¹ U_rᵀ J̇ S, G_a = Sᵀ g.
 
 It satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G` of q_a).
@@ -19,24 +18,26 @@ It satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G` of q_a).
 
 from __future__ import annotations
 
+import copy
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from t3kr.engine.assembly import Assembler, NewtonAssembly, newton_on_closures
+from t3kr.engine.closures import ClosureSpec, read_closures
+from t3kr.engine.constraints import LoopConstraints
+from t3kr.engine.dynamics import ReducedDynamics, project_dynamics
 from t3kr.errors import ModelFileError, SingularityError, WorkspaceError
-from t3kr.model.closed_loop import ReducedDynamics, project_dynamics
-from t3kr.model.closures import read_closure_file
-from t3kr.model.loop_constraints import LoopConstraints
-from t3kr.model.urdf import ClosureSpec, read_urdf
 
-ASSEMBLY_TOLERANCE = 1e-12
-"""Largest closure residual of an assembly [m, rad]."""
-NEWTON_ITERATIONS = 50
 RANK_TOLERANCE = 1e-9
 """A singular value of J below this times the largest is a redundant row."""
 MAX_CONDITION = 1e10
 """cond(J̃_p) above which the actuated joints no longer determine the passive ones."""
+POSE_ROWS = [0, 1, 2, 5]
+"""Rows x, y, z, ω_z of a LOCAL_WORLD_ALIGNED frame Jacobian: those of X = [x, y, z, ψ]."""
 
 
 class ClosedLoopRobot:
@@ -44,23 +45,32 @@ class ClosedLoopRobot:
 
     Args:
         model: the tree; every joint one-dimensional (nq = nv = 1: revolute, prismatic).
-        spec: closures and actuated joints (`t3kr.model.closures.read_closure_file`).
+        spec: closures and actuated joints (`t3kr.engine.closures.read_closures`).
         source: how messages name the robot (its URDF).
-        end_frame: the frame whose position a run records as X and that carries a payload
+        end_frame: the frame whose pose a run records as X and that carries a payload
             (default: the first frame of the first closure).
         files: (URDF path, closure path) the robot was loaded from, for replays.
+        assembler: the projection onto the closures (`NewtonAssembly` if None).
+        neutral: an assembled configuration, shape (nq,) (the URDF's neutral one,
+            assembled by Newton, if None).
+        pose_joints: names of four joints whose coordinates are the end frame's
+            X = [x, y, z, ψ] (a tree that carries the end frame on virtual x, y, z, ψ
+            joints): X is then read from them and an end-frame wrench is their
+            generalised force, with no kinematics call. Checked at `neutral`.
 
     Attributes:
         actuated: velocity indices of the actuated joints, shape (n_a,).
         passive: velocity indices of the others, shape (nv − n_a,).
         rank: r, the rank of the closure Jacobian; `mobility` = nv − r.
-        neutral: an assembled configuration (the URDF's neutral one, assembled), shape (nq,).
+        neutral: an assembled configuration, shape (nq,).
+        pose_index: indices of `pose_joints`, shape (4,), or None.
 
     Raises:
         ModelFileError: a joint is not one-dimensional, a closure frame or actuated joint is
             not in the model, the neutral configuration cannot be assembled, the mobility
-            differs from the number of actuated joints, or the actuated joints do not
-            determine the others; each message says what was found.
+            differs from the number of actuated joints, the actuated joints do not
+            determine the others, or `pose_joints` are not the end frame's pose; each
+            message says what was found.
     """
 
     def __init__(
@@ -70,6 +80,10 @@ class ClosedLoopRobot:
         source: str = "model",
         end_frame: str | None = None,
         files: tuple[Path, Path] | None = None,
+        *,
+        assembler: Assembler | None = None,
+        neutral: np.ndarray | None = None,
+        pose_joints: Sequence[str] | None = None,
     ) -> None:
         wide = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq != 1 or model.joints[j].nv != 1]
         if wide:
@@ -77,24 +91,20 @@ class ClosedLoopRobot:
         self.model, self.spec, self.source, self.files = model, spec, source, files
         self.data = model.createData()
         self.constraints = LoopConstraints(model, spec, source)
-        unknown = [name for name in spec.actuated_joints if not model.existJointName(name)]
-        if unknown:
-            raise ModelFileError(
-                f"{source}: actuated joint(s) {unknown} are not in the model; its joints: {list(model.names)[1:]}"
-            )
         self.joint_names = tuple(spec.actuated_joints)
-        self.actuated = np.array([model.joints[model.getJointId(n)].idx_v for n in self.joint_names], dtype=int)
+        self.actuated = self._indices(self.joint_names, "actuated joint(s)")
         self.passive = np.setdiff1d(np.arange(model.nv), self.actuated)
         self.end_frame = end_frame or spec.closures[0].frame_a
         if not model.existFrame(self.end_frame):
             raise ModelFileError(f"{source}: end frame {self.end_frame!r} is not in the model")
-        neutral = self._newton(pin.neutral(model), np.arange(model.nv))
-        if neutral is None:
+        start = pin.neutral(model) if neutral is None else np.asarray(neutral, dtype=float)
+        assembled = newton_on_closures(self.constraints, start, np.arange(model.nv))
+        if assembled is None:
             raise ModelFileError(
                 f"{source}: the closures cannot be met near the neutral configuration "
-                f"(residual {np.abs(self.constraints.residual(pin.neutral(model))).max():.3g})"
+                f"(residual {np.abs(self.constraints.residual(start)).max():.3g})"
             )
-        singular = np.linalg.svd(self.constraints.jacobian(neutral), compute_uv=False)
+        singular = np.linalg.svd(self.constraints.jacobian(assembled), compute_uv=False)
         self.rank = int(np.sum(singular > RANK_TOLERANCE * max(1.0, singular[0])))
         if self.mobility != self.n_actuated:
             raise ModelFileError(
@@ -102,15 +112,54 @@ class ClosedLoopRobot:
                 f"{self.rank} of the {self.constraints.n_rows} closure rows), but {self.n_actuated} joints are "
                 f"actuated ({list(self.joint_names)}): they must be equal"
             )
+        self.constraints.set_rank(self.rank)
         try:
-            self.nullspace(neutral)
+            self.nullspace(assembled)
         except SingularityError as error:
             raise ModelFileError(
                 f"{source}: the actuated joints {list(self.joint_names)} do not determine the others: {error}"
             ) from error
-        self.neutral = neutral
-        self._last = neutral.copy()
+        self.neutral = assembled
+        self._last = assembled.copy()
         self._cached: tuple[tuple[bytes, bytes], ReducedDynamics] | None = None
+        self._own_assembler = assembler
+        self.assembler: Assembler = assembler or self._newton_assembly()
+        self.pose_index = None if pose_joints is None else self._indices(tuple(pose_joints), "pose joint(s)")
+        if pose_joints is not None and self.pose_index is not None:
+            self._check_pose_joints(self.pose_index, pose_joints)
+
+    def _indices(self, names: tuple[str, ...], label: str) -> np.ndarray:
+        unknown = [name for name in names if not self.model.existJointName(name)]
+        if unknown:
+            raise ModelFileError(
+                f"{self.source}: {label} {unknown} are not in the model; its joints: {list(self.model.names)[1:]}"
+            )
+        return np.array([self.model.joints[self.model.getJointId(n)].idx_v for n in names], dtype=int)
+
+    def _newton_assembly(self) -> NewtonAssembly:
+        return NewtonAssembly(self.constraints, self.actuated, self.passive, self.neutral, self.nullspace, self.source)
+
+    def _check_pose_joints(self, index: np.ndarray, names: Sequence[str]) -> None:
+        expected = np.zeros((4, self.model.nv))
+        expected[np.arange(4), index] = 1.0
+        jacobian = self.tree_frame_jacobian(self.neutral)[POSE_ROWS]
+        gap = max(np.abs(jacobian - expected).max(), np.abs(self.frame_pose(self.neutral) - self.neutral[index]).max())
+        if not gap < 1e-12:
+            raise ModelFileError(
+                f"{self.source}: the joints {list(names)} are not the pose of the end frame {self.end_frame!r} "
+                f"(they differ by {gap:.3g})"
+            )
+
+    def copy(self) -> ClosedLoopRobot:
+        """The same robot on a copy of its `pin.Model` (a payload on the copy stays there)."""
+        twin = copy.copy(self)
+        twin.model = pin.Model(self.model)
+        twin.data = twin.model.createData()
+        twin.constraints = LoopConstraints(twin.model, self.spec, self.source)
+        twin.constraints.set_rank(self.rank)
+        twin._last, twin._cached = self.neutral.copy(), None
+        twin.assembler = self._own_assembler or twin._newton_assembly()
+        return twin
 
     @property
     def n_actuated(self) -> int:
@@ -138,48 +187,27 @@ class ClosedLoopRobot:
 
     # --- assembly ------------------------------------------------------------------
 
-    def _newton(self, q: np.ndarray, free: np.ndarray) -> np.ndarray | None:
-        """Move the joints `free` of q onto the closures (least-squares steps); None if it fails."""
-        q = q.copy()
-        for _ in range(NEWTON_ITERATIONS):
-            residual = self.constraints.residual(q)
-            if np.abs(residual).max() <= ASSEMBLY_TOLERANCE:
-                return q
-            jacobian = self.constraints.jacobian(q)[:, free]
-            step = np.linalg.lstsq(jacobian, -residual, rcond=1e-10)[0]
-            q[free] += np.clip(step, -0.5, 0.5)
-            if not np.all(np.isfinite(q)):
-                return None
-        return q if np.abs(self.constraints.residual(q)).max() <= 1e2 * ASSEMBLY_TOLERANCE else None
-
     def assemble(self, q_actuated, qd_actuated=None, guess: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Full configuration and velocity of the tree at actuated values and rates.
 
         Args:
             q_actuated: actuated joint positions [rad or m], shape (n_a,).
             qd_actuated: their rates [rad/s or m/s], shape (n_a,); zero if None.
-            guess: a configuration, shape (nq,), to start Newton from (the assembly mode
+            guess: a configuration, shape (nq,), to start from (the assembly mode
                 nearest it is found); the last assembly if None.
 
         Returns:
-            (q, v), shapes (nq,) and (nv,), on the closures to `ASSEMBLY_TOLERANCE`.
+            (q, v), shapes (nq,) and (nv,), on the closures.
 
         Raises:
-            WorkspaceError: Newton does not meet the closures (the message gives q_a).
+            WorkspaceError: the closures cannot be met (the message gives q_a).
             SingularityError: the assembly is singular (the actuated joints do not
                 determine the passive rates).
         """
         q_actuated = self._vector(q_actuated, "actuated positions")
         qd_actuated = np.zeros(self.n_actuated) if qd_actuated is None else self._vector(qd_actuated, "actuated rates")
-        start = (self._last if guess is None else np.asarray(guess, dtype=float)).copy()
-        start[self.actuated] = q_actuated
-        q = self._newton(start, self.passive)
-        if q is None:
-            raise WorkspaceError(
-                f"{self.source}: no assembly at actuated positions {np.array2string(q_actuated, precision=6)} "
-                f"near the guess (the closures cannot be met)"
-            )
-        velocity = self.nullspace(q) @ qd_actuated
+        start = self._last if guess is None else np.asarray(guess, dtype=float)
+        q, velocity = self.assembler.assemble(q_actuated, qd_actuated, start)
         self._last = q
         return q, velocity
 
@@ -189,13 +217,9 @@ class ClosedLoopRobot:
             raise WorkspaceError(f"{self.source}: {label} must be {self.n_actuated} finite values, got {value!r}")
         return value
 
-    def _independent_rows(self, jacobian: np.ndarray) -> np.ndarray:
-        """U_rᵀ, shape (r, m): the r strongest left singular vectors of J."""
-        left = np.linalg.svd(jacobian)[0]
-        return left[:, : self.rank].T
-
     def _nullspace(self, jacobian: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        rows = self._independent_rows(jacobian)
+        """S, U_rᵀ (the r strongest left singular vectors of J, shape (r, m)) and J̃_p."""
+        rows = np.linalg.svd(jacobian)[0][:, : self.rank].T
         reduced = rows @ jacobian
         passive_block = reduced[:, self.passive]
         condition = np.linalg.cond(passive_block)
@@ -219,7 +243,8 @@ class ClosedLoopRobot:
 
     def passive_condition(self, q: np.ndarray) -> float:
         """cond(J̃_p) at q, shape (nq,): 1 far from, ∞ at a singularity of the actuated coordinates."""
-        reduced = self._independent_rows(jacobian := self.constraints.jacobian(q)) @ jacobian
+        jacobian = self.constraints.jacobian(q)
+        reduced = np.linalg.svd(jacobian)[0][:, : self.rank].T @ jacobian
         return float(np.linalg.cond(reduced[:, self.passive]))
 
     def closure_residual(self, q: np.ndarray) -> float:
@@ -234,30 +259,36 @@ class ClosedLoopRobot:
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self._frame_id(frame)].copy()
 
+    def frame_pose(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
+        """X = [x, y, z, ψ] [m, rad] of `frame` at the tree configuration q, ψ its rotation about world z."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        placement = self.data.oMf[self._frame_id(frame)]
+        rotation = placement.rotation
+        return np.array([*placement.translation, np.arctan2(rotation[1, 0], rotation[0, 0])])
+
     def poses(self, q_actuated: np.ndarray, frame: str | None = None) -> np.ndarray:
         """X = [x, y, z, ψ] of `frame` [m, rad] along actuated values, shape (N, n_a) → (N, 4).
 
-        ψ is the frame's rotation about the world z-axis; the assemblies are warm-started
-        one from the next, from the neutral configuration.
+        The assemblies are warm-started one from the next, from the neutral configuration.
         """
         poses, guess = [], self.neutral
         for row in np.atleast_2d(q_actuated):
-            placement = self.frame_placement(row, frame, guess=guess)
-            guess = self._last
-            rotation = placement.rotation
-            poses.append([*placement.translation, np.arctan2(rotation[1, 0], rotation[0, 0])])
+            guess, _ = self.assemble(row, guess=guess)
+            poses.append(self.frame_pose(guess, frame))
         return np.array(poses)
 
     def frame_jacobian(self, q_actuated, frame: str | None = None, guess=None) -> np.ndarray:
         """Actuated-to-frame Jacobian, shape (6, n_a): [v; ω] of `frame` (world axes) = J q̇_a."""
         q, _ = self.assemble(q_actuated, guess=guess)
-        selection = self.nullspace(q)
+        return self.tree_frame_jacobian(q, frame) @ self.nullspace(q)
+
+    def tree_frame_jacobian(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
+        """Tree-to-frame Jacobian at configuration q, shape (6, nv), world axes."""
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
-        frame_jacobian = pin.getFrameJacobian(
+        return pin.getFrameJacobian(
             self.model, self.data, self._frame_id(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        return frame_jacobian @ selection
 
     def _frame_id(self, frame: str | None) -> int:
         name = frame or self.end_frame
@@ -269,13 +300,12 @@ class ClosedLoopRobot:
 
     def reduced_dynamics(self, q: np.ndarray, qd_actuated: np.ndarray) -> ReducedDynamics:
         """M_a, C_a, G_a (n_a × n_a, n_a × n_a, n_a) at the assembled configuration q, shape (nq,)."""
-        model, data = self.model, self.data
         selection, rows, passive_block = self._nullspace(self.constraints.jacobian(q))
         v = selection @ np.asarray(qd_actuated, dtype=float)
         rate = rows @ self.constraints.jacobian_rate(q, v) @ selection
         selection_rate = np.zeros_like(selection)
         selection_rate[self.passive] = -np.linalg.solve(passive_block, rate)
-        return project_dynamics(model, data, q, v, selection, selection_rate)
+        return project_dynamics(self.model, self.data, q, v, selection, selection_rate)
 
     def dynamics(self, q_actuated, qd_actuated) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, G) at (q_a, q̇_a): M q̈_a + C q̇_a + G = τ [N·m or N at the actuated joints]."""
@@ -306,17 +336,41 @@ class ClosedLoopRobot:
         """Gravity torque at q_a, shape (n_a,)."""
         return self._at(q)[2]
 
+    def actuated_torque(self, tau: np.ndarray) -> np.ndarray:
+        """Generalised force of the tree, shape (nv,), for actuator efforts τ, shape (n_a,)."""
+        full = np.zeros(self.model.nv)
+        full[self.actuated] = tau
+        return full
+
     def forward_dynamics(self, q_actuated, qd_actuated, tau) -> np.ndarray:
         """q̈_a under actuator efforts τ, shape (n_a,), by `pin.constraintDynamics` on the tree."""
         q, v = self.assemble(q_actuated, qd_actuated)
-        full = np.zeros(self.model.nv)
-        full[self.actuated] = tau
-        return self.constraints.acceleration(q, v, full)[self.actuated]
+        return self.constraints.acceleration(q, v, self.actuated_torque(tau))[self.actuated]
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
-        """Kinetic and potential energy (T, V) [J] of the tree at (q, v)."""
+        """Kinetic and potential energy (T, V) [J] of the tree at (q, v) (V zero at z = 0)."""
         kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
         return kinetic, float(pin.computePotentialEnergy(self.model, self.data, q))
+
+
+def read_urdf(path: Path) -> str:
+    """Text of a URDF file, checked to be well-formed XML with a <robot> root.
+
+    Raises:
+        ModelFileError: missing, unreadable or malformed file.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise ModelFileError(f"cannot read URDF file {path}: {error.strerror or error}") from error
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as error:
+        raise ModelFileError(f"URDF file {path} is not well-formed XML: {error}") from error
+    if root.tag != "robot":
+        raise ModelFileError(f"URDF file {path} has root <{root.tag}>, expected <robot>")
+    return text
 
 
 def load_closed_loop(urdf_path, closures_path, end_frame: str | None = None) -> ClosedLoopRobot:
@@ -324,7 +378,7 @@ def load_closed_loop(urdf_path, closures_path, end_frame: str | None = None) -> 
 
     Args:
         urdf_path: the open tree; mesh paths relative to its folder or `package://`.
-        closures_path: the closures (`t3kr.model.closures`), with 3D and 6D types.
+        closures_path: the closures (`t3kr.engine.closures`), with 3D and 6D types.
         end_frame: the frame a run records and a payload sits on (default: the first
             frame of the first closure).
 
@@ -334,7 +388,7 @@ def load_closed_loop(urdf_path, closures_path, end_frame: str | None = None) -> 
     """
     urdf_path, closures_path = Path(urdf_path), Path(closures_path)
     read_urdf(urdf_path)  # a readable, well-formed URDF, or a ModelFileError naming it
-    spec = read_closure_file(closures_path)
+    spec = read_closures(closures_path)
     try:
         model = pin.buildModelFromUrdf(str(urdf_path))
     except (RuntimeError, ValueError) as error:

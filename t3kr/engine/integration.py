@@ -1,8 +1,8 @@
-"""One classical Runge–Kutta 4 step of a mechanical system, shared by the plants.
+"""One classical Runge–Kutta 4 step of a mechanical system.
 
-Both the T3KR plant (`t3kr.model.plant`) and any closed-loop robot's plant
-(`t3kr.model.loop_plant`) integrate (q̇, v̇) = (v, a(q, v)) with the efforts held, a the
-constrained acceleration of the tree; their projections onto the closures differ.
+The closed-loop plant (`t3kr.engine.plant`) integrates (q̇, v̇) = (v, a(q, v)) with the
+efforts held, a the constrained acceleration of the tree, then projects onto the closures.
+Every joint is one-dimensional (nq = nv), so q + h q̇ is the exact configuration update.
 """
 
 from __future__ import annotations

@@ -4,15 +4,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from t3kr.engine.closures import parse_closures
+from t3kr.engine.plant import ClosedLoopPlant
+from t3kr.engine.robot import ClosedLoopRobot, load_closed_loop
 from t3kr.errors import ModelFileError, WorkspaceError
-from t3kr.model.build import build_closed_loop_model
-from t3kr.model.closures import parse_closure_text
 from t3kr.model.example_robots import EXAMPLE_FILES, example_path, five_bar_urdf
-from t3kr.model.loop_plant import ClosedLoopPlant
-from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
-from t3kr.model.parameters import RobotParameters
-from t3kr.model.robot import T3KR
-from t3kr.model.urdf import DEFAULT_CLOSURES
 
 ROBOTS = {
     "five-bar 3D": ("five_bar.urdf", "five_bar_3d.yaml"),
@@ -47,7 +43,7 @@ def test_mobility_comes_from_the_rank_of_redundant_closures(name, rows, rank, mo
 
 
 def test_lowercase_types_are_accepted():
-    spec = parse_closure_text("name_mot: [m]\nclosed_loop: [[a, b], [c, d]]\ntype: [3d, 6d]\n")
+    spec = parse_closures("name_mot: [m]\nclosed_loop: [[a, b], [c, d]]\ntype: [3d, 6d]\n")
     assert [c.kind for c in spec.closures] == ["3D", "6D"]
 
 
@@ -80,7 +76,7 @@ def test_actuated_joints_that_do_not_determine_the_others_are_an_error(tmp_path)
 
 def test_a_joint_of_more_than_one_dimension_is_an_error():
     model = pin.buildModelFromXML(five_bar_urdf().replace('type="revolute"', 'type="continuous"', 1))
-    spec = parse_closure_text("name_mot: [motor_1, motor_2]\nclosed_loop: [[tip_1, tip_2]]\ntype: [3D]\n")
+    spec = parse_closures("name_mot: [motor_1, motor_2]\nclosed_loop: [[tip_1, tip_2]]\ntype: [3D]\n")
     with pytest.raises(ModelFileError, match=r"\['motor_1'\] are not one-dimensional"):
         ClosedLoopRobot(model, spec)
 
@@ -159,26 +155,6 @@ def test_mdot_minus_2c_is_skew(robot):
     M_minus = robot.M(q_a - eps * qd_a)
     N = (M_plus - M_minus) / (2 * eps) - 2 * robot.C(q_a, qd_a)
     np.testing.assert_allclose(N + N.T, 0.0, atol=1e-5 * np.abs(N).max())
-
-
-def test_the_t3kr_reduction_is_the_generic_one():
-    t3kr = T3KR()
-    closed = build_closed_loop_model(RobotParameters())
-    from t3kr.model.closures import read_closure_file
-
-    generic = ClosedLoopRobot(closed.model, read_closure_file(DEFAULT_CLOSURES), "t3kr", end_frame="tcp")
-    assert generic.mobility == 4 and generic.rank == generic.constraints.n_rows == 18
-    for pose in ([0.0, 0.0, -0.85, 0.0], [0.1, -0.05, -1.0, 0.3]):
-        q = t3kr.inverse_kinematics(pose)
-        qd = np.array([0.5, -0.3, 0.2, 0.8])
-        state = t3kr.assemble(q, qd)
-        expected = t3kr.reduced_dynamics(q, qd)
-        actual = generic.reduced_dynamics(state.configuration, qd)
-        np.testing.assert_allclose(generic.nullspace(state.configuration) @ qd, state.velocity, atol=1e-12)
-        for name in "MCG":
-            np.testing.assert_allclose(getattr(actual, name), getattr(expected, name), rtol=1e-10, atol=1e-10)
-        q_full, _ = generic.assemble(q, guess=state.configuration)
-        np.testing.assert_allclose(q_full, state.configuration, atol=1e-10)
 
 
 @pytest.mark.parametrize(("name", "step"), [("five-bar 3D", 2.5e-4), ("five-bar 6D", 2.5e-4), ("delta", 1e-3)])

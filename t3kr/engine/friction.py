@@ -1,4 +1,4 @@
-"""Joint friction of the T3KR's drives and passive joints (the effects a rigid model misses).
+"""Joint friction of a robot's drives and passive joints (the effects a rigid model misses).
 
 Per actuated joint, at the joint side of the reducer, with q̇ the joint rate [rad/s] and τ
 the drive torque [N·m] the motor delivers through the reducer:
@@ -13,8 +13,9 @@ the drive torque [N·m] the motor delivers through the reducer:
 - v_ε: the sign function is smoothed by tanh(q̇/v_ε) so the dynamics stay smooth and RK4
   keeps its order; below |q̇| ≈ v_ε the friction is a steep viscous one, not a true stiction.
 
-The passive joints (the forearms' universal joints at the elbows) get viscous friction
-b_p q̇_p only. Every term opposes the motion: the friction power τ_f·q̇ + b_p|q̇_p|² is >= 0.
+The passive joints (the T3KR's: the forearms' universal joints at the elbows; the plant
+says which joints are real, not virtual) get viscous friction b_p q̇_p only. Every term
+opposes the motion: the friction power τ_f·q̇ + b_p|q̇_p|² is >= 0.
 """
 
 from __future__ import annotations
