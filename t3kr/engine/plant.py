@@ -93,7 +93,7 @@ class ClosedLoopPlant(PlantState):
         if friction_joints is None:
             self._friction_index = self.robot.passive
         else:
-            self._friction_index = self.robot._indices(tuple(friction_joints), "friction joint(s)")
+            self._friction_index = self.robot.joint_indices(friction_joints, "friction joint(s)")
 
     @property
     def model(self) -> pin.Model:

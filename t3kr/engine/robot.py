@@ -92,7 +92,7 @@ class ClosedLoopRobot:
         self.data = model.createData()
         self.constraints = LoopConstraints(model, spec, source)
         self.joint_names = tuple(spec.actuated_joints)
-        self.actuated = self._indices(self.joint_names, "actuated joint(s)")
+        self.actuated = self.joint_indices(self.joint_names, "actuated joint(s)")
         self.passive = np.setdiff1d(np.arange(model.nv), self.actuated)
         self.end_frame = end_frame or spec.closures[0].frame_a
         if not model.existFrame(self.end_frame):
@@ -124,11 +124,12 @@ class ClosedLoopRobot:
         self._cached: tuple[tuple[bytes, bytes], ReducedDynamics] | None = None
         self._own_assembler = assembler
         self.assembler: Assembler = assembler or self._newton_assembly()
-        self.pose_index = None if pose_joints is None else self._indices(tuple(pose_joints), "pose joint(s)")
+        self.pose_index = None if pose_joints is None else self.joint_indices(pose_joints, "pose joint(s)")
         if pose_joints is not None and self.pose_index is not None:
             self._check_pose_joints(self.pose_index, pose_joints)
 
-    def _indices(self, names: tuple[str, ...], label: str) -> np.ndarray:
+    def joint_indices(self, names: Sequence[str], label: str = "joint(s)") -> np.ndarray:
+        """Velocity indices of the joints `names`; ModelFileError naming the unknown ones."""
         unknown = [name for name in names if not self.model.existJointName(name)]
         if unknown:
             raise ModelFileError(
