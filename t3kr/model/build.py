@@ -38,9 +38,8 @@ INERTIAL_JOINT_GROUPS = (("actuator_", "rear_arms"), ("elbow_", "forearms"), ("s
 (`Inertias.inertia_factor`); the rotor inertia (armature) is the "actuators" group."""
 
 
-@functools.lru_cache(maxsize=16)
-def _parsed_tree(urdf_params: RobotParameters, urdf_path: Path | None, closures_path: Path | None):
-    """The parsed tree, its closures and its source name (cached: every run builds a plant)."""
+def _tree_robot(urdf_params: RobotParameters, urdf_path: Path | None, closures_path: Path | None) -> ClosedLoopRobot:
+    """The parsed tree as a checked engine robot with the T3KR's accelerators, before any inertia change."""
     if urdf_path is None and generate_urdf(urdf_params) == generate_urdf(RobotParameters()):
         urdf_path, closures_path = DEFAULT_URDF, DEFAULT_CLOSURES
     if urdf_path is not None:
@@ -57,7 +56,24 @@ def _parsed_tree(urdf_params: RobotParameters, urdf_path: Path | None, closures_
         model = pin.buildModelFromXML(text)
     except (RuntimeError, ValueError) as error:
         raise ModelFileError(f"Pinocchio cannot build a model from {source}: {error}") from error
-    return model, closures, source
+    missing = [name for name in (*closures.actuated_joints, PAYLOAD_JOINT) if not model.existJointName(name)]
+    if missing:
+        raise ModelFileError(f"{source} has no joint(s) {missing} (the actuators and '{PAYLOAD_JOINT}', the payload's)")
+    assembly = ClosedFormAssembly(model, Kinematics(urdf_params.geometry))
+    return ClosedLoopRobot(
+        model,
+        closures,
+        source,
+        end_frame=TCP_FRAME,
+        assembler=assembly,
+        neutral=assembly.home(),
+        pose_joints=POSE_JOINTS,
+    )
+
+
+# Every run builds a plant: the generated trees are parsed and checked once (files given by
+# path are read each time, they may change).
+_cached_tree_robot = functools.lru_cache(maxsize=16)(_tree_robot)
 
 
 def build_closed_loop_model(
@@ -66,6 +82,9 @@ def build_closed_loop_model(
     closures_path: Path | None = None,
 ) -> ClosedLoopRobot:
     """The T3KR tree with its closures, gravity, rotor inertia, payload and inertia scale.
+
+    The engine's `ClosedLoopRobot` carries the T3KR's accelerators: its closed-form
+    assembly and the TCP's x, y, z, ψ joints as the pose of the end frame ("tcp").
 
     Args:
         params: parameters; when they shape the same URDF as the defaults and no path is
@@ -80,10 +99,9 @@ def build_closed_loop_model(
     inertias = params.inertias
     # Payload and inertia errors are applied to the built model, not written in the URDF.
     urdf_params = dataclasses.replace(params, inertias=dataclasses.replace(inertias.exact(), payload_mass=0.0))
-    # Files given by path are read each time (they may change); generated trees are cached.
-    parse = _parsed_tree if urdf_path is None else _parsed_tree.__wrapped__
-    tree, closures, source = parse(urdf_params, urdf_path, closures_path)
-    model = pin.Model(tree)  # a copy: the caller's payload and scale must not reach the cache
+    tree = (_cached_tree_robot if urdf_path is None else _tree_robot)(urdf_params, urdf_path, closures_path)
+    robot = tree.copy()  # a copy: the caller's payload and scale must not reach the cache
+    model = robot.model
     model.gravity.linear = np.array([0.0, 0.0, -params.gravity])
     for joint_id in range(1, model.njoints):
         for prefix, group in INERTIAL_JOINT_GROUPS:
@@ -91,23 +109,10 @@ def build_closed_loop_model(
             if model.names[joint_id].startswith(prefix) and scale != 1.0:
                 body = model.inertias[joint_id]
                 model.inertias[joint_id] = pin.Inertia(scale * body.mass, body.lever, scale * body.inertia)
-    missing = [name for name in (*closures.actuated_joints, PAYLOAD_JOINT) if not model.existJointName(name)]
-    if missing:
-        raise ModelFileError(f"{source} has no joint(s) {missing} (the actuators and '{PAYLOAD_JOINT}', the payload's)")
-    actuated = [model.joints[model.getJointId(name)].idx_v for name in closures.actuated_joints]
-    model.armature[actuated] = inertias.inertia_factor("actuators") * params.reflected_actuator_inertia
+    model.armature[robot.actuated] = inertias.inertia_factor("actuators") * params.reflected_actuator_inertia
     if inertias.payload_mass > 0.0:
         set_payload(model, model.inertias[model.getJointId(PAYLOAD_JOINT)].copy(), inertias.payload_mass)
-    assembly = ClosedFormAssembly(model, Kinematics(params.geometry))
-    return ClosedLoopRobot(
-        model,
-        closures,
-        source,
-        end_frame=TCP_FRAME,
-        assembler=assembly,
-        neutral=assembly.home(),
-        pose_joints=POSE_JOINTS,
-    )
+    return robot
 
 
 def set_payload(model: pin.Model, bare_tcp_inertia: pin.Inertia, mass: float) -> None:
