@@ -12,8 +12,9 @@ from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _distribution_version
 
 from t3kr.engine.friction import FrictionCompensated, JointFriction
+from t3kr.engine.loading import load_closed_loop
 from t3kr.engine.plant import ClosedLoopPlant
-from t3kr.engine.robot import ClosedLoopRobot, load_closed_loop
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import (
     DivergenceError,
     ModelFileError,

@@ -4,8 +4,9 @@ One concept per module: `closures` (the closure file: 3D and 6D closures), `cons
 (the closures on a Pinocchio tree: residual, Jacobians and the constrained dynamics, the
 only module that calls Pinocchio's constraint API), `assembly` (the projection onto the
 closures: the `Assembler` hook and its general Newton implementation), `dynamics` (the
-reduced, actuated-joint dynamics by nullspace projection), `robot` (`ClosedLoopRobot`,
-`load_closed_loop`), `integration` (the RK4 step), `friction` (joint friction), `state`
+reduced, actuated-joint dynamics by nullspace projection), `robot` (`ClosedLoopRobot`),
+`loading` (`load_closed_loop`: the files, and welds of massless half-joints taken as the
+revolute closures they mean), `integration` (the RK4 step), `friction` (joint friction), `state`
 (`PlantState`, the state plumbing every plant shares), `plant` (`ClosedLoopPlant`) and
 `protocol` (the `Plant` protocol every plant satisfies).
 
@@ -19,9 +20,10 @@ from t3kr.engine.closures import Closure, ClosureSpec, parse_closures, read_clos
 from t3kr.engine.constraints import LoopConstraints
 from t3kr.engine.dynamics import ReducedDynamics, project_dynamics
 from t3kr.engine.friction import FrictionCompensated, JointFriction
+from t3kr.engine.loading import load_closed_loop, read_urdf
 from t3kr.engine.plant import ClosedLoopPlant
 from t3kr.engine.protocol import AcceptsWrench, Plant
-from t3kr.engine.robot import ClosedLoopRobot, load_closed_loop, read_urdf
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.engine.state import PlantState
 
 __all__ = [

@@ -1,6 +1,6 @@
 """Any closed-loop robot: a URDF tree plus a closure file, in its actuated coordinates.
 
-`load_closed_loop(urdf, closures)` gives a `ClosedLoopRobot`:
+`t3kr.engine.loading.load_closed_loop(urdf, closures)` gives a `ClosedLoopRobot`:
 
 - **mobility** from the rank r of the closure Jacobian J (m × nv) at an assembled
   configuration (the URDF's neutral one, assembled by Newton if it is not): the
@@ -19,7 +19,6 @@ It satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G` of q_a).
 from __future__ import annotations
 
 import copy
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -27,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.engine.assembly import Assembler, NewtonAssembly, newton_on_closures
-from t3kr.engine.closures import ClosureSpec, read_closures
+from t3kr.engine.closures import ClosureSpec
 from t3kr.engine.constraints import LoopConstraints
 from t3kr.engine.dynamics import ReducedDynamics, project_dynamics
 from t3kr.errors import ModelFileError, SingularityError, WorkspaceError
@@ -57,6 +56,8 @@ class ClosedLoopRobot:
             X = [x, y, z, ψ] (a tree that carries the end frame on virtual x, y, z, ψ
             joints): X is then read from them and an end-frame wrench is their
             generalised force, with no kinematics call. Checked at `neutral`.
+        locked_joints: joints of the file that are not in `model` (`t3kr.engine.loading`
+            locks the massless spin of a weld of two half-joints), for messages.
 
     Attributes:
         actuated: velocity indices of the actuated joints, shape (n_a,).
@@ -84,11 +85,13 @@ class ClosedLoopRobot:
         assembler: Assembler | None = None,
         neutral: np.ndarray | None = None,
         pose_joints: Sequence[str] | None = None,
+        locked_joints: Sequence[str] = (),
     ) -> None:
         wide = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq != 1 or model.joints[j].nv != 1]
         if wide:
             raise ModelFileError(f"{source}: joints {wide} are not one-dimensional (revolute or prismatic)")
         self.model, self.spec, self.source, self.files = model, spec, source, files
+        self.locked_joints = tuple(locked_joints)
         self.data = model.createData()
         self.constraints = LoopConstraints(model, spec, source)
         self.joint_names = tuple(spec.actuated_joints)
@@ -352,46 +355,3 @@ class ClosedLoopRobot:
         """Kinetic and potential energy (T, V) [J] of the tree at (q, v) (V zero at z = 0)."""
         kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
         return kinetic, float(pin.computePotentialEnergy(self.model, self.data, q))
-
-
-def read_urdf(path: Path) -> str:
-    """Text of a URDF file, checked to be well-formed XML with a <robot> root.
-
-    Raises:
-        ModelFileError: missing, unreadable or malformed file.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise ModelFileError(f"cannot read URDF file {path}: {error.strerror or error}") from error
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as error:
-        raise ModelFileError(f"URDF file {path} is not well-formed XML: {error}") from error
-    if root.tag != "robot":
-        raise ModelFileError(f"URDF file {path} has root <{root.tag}>, expected <robot>")
-    return text
-
-
-def load_closed_loop(urdf_path, closures_path, end_frame: str | None = None) -> ClosedLoopRobot:
-    """A closed-loop robot from a URDF (one-dimensional joints) and its closure file.
-
-    Args:
-        urdf_path: the open tree; mesh paths relative to its folder or `package://`.
-        closures_path: the closures (`t3kr.engine.closures`), with 3D and 6D types.
-        end_frame: the frame a run records and a payload sits on (default: the first
-            frame of the first closure).
-
-    Raises:
-        ModelFileError: see `ClosedLoopRobot`; also an unreadable file or one Pinocchio
-            cannot parse.
-    """
-    urdf_path, closures_path = Path(urdf_path), Path(closures_path)
-    read_urdf(urdf_path)  # a readable, well-formed URDF, or a ModelFileError naming it
-    spec = read_closures(closures_path)
-    try:
-        model = pin.buildModelFromUrdf(str(urdf_path))
-    except (RuntimeError, ValueError) as error:
-        raise ModelFileError(f"Pinocchio cannot build a model from {urdf_path}: {error}") from error
-    return ClosedLoopRobot(model, spec, str(urdf_path), end_frame, (urdf_path.resolve(), closures_path.resolve()))

@@ -15,7 +15,8 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.engine.closures import parse_closures, read_closures
-from t3kr.engine.robot import ClosedLoopRobot, read_urdf
+from t3kr.engine.loading import read_urdf
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import ModelFileError
 from t3kr.model.assembly import ClosedFormAssembly
 from t3kr.model.kinematics import Kinematics

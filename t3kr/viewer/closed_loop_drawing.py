@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from t3kr.engine.robot import ClosedLoopRobot, load_closed_loop
+from t3kr.engine.loading import load_closed_loop
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import ModelFileError, ParameterError, RunFileError
 from t3kr.experiments.run import Run
 from t3kr.viewer.serial_drawing import SerialRobotVisual

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from t3kr.engine.friction import JointFriction
+from t3kr.engine.loading import load_closed_loop
 from t3kr.engine.plant import ClosedLoopPlant
-from t3kr.engine.robot import load_closed_loop
 from t3kr.engine.state import PlantState
 from t3kr.errors import DivergenceError, ParameterError, T3KRError
 from t3kr.model.example_robots import example_path

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from t3kr.engine import AcceptsWrench, Plant
+from t3kr.engine.loading import load_closed_loop
 from t3kr.engine.plant import ClosedLoopPlant
-from t3kr.engine.robot import load_closed_loop
 from t3kr.model.example_robots import example_path
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR

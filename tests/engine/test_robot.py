@@ -5,8 +5,9 @@ import pinocchio as pin
 import pytest
 
 from t3kr.engine.closures import parse_closures
+from t3kr.engine.loading import load_closed_loop
 from t3kr.engine.plant import ClosedLoopPlant
-from t3kr.engine.robot import ClosedLoopRobot, load_closed_loop
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import ModelFileError, WorkspaceError
 from t3kr.model.example_robots import EXAMPLE_FILES, example_path, five_bar_urdf
 

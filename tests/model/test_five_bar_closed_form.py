@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from t3kr.engine.robot import load_closed_loop
+from t3kr.engine.loading import load_closed_loop
 from t3kr.model.example_robots import FIVE_BAR, ROD_RADIUS, example_path
 
 GRAVITY = 9.81

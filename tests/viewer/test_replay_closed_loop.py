@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from t3kr.engine.robot import load_closed_loop
+from t3kr.engine.loading import load_closed_loop
 from t3kr.errors import RunFileError
 from t3kr.experiments.closed_loop_task import run_controller
 from t3kr.experiments.run import Run
