@@ -86,6 +86,7 @@ class ClosedLoopPlant(PlantState):
         self._actuated = self.robot.actuated
         self._pose_index = self.robot.pose_index
         self._tau_full = np.zeros(model.nv)
+        self._held = self.robot.constraints.acceleration_reading(self._tau_full)
         self._velocity = np.zeros(model.nv)
         self._since_projection = 0
         self._wrench = np.zeros(4)
@@ -203,7 +204,7 @@ class ClosedLoopPlant(PlantState):
         friction, base = self.friction, self._tau_full
         by_jacobian = self._pose_index is None and bool(self._wrench.any())
         if friction is None and not by_jacobian:
-            return self.robot.constraints.acceleration_reading(base)
+            return self._held  # reads `_tau_full`, so it is built once
         stage = base.copy()
         constrained = self.robot.constraints.acceleration_reading(stage)
         actuated, passive = self._actuated, self._friction_index

@@ -95,7 +95,7 @@ class PlantState:
         Raises:
             ParameterError: `duration` is not a finite time > 0.
         """
-        if not (_is_number(duration) and math.isfinite(duration) and duration > 0):
+        if not (type(duration) is float or _is_number(duration)) or not (math.isfinite(duration) and duration > 0):
             raise ParameterError(f"advance: duration must be a finite time > 0 s, got {duration!r}")
         steps = max(1, math.ceil(duration / self.step_size - 1e-9))
         return steps, duration / steps
