@@ -12,6 +12,10 @@ Quick start:
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _distribution_version
 
+from t3kr.engine.friction import FrictionCompensated, JointFriction
+from t3kr.engine.loading import load_closed_loop
+from t3kr.engine.plant import ClosedLoopPlant
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import (
     DivergenceError,
     ModelFileError,
@@ -30,9 +34,6 @@ from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 from t3kr.experiments.task import Task
 from t3kr.model.codourey import CodoureyModel
-from t3kr.model.friction import FrictionCompensated, JointFriction
-from t3kr.model.loop_plant import ClosedLoopPlant
-from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR

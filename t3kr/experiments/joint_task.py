@@ -29,13 +29,13 @@ import pinocchio as pin
 
 from t3kr.control import FiniteDifference, JointReference
 from t3kr.control.reference import rest_to_rest_moves
+from t3kr.engine.plant import ClosedLoopPlant
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import ParameterError
 from t3kr.experiments.closed_loop_task import transferred_gains
 from t3kr.experiments.conditions import Conditions, EstimatorTerm
 from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.task import Task
-from t3kr.model.loop_plant import ClosedLoopPlant
-from t3kr.model.mechanism import ClosedLoopRobot
 
 PLANT_LINK_SCALE = "link_mass_scale"
 MODEL_LINK_SCALE = "model_link_mass_scale"

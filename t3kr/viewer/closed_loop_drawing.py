@@ -1,6 +1,6 @@
 """Any closed-loop robot in a replay: its URDF's visual geometry, posed at its actuated values.
 
-A run of a `t3kr.model.mechanism.ClosedLoopRobot` stores `robot.metadata()`: the robot's
+A run of a `t3kr.engine.robot.ClosedLoopRobot` stores `robot.metadata()`: the robot's
 name and joint names (so the replay treats it as the serial arms' runs: q of shape
 (N, n_a)) and "closed_loop", the text of the URDF and closure files it was loaded from,
 so that the run replays wherever it is copied, without the files (meshes, if the URDF
@@ -21,10 +21,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from t3kr.engine.closures import parse_closures
+from t3kr.engine.loading import load_closed_loop, robot_from_texts
+from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import ModelFileError, ParameterError, RunFileError
 from t3kr.experiments.run import Run
-from t3kr.model.closures import parse_closure_text
-from t3kr.model.mechanism import ClosedLoopRobot, load_closed_loop
 from t3kr.viewer.serial_drawing import SerialRobotVisual
 
 
@@ -154,14 +155,10 @@ def closed_loop_robot_of(
 
 def _recorded_robot(entry: dict, run_name: str) -> ClosedLoopRobot:
     source = f"{entry.get('urdf') or 'the URDF'} recorded in run {run_name}"
-    try:
-        model = pin.buildModelFromXML(entry["urdf_text"])
-    except (RuntimeError, ValueError) as error:
-        raise ModelFileError(f"Pinocchio cannot build a model from {source}: {error}") from error
-    spec = parse_closure_text(
+    spec = parse_closures(
         entry["closures_text"], f"{entry.get('closures') or 'the closures'} recorded in run {run_name}"
     )
-    return ClosedLoopRobot(model, spec, source, entry.get("end_frame"))
+    return robot_from_texts(entry["urdf_text"], spec, source, entry.get("end_frame"))
 
 
 def _robot_from_files(entry: dict) -> ClosedLoopRobot:

@@ -4,12 +4,12 @@ import json
 
 import numpy as np
 
+from t3kr.engine.loading import load_closed_loop
 from t3kr.experiments.closed_loop_task import run_controller
 from t3kr.experiments.run import Run
 from t3kr.experiments.scenarios import Conditions
 from t3kr.jobs.reproduce import reproduce
 from t3kr.model.example_robots import example_path
-from t3kr.model.mechanism import load_closed_loop
 from t3kr.trajectory import rest_to_rest_moves
 
 

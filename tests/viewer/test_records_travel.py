@@ -10,12 +10,12 @@ from t3kr.control import JointReference, make_controller
 
 import t3kr
 from t3kr.cli import main
+from t3kr.engine.loading import load_closed_loop
+from t3kr.engine.plant import ClosedLoopPlant
 from t3kr.experiments.closed_loop_task import run_controller, transferred_gains
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Sensor, simulate
 from t3kr.model.example_robots import example_path
-from t3kr.model.loop_plant import ClosedLoopPlant
-from t3kr.model.mechanism import load_closed_loop
 from t3kr.trajectory import rest_to_rest_moves
 from t3kr.viewer.closed_loop_drawing import ClosedLoopVisual
 from t3kr.viewer.replay import write_replay

@@ -224,7 +224,7 @@ def with_roles(source: TaskSource, task: Task) -> TaskSource:
 @functools.lru_cache(maxsize=4)
 def load_robot(urdf: str, closures: str, end_frame: str | None):
     """The closed-loop robot of these files, loaded once per process."""
-    from t3kr.model.mechanism import load_closed_loop
+    from t3kr.engine.loading import load_closed_loop
 
     return load_closed_loop(urdf, closures, end_frame=end_frame)
 
