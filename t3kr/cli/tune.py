@@ -21,8 +21,10 @@ def _tune(args: argparse.Namespace) -> int:
 
     controllers = args.controllers
     if controllers is None:  # the spec's, as a campaign of it would run them
+        from t3kr.experiments.tuning.study import require_optuna
         from t3kr.experiments.tuning.training import load_spec
 
+        require_optuna()  # the missing extra first, then the spec
         spec = load_spec(Path(args.train))
         controllers = [spec.plugins.get(name, name) for name in spec.controllers]
     settings = TuneSettings(

@@ -90,7 +90,7 @@ class DescribedRobot(Protocol):
 
 @runtime_checkable
 class ShowsItsRobot(Protocol):
-    """A plant of a robot other than the T3KR: `simulate` records `robot.metadata()` with its runs.
+    """A plant that shows its robot: `simulate` records `robot.metadata()` with its runs ({} for the T3KR).
 
     Attributes:
         robot: the robot the plant simulates (a `DescribedRobot`).

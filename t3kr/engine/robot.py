@@ -185,9 +185,12 @@ class ClosedLoopRobot:
 
         The text of the URDF and closure files, not their paths (a run copied to another
         machine replays), with the files' names and the URDF's folder, where its meshes
-        are looked for; empty texts for a robot not loaded from files.
+        are looked for. A robot not loaded from files (the T3KR's, built from its parameters)
+        has nothing to rebuild it from: {} (its runs say what it is by other metadata).
         """
-        urdf, closures = self.files if self.files else (None, None)
+        if not self.files:
+            return {}
+        urdf, closures = self.files
         return {
             "closed_loop": {
                 "urdf": "" if urdf is None else Path(urdf).name,

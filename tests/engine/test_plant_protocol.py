@@ -62,12 +62,13 @@ def test_an_object_without_advance_is_not_a_plant():
     assert not isinstance(Frozen(), Plant)
 
 
-@pytest.mark.parametrize(("name", "shows"), [("T3KR", False), ("five-bar", True), ("UR5", True)])
-def test_the_plants_of_other_robots_show_a_robot_that_describes_itself(name, shows):
+@pytest.mark.parametrize(("name", "described"), [("T3KR", False), ("five-bar", True), ("UR5", True)])
+def test_the_plants_of_other_robots_show_a_robot_that_describes_itself(name, described):
     factory, q = PLANTS[name]
     plant = factory()
     plant.reset(q)
-    assert isinstance(plant, ShowsItsRobot) is shows
-    if shows:
-        assert isinstance(plant.robot, DescribedRobot)
+    assert isinstance(plant, ShowsItsRobot) and isinstance(plant.robot, DescribedRobot)
+    if described:
         assert plant.robot.metadata()["joint_names"] and plant.robot.metadata()["robot"]
+    else:  # the T3KR's engine robot is built from its parameters: a T3KR run replays by default
+        assert plant.robot.metadata() == {}

@@ -50,7 +50,9 @@ def markdown(summary: dict) -> str:
         + ".",
         *_by_role(spec["vary"], summary.get("roles", {})),
         "Fixed: " + (", ".join(f"`{key}` = {value!r}" for key, value in spec["fixed"].items()) or "nothing") + ".",
-        "Gains: " + ("Table 2 (the paper's)" if not spec["gains"] else json.dumps(spec["gains"])) + ".",
+        "Gains: "
+        + (f"{json.dumps(spec['gains'])} as given; the others' " if spec["gains"] else "")
+        + "defaults (a built-in controller's: Table 2, the paper's; a plug-in's: its class's).",
         "",
     ]
     for metric, unit in (("rmse_x_mm", "RMSE_x [mm]"), ("rmse_j_deg", "RMSE_J [deg]")):
