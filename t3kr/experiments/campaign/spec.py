@@ -1,7 +1,6 @@
 """A campaign's specification: the TOML file, validated once at the boundary.
 
-    scenario = 1                              # 1: 4.2 G, 2: 9 G; or task = "pkg.module:callable",
-                                              # or a [robot] table with a [task] table
+    scenario = 1                              # 1: 4.2 G, 2: 9 G; or task = "pkg.module:callable", or [robot] + [task]
     controllers = ["IRC", "FF-RISE", "FF-ST-SMC"]    # or a plug-in's "package.module:Class"
     samples = 333                             # sampled conditions; each runs every controller
     seed = 0
