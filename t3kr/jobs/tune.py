@@ -53,6 +53,10 @@ def run_tuning(
         {"tuning": ..., "heldout": ...}, also written as JSON.
     """
     require_optuna()
+    if workers > 1 and scheduler is None:
+        from t3kr.experiments.campaign.runner import refuse_inside_a_worker_import
+
+        refuse_inside_a_worker_import()  # before the worker's import of a script touches `out`
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not resume:
         raise FileExistsError(f"output folder {out} is not empty; pass --resume to continue its studies")

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import sys
 import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
@@ -160,6 +161,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, config
     import dask
     from distributed import Client, LocalCluster
 
+    refuse_inside_a_worker_import()
     if scheduler:
         with Client(scheduler, timeout="30s") as client:
             yield client
@@ -167,18 +169,37 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, config
     import os
 
     workers = workers or os.cpu_count() or 1
-    with (
-        dask.config.set(dict(LOCAL_CLUSTER_CONFIG if config is None else config)),
-        LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address="127.0.0.1:0",
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        yield client
+    with dask.config.set(dict(LOCAL_CLUSTER_CONFIG if config is None else config)):
+        try:
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address="127.0.0.1:0",
+            )
+        except RuntimeError as error:
+            if "Nanny failed to start" in str(error) and getattr(sys.modules["__main__"], "__file__", None):
+                raise CampaignError(UNGUARDED_SCRIPT) from None
+            raise
+        with cluster, Client(cluster) as client:
+            yield client
+
+
+UNGUARDED_SCRIPT = (
+    "the local Dask workers did not start: each worker process imports the script that started the "
+    "campaign, and a script that calls run_campaign (or tune) at its top level starts it again there; "
+    'put the call under `if __name__ == "__main__":`'
+)
+"""Why a local cluster started from a script without a main guard fails, and what to add."""
+
+
+def refuse_inside_a_worker_import() -> None:
+    """Raise `CampaignError` when called while a spawned worker process imports the user's script."""
+    # A spawned process runs the parent's script as "__mp_main__" (Python's multiprocessing, which
+    # Dask's nanny uses): a campaign started from there is the script's unguarded call, run again.
+    if getattr(sys.modules.get("__mp_main__"), "__name__", None) == "__mp_main__":
+        raise CampaignError(UNGUARDED_SCRIPT)
 
 
 def run_campaign(
@@ -209,9 +230,12 @@ def run_campaign(
     Raises:
         FileExistsError: `out` is not empty and `resume` is False.
         ParameterError: `resume` on a folder of another spec.
+        CampaignError: called at the top level of a script that a local worker imports
+            (the message says what to add), or a lost worker or scheduler.
     """
     from distributed import as_completed
 
+    refuse_inside_a_worker_import()
     start = time.perf_counter()
     out = Path(out)
     prepare_folder(out, spec, resume)
