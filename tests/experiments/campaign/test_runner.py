@@ -210,3 +210,28 @@ def test_a_local_cluster_listens_on_localhost_with_the_quiet_worker_settings():
     assert info["address"].startswith("tcp://127.0.0.1:")
     assert all(address.startswith("tcp://127.0.0.1:") for address in info["workers"])
     assert dashboard.startswith("http://127.0.0.1:")
+
+
+def test_a_worker_killed_mid_campaign_is_survived_with_the_same_table(comparable, reference_tables, tmp_path):
+    import threading
+
+    folder, spec, tables = reference_tables
+    out = tmp_path / "worker_lost"
+    with dask_client(workers=2) as client:
+        pids = sorted(client.run(os.getpid).values())
+        assert len(pids) == 2
+        outcome: dict = {}
+        campaign = threading.Thread(
+            target=lambda: outcome.update(result=run_campaign(spec, out, client=client, write_report=False)),
+            daemon=True,
+        )
+        campaign.start()
+        deadline = time.monotonic() + TIMEOUT
+        while time.monotonic() < deadline and not list((out / RUNS).glob("part-*.parquet")):
+            time.sleep(0.02)
+        assert campaign.is_alive(), "the campaign finished before a worker could be killed"
+        os.kill(pids[0], signal.SIGKILL)  # one of the two worker processes; its nanny starts another
+        campaign.join(TIMEOUT)
+        assert not campaign.is_alive() and "result" in outcome
+    table = read_table(out, controllers=spec.controllers)
+    assert comparable(table) == comparable(tables[2].table)  # complete, and equal to an uninterrupted run's
