@@ -140,7 +140,8 @@ def _report(results: dict, heldout: dict | None) -> str:
         "# Fair tuning",
         "",
         f"Sampler {settings['sampler']} (seed {settings['seed']}), {settings['trials']} trials per controller "
-        f"(Table 2 first), objective {settings['objective']} "
+        f"(the start first: Table 2's gains, or a plug-in's class defaults, in the rows named Table 2), "
+        f"objective {settings['objective']} "
         f"({aggregate} of RMSE_x over "
         f"{training.get('samples', '?')} training samples, seed {training.get('seed', '?')}, "
         f"vary {training.get('vary', {})}, fixed {training.get('fixed', {})})"
