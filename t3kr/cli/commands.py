@@ -190,6 +190,7 @@ def _campaign(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=_progress,
         on_start=lambda link: print(f"Dask dashboard: {link or '(none: install bokeh)'}", flush=True),
+        verbose=args.verbose,
     )
     print((Path(args.out) / "report.md").read_text())
     print(f"campaign in {args.out}: {result.table.num_rows} runs, {result.computed} new ({result.elapsed_s:.1f} s)")
@@ -280,6 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument("--workers", type=int, help="local worker processes (default: the machine's cores)")
     campaign.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
     campaign.add_argument("--resume", action="store_true", help="continue the campaign in --out (same spec)")
+    campaign.add_argument("--verbose", action="store_true", help="show Dask's own log records (default: critical only)")
     campaign.set_defaults(handler=_campaign)
     add_tune_command(commands)
     return parser

@@ -47,6 +47,7 @@ def _tune(args: argparse.Namespace) -> int:
         heldout_samples=args.heldout_samples,
         heldout_seed=args.heldout_seed,
         progress=types.progress_bar,
+        verbose=args.verbose,
     )
     print(result["report"])
     print(f"tuned gains in {Path(args.out) / 'gains.json'} (use with `t3kr reproduce --gains`)")
@@ -79,4 +80,5 @@ def add_tune_command(commands: Any) -> None:
     tune.add_argument("--seed", type=types.SEED, default=0, help="sampler seed (default 0)")
     tune.add_argument("--heldout-samples", type=HELDOUT, default=20, help="held-out conditions (default 20; 0: none)")
     tune.add_argument("--heldout-seed", type=types.SEED, help="their seed (default: the training seed + 1000)")
+    tune.add_argument("--verbose", action="store_true", help="show Dask's own log records (default: critical only)")
     tune.set_defaults(handler=_tune)

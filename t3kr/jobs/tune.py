@@ -34,6 +34,7 @@ def run_tuning(
     heldout_samples: int = 20,
     heldout_seed: int | None = None,
     progress: Callable | None = None,
+    verbose: bool = False,
 ) -> dict:
     """Tune, then evaluate Table 2's and the tuned gains on held-out conditions.
 
@@ -48,6 +49,7 @@ def run_tuning(
         heldout_samples: held-out samples (0: no held-out evaluation).
         heldout_seed: their seed (default: the training seed + 1000).
         progress: a tqdm-like factory, or None.
+        verbose: show distributed's own log records.
 
     Returns:
         {"tuning": ..., "heldout": ...}, also written as JSON.
@@ -67,7 +69,7 @@ def run_tuning(
 
     if heldout_samples and heldout_seed == spec.seed:
         raise ParameterError(f"--heldout-seed {heldout_seed} is the training seed: held-out conditions must differ")
-    with executor(workers, scheduler) as pool:
+    with executor(workers, scheduler, verbose) as pool:
         results = tune(
             out, settings, draw_samples(spec), storage=storage, resume=resume, executor=pool, progress=progress,
             spec=spec.as_dict(),

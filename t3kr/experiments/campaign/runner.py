@@ -15,6 +15,7 @@ campaign without recomputing a row.
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import sys
 import time
@@ -150,23 +151,55 @@ class CampaignResult:
 
 
 @contextlib.contextmanager
-def dask_client(workers: int | None = None, scheduler: str | None = None, config: Mapping | None = None) -> Iterator:
+def dask_client(
+    workers: int | None = None, scheduler: str | None = None, config: Mapping | None = None, verbose: bool = False
+) -> Iterator:
     """A Dask client: to `scheduler` if given, else to a new `LocalCluster` of `workers` processes.
 
     The local cluster binds its scheduler, workers and dashboard to 127.0.0.1, one thread
     per worker (Pinocchio and numpy hold the GIL), with the Dask settings `config`
     (`LOCAL_CLUSTER_CONFIG` if None), and is closed on exit. An existing cluster keeps its own
-    configuration.
+    configuration. Unless `verbose`, distributed's own log records are silenced but for the
+    critical ones, here and in the local workers: a campaign's failure is then our one-line
+    error, not the tracebacks distributed logs on its way there.
     """
-    import dask
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     refuse_inside_a_worker_import()
-    if scheduler:
-        with Client(scheduler, timeout="30s") as client:
-            yield client
-        return
+    with _distributed_logs(verbose):
+        if scheduler:
+            with Client(scheduler, timeout="30s") as client:
+                yield client
+        else:
+            with _local_client(workers, config, verbose) as client:
+                yield client
+
+
+@contextlib.contextmanager
+def _distributed_logs(verbose: bool) -> Iterator[None]:
+    """The loggers of distributed at CRITICAL in this process for the block (unchanged if `verbose`).
+
+    Each of them: distributed gives some ("distributed.client", ...) levels of their own.
+    """
+    names = ["distributed", *(name for name in logging.root.manager.loggerDict if name.startswith("distributed."))]
+    loggers = [logging.getLogger(name) for name in names]
+    levels = [logger.level for logger in loggers]
+    if not verbose:
+        for logger in loggers:
+            logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
+@contextlib.contextmanager
+def _local_client(workers: int | None, config: Mapping | None, verbose: bool) -> Iterator:
     import os
+
+    import dask
+    from distributed import Client, LocalCluster
 
     workers = workers or os.cpu_count() or 1
     with dask.config.set(dict(LOCAL_CLUSTER_CONFIG if config is None else config)):
@@ -177,6 +210,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, config
                 processes=True,
                 host="127.0.0.1",
                 dashboard_address="127.0.0.1:0",
+                silence_logs=logging.WARNING if verbose else logging.CRITICAL,
             )
         except RuntimeError as error:
             if "Nanny failed to start" in str(error) and getattr(sys.modules["__main__"], "__file__", None):
@@ -213,6 +247,7 @@ def run_campaign(
     progress: Callable[..., object] | None = None,
     on_start: Callable[[str], None] | None = None,
     write_report: bool = True,
+    verbose: bool = False,
 ) -> CampaignResult:
     """Run every (sample, controller) of `spec` not yet in `out`, then write the statistics.
 
@@ -226,6 +261,7 @@ def run_campaign(
         progress: a tqdm-like factory, called as progress(total=, initial=, desc=, unit=).
         on_start: called with the dashboard link once the client is connected.
         write_report: write summary.json, report.md and the figures at the end.
+        verbose: show distributed's own log records (`dask_client`).
 
     Raises:
         FileExistsError: `out` is not empty and `resume` is False.
@@ -243,7 +279,7 @@ def run_campaign(
     batches = plan_batches(spec, done_pairs(read_table(out, table_schema)))
     computed = 0
     dashboard = ""
-    context = contextlib.nullcontext(client) if client is not None else dask_client(workers, scheduler)
+    context = contextlib.nullcontext(client) if client is not None else dask_client(workers, scheduler, verbose=verbose)
     with context as active:
         dashboard = getattr(active, "dashboard_link", "") or ""
         if on_start is not None:

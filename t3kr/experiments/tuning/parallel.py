@@ -94,12 +94,14 @@ class DaskExecutor:
 
 
 @contextlib.contextmanager
-def executor(workers: int = 1, scheduler: str | None = None) -> Iterator:
+def executor(workers: int = 1, scheduler: str | None = None, verbose: bool = False) -> Iterator:
     """An executor for `workers` local processes, or for the Dask cluster at `scheduler`.
 
     One worker and no scheduler evaluate in this process; otherwise a Dask `LocalCluster`
     on 127.0.0.1 (processes, one thread each, dashboard on 127.0.0.1, its link printed on
     stderr) or a `Client(scheduler)`: one code path for both (DESIGN §6.3).
+
+    Unless `verbose`, distributed's own log records are silenced but for the critical ones.
 
     Raises:
         ParameterError: workers < 1.
@@ -114,7 +116,7 @@ def executor(workers: int = 1, scheduler: str | None = None) -> Iterator:
         from t3kr.experiments.campaign.runner import dask_client  # the campaign's cluster, one code path
     except ImportError as error:
         raise MissingExtraError("parallel trials need Dask: pip install 't3kr[campaign]'") from error
-    with dask_client(workers, scheduler) as client:
+    with dask_client(workers, scheduler, verbose=verbose) as client:
         if scheduler is None:
             print(f"dask dashboard: {client.dashboard_link}", file=sys.stderr)
         yield DaskExecutor(client)

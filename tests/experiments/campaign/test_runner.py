@@ -235,3 +235,18 @@ def test_a_worker_killed_mid_campaign_is_survived_with_the_same_table(comparable
         assert not campaign.is_alive() and "result" in outcome
     table = read_table(out, controllers=spec.controllers)
     assert comparable(table) == comparable(tables[2].table)  # complete, and equal to an uninterrupted run's
+
+
+@pytest.mark.parametrize("verbose", [False, True])
+def test_distributed_logs_only_critical_records_unless_verbose(verbose):
+    import logging
+
+    before = logging.getLogger("distributed").level
+    with dask_client(workers=1, verbose=verbose) as client:
+        here = logging.getLogger("distributed").getEffectiveLevel()
+        # distributed silences a worker's stream handlers, not its logger
+        there = client.run(lambda: [handler.level for handler in logging.getLogger("distributed").handlers])
+    assert (here >= logging.CRITICAL) is (not verbose)
+    (levels,) = there.values()
+    assert levels and all(level >= logging.CRITICAL for level in levels) is (not verbose)
+    assert logging.getLogger("distributed").level == before  # restored
