@@ -106,7 +106,9 @@ class ClosedLoopPlant(PlantState):
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None, guess: np.ndarray | None = None) -> None:
         """Place the robot at actuated positions q with rates q̇ (zero if None), shapes (n_a,).
 
-        The payload is set back to the `payload_mass` given at construction.
+        Everything else is cleared: the payload is set back to the `payload_mass` given at
+        construction, the plate wrench to zero, the last torque (`friction_power`) to zero,
+        so that what follows a reset does not depend on what came before it.
 
         Args:
             q: actuated positions [rad or m].
@@ -122,6 +124,8 @@ class ClosedLoopPlant(PlantState):
         q, qd = self._reset_values(q, qd)
         self._configuration, self._velocity = self.robot.assembler.assemble(q, qd, guess)
         self._since_projection = 0
+        self._tau_full[:] = 0.0  # in place: `_held` reads it
+        self._wrench = np.zeros(4)
         self._restore_payload()
 
     @property

@@ -123,8 +123,7 @@ class ClosedLoopRobot:
                 f"{source}: the actuated joints {list(self.joint_names)} do not determine the others: {error}"
             ) from error
         self.neutral = assembled
-        self._last = assembled.copy()
-        self._cached: tuple[tuple[bytes, bytes], ReducedDynamics] | None = None
+        self._cached: tuple[tuple[bytes, bytes, bytes], ReducedDynamics] | None = None
         self._own_assembler = assembler
         self.assembler: Assembler = assembler or self._newton_assembly()
         self.pose_index = None if pose_joints is None else self.joint_indices(pose_joints, "pose joint(s)")
@@ -161,7 +160,7 @@ class ClosedLoopRobot:
         twin.data = twin.model.createData()
         twin.constraints = LoopConstraints(twin.model, self.spec, self.source)
         twin.constraints.set_rank(self.rank)
-        twin._last, twin._cached = self.neutral.copy(), None
+        twin._cached = None
         twin.assembler = self._own_assembler or twin._newton_assembly()
         return twin
 
@@ -209,11 +208,16 @@ class ClosedLoopRobot:
     def assemble(self, q_actuated, qd_actuated=None, guess: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Full configuration and velocity of the tree at actuated values and rates.
 
+        A function of its arguments alone: no call changes what a later one returns.
+
         Args:
             q_actuated: actuated joint positions [rad or m], shape (n_a,).
             qd_actuated: their rates [rad/s or m/s], shape (n_a,); zero if None.
-            guess: a configuration, shape (nq,), to start from (the assembly mode
-                nearest it is found); the last assembly if None.
+            guess: a configuration, shape (nq,), to start from: the assembly mode
+                nearest it is found (along a trajectory, pass the previous sample's
+                configuration to keep its mode, as `poses` does). None: the robot's
+                reference mode, the one `ClosedLoopPlant.reset` takes (Newton from
+                `neutral`, or a closed-form assembler's working mode).
 
         Returns:
             (q, v), shapes (nq,) and (nv,), on the closures.
@@ -225,10 +229,8 @@ class ClosedLoopRobot:
         """
         q_actuated = self._vector(q_actuated, "actuated positions")
         qd_actuated = np.zeros(self.n_actuated) if qd_actuated is None else self._vector(qd_actuated, "actuated rates")
-        start = self._last if guess is None else np.asarray(guess, dtype=float)
-        q, velocity = self.assembler.assemble(q_actuated, qd_actuated, start)
-        self._last = q
-        return q, velocity
+        start = None if guess is None else np.asarray(guess, dtype=float)
+        return self.assembler.assemble(q_actuated, qd_actuated, start)
 
     def _vector(self, value, label: str) -> np.ndarray:
         value = np.asarray(value, dtype=float)
@@ -273,7 +275,7 @@ class ClosedLoopRobot:
     # --- kinematics ----------------------------------------------------------------
 
     def frame_placement(self, q_actuated, frame: str | None = None, guess=None) -> pin.SE3:
-        """World placement of `frame` (the end frame if None) at actuated positions q_a."""
+        """World placement of `frame` (the end frame if None) at q_a, in the mode of `guess` (see `assemble`)."""
         q, _ = self.assemble(q_actuated, guess=guess)
         pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self._frame_id(frame)].copy()
@@ -297,7 +299,10 @@ class ClosedLoopRobot:
         return np.array(poses)
 
     def frame_jacobian(self, q_actuated, frame: str | None = None, guess=None) -> np.ndarray:
-        """Actuated-to-frame Jacobian, shape (6, n_a): [v; ω] of `frame` (world axes) = J q̇_a."""
+        """Actuated-to-frame Jacobian, shape (6, n_a): [v; ω] of `frame` (world axes) = J q̇_a.
+
+        At q_a in the assembly mode of `guess` (the reference mode if None, see `assemble`).
+        """
         q, _ = self.assemble(q_actuated, guess=guess)
         return self.tree_frame_jacobian(q, frame) @ self.nullspace(q)
 
@@ -327,19 +332,34 @@ class ClosedLoopRobot:
         return project_dynamics(self.model, self.data, q, v, selection, selection_rate)
 
     def dynamics(self, q_actuated, qd_actuated) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M, C, G) at (q_a, q̇_a): M q̈_a + C q̇_a + G = τ [N·m or N at the actuated joints]."""
-        key = (np.asarray(q_actuated, dtype=float).tobytes(), np.asarray(qd_actuated, dtype=float).tobytes())
+        """(M, C, G) at (q_a, q̇_a): M q̈_a + C q̇_a + G = τ [N·m or N at the actuated joints].
+
+        At the reference assembly mode (`assemble` with no guess). The last evaluation is
+        kept (a controller asks M, C and G at one state) and reused only for the same
+        q_a, q̇_a and the same inertias, armature and gravity of `model` (a payload set
+        on the model in place is seen).
+        """
+        q_actuated = self._vector(q_actuated, "actuated positions")
+        qd_actuated = self._vector(qd_actuated, "actuated rates")
+        key = (q_actuated.tobytes(), qd_actuated.tobytes(), self._model_key())
         if self._cached is None or self._cached[0] != key:
             q, _ = self.assemble(q_actuated)
-            terms = self.reduced_dynamics(q, qd_actuated)
-            self._cached = (key, terms)
+            self._cached = (key, self.reduced_dynamics(q, qd_actuated))
         terms = self._cached[1]
         return terms.M.copy(), terms.C.copy(), terms.G.copy()
 
+    def _model_key(self) -> bytes:
+        """What the dynamics read of `model` besides the state: inertias, armature, gravity."""
+        model = self.model
+        inertias = b"".join(inertia.toDynamicParameters().tobytes() for inertia in model.inertias)
+        return inertias + model.armature.tobytes() + model.gravity.linear.tobytes()
+
     def _at(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Dynamics at q_a, reusing the last evaluation if it was at q_a (M and G do not depend on q̇_a)."""
-        if self._cached is not None and self._cached[0][0] == np.asarray(q, dtype=float).tobytes():
-            terms = self._cached[1]
+        q = self._vector(q, "actuated positions")
+        cached = self._cached
+        if cached is not None and cached[0][0] == q.tobytes() and cached[0][2] == self._model_key():
+            terms = cached[1]
             return terms.M.copy(), terms.C.copy(), terms.G.copy()
         return self.dynamics(q, np.zeros(self.n_actuated))
 
@@ -362,7 +382,7 @@ class ClosedLoopRobot:
         return full
 
     def forward_dynamics(self, q_actuated, qd_actuated, tau) -> np.ndarray:
-        """q̈_a under actuator efforts τ, shape (n_a,), by `pin.constraintDynamics` on the tree."""
+        """q̈_a under actuator efforts τ, shape (n_a,), by `pin.constraintDynamics` on the tree (reference mode)."""
         q, v = self.assemble(q_actuated, qd_actuated)
         return self.constraints.acceleration(q, v, self.actuated_torque(tau))[self.actuated]
 
