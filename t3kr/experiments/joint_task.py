@@ -136,8 +136,8 @@ def scaled_links(robot: ClosedLoopRobot, scales: Mapping[str, float]) -> ClosedL
 
 
 def _fresh(robot: ClosedLoopRobot) -> ClosedLoopRobot:
-    """A copy with its own assembly guess, so that a run does not depend on the runs before it."""
-    return ClosedLoopRobot(pin.Model(robot.model), robot.spec, robot.source, robot.end_frame, robot.files)
+    """A copy with its own Pinocchio data and dynamics cache, for one controller or one reference."""
+    return robot.copy()
 
 
 def parameter_names(robot: ClosedLoopRobot) -> dict[str, str]:
