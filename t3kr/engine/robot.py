@@ -124,6 +124,7 @@ class ClosedLoopRobot:
             ) from error
         self.neutral = assembled
         self._cached: tuple[tuple[bytes, bytes, bytes], ReducedDynamics] | None = None
+        self._assembled: tuple[bytes, np.ndarray] | None = None  # (q_a bytes, its reference-mode assembly)
         self._own_assembler = assembler
         self.assembler: Assembler = assembler or self._newton_assembly()
         self.pose_index = None if pose_joints is None else self.joint_indices(pose_joints, "pose joint(s)")
@@ -160,7 +161,7 @@ class ClosedLoopRobot:
         twin.data = twin.model.createData()
         twin.constraints = LoopConstraints(twin.model, self.spec, self.source)
         twin.constraints.set_rank(self.rank)
-        twin._cached = None
+        twin._cached = twin._assembled = None
         twin.assembler = self._own_assembler or twin._newton_assembly()
         return twin
 
@@ -334,17 +335,18 @@ class ClosedLoopRobot:
     def dynamics(self, q_actuated, qd_actuated) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M, C, G) at (q_a, q̇_a): M q̈_a + C q̇_a + G = τ [N·m or N at the actuated joints].
 
-        At the reference assembly mode (`assemble` with no guess). The last evaluation is
-        kept (a controller asks M, C and G at one state) and reused only for the same
-        q_a, q̇_a and the same inertias, armature and gravity of `model` (a payload set
-        on the model in place is seen).
+        At the reference assembly mode (`assemble` with no guess). A controller asks M, C
+        and G at one q_a: the last assembly is reused for the same q_a (it is a function of
+        q_a alone), the last evaluation for the same q_a, q̇_a and the same inertias,
+        armature and gravity of `model` (a payload set on the model in place is seen).
         """
         q_actuated = self._vector(q_actuated, "actuated positions")
         qd_actuated = self._vector(qd_actuated, "actuated rates")
         key = (q_actuated.tobytes(), qd_actuated.tobytes(), self._model_key())
         if self._cached is None or self._cached[0] != key:
-            q, _ = self.assemble(q_actuated)
-            self._cached = (key, self.reduced_dynamics(q, qd_actuated))
+            if self._assembled is None or self._assembled[0] != key[0]:
+                self._assembled = (key[0], self.assemble(q_actuated)[0])
+            self._cached = (key, self.reduced_dynamics(self._assembled[1], qd_actuated))
         terms = self._cached[1]
         return terms.M.copy(), terms.C.copy(), terms.G.copy()
 
