@@ -12,11 +12,56 @@ class T3KRError(Exception):
 
 
 class ParameterError(T3KRError, ValueError):
-    """A parameter or gain is outside its valid range (names the field and the value)."""
+    """A parameter or gain is outside its valid range (names the field and the value).
+
+    Given data, it makes its own message; given a message alone, it keeps it:
+
+        >>> str(ParameterError(name="seed", value=-1, expected="an integer >= 0"))
+        'seed must be an integer >= 0, got -1'
+
+    Args:
+        message: the message, or None to make it from the data.
+        name: the argument or field at fault ("seed", "Geometry.arm_length"), or None.
+        value: the value given.
+        expected: what was expected ("an integer >= 0", "> 0 m/s²"), or None.
+
+    Attributes:
+        name, value, expected: the arguments.
+    """
+
+    def __init__(
+        self, message: str | None = None, *, name: str | None = None, value: Any = None, expected: str | None = None
+    ) -> None:
+        if message is None:
+            message = f"{name} must be {expected}, got {value!r}" if name is not None else "invalid parameter"
+        self.name, self.value, self.expected = name, value, expected
+        super().__init__(message)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Keep the data across pickling (a campaign's workers send errors back).
+        return (_rebuild, (type(self), str(self), {"name": self.name, "value": self.value, "expected": self.expected}))
 
 
 class WorkspaceError(T3KRError, ValueError):
-    """A pose is outside the workspace of one kinematic chain."""
+    """A pose is outside the workspace of one kinematic chain (or q is not an assembly).
+
+    Args:
+        message: what is out of reach and why.
+        pose: the pose X = [x, y, z, ψ] [m, rad] at fault, shape (4,), or None.
+        q: the joint angles [rad] at fault, or None.
+        chain: the chain (1..4) that cannot reach the pose, or None.
+
+    Attributes:
+        pose, q, chain: the arguments (arrays as float copies).
+    """
+
+    def __init__(self, message: str, *, pose: Any = None, q: Any = None, chain: int | None = None) -> None:
+        self.pose, self.q = _copy(pose), _copy(q)
+        self.chain = None if chain is None else int(chain)
+        super().__init__(message)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_rebuild, (type(self), str(self), {"pose": self.pose, "q": self.q, "chain": self.chain}))
 
 
 class SingularityError(T3KRError, ValueError):
@@ -117,6 +162,10 @@ class DivergenceError(T3KRError, RuntimeError):
 
 def _copy(array: Any) -> np.ndarray | None:
     return None if array is None else np.array(array, dtype=float)
+
+
+def _rebuild(cls: type[Exception], message: str, data: dict[str, Any]) -> Exception:
+    return cls(message, **data)
 
 
 def _rebuild_divergence(reason: str, fields: dict[str, Any], run: Any, detail: str | None) -> DivergenceError:

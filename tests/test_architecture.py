@@ -17,6 +17,7 @@ SOURCES = {"t3kr": ROOT / "t3kr", "t3kr.control": ROOT / "control", "t3kr.identi
 
 LAYERS = (
     ("t3kr.errors",),
+    ("t3kr.checks",),
     ("t3kr.control",),
     ("t3kr.engine",),
     ("t3kr.model", "t3kr.serial"),

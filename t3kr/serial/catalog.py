@@ -25,6 +25,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
+from typing import Any
 
 from t3kr.errors import ModelFileError, ParameterError
 
@@ -44,9 +45,17 @@ class UnknownRobotError(ParameterError):
     """
 
     def __init__(self, name: str, available: tuple[str, ...]) -> None:
+        super().__init__(
+            f"unknown robot {name!r}; available robots: {', '.join(available)}",
+            name="robot",
+            value=name,
+            expected=f"one of {', '.join(available)}",
+        )
         self.name = name
         self.available = available
-        super().__init__(f"unknown robot {name!r}; available robots: {', '.join(available)}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.name, self.available))
 
 
 @dataclass(frozen=True)
