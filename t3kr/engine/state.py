@@ -14,11 +14,8 @@ import math
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import DivergenceError, ParameterError, T3KRError
-
-
-def _is_number(value: object) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
 
 
 class PlantState:
@@ -39,10 +36,8 @@ class PlantState:
     """
 
     def __init__(self, n_actuators: int, step: float, payload_mass: float = 0.0) -> None:
-        if not (_is_number(step) and math.isfinite(step) and step > 0):
-            raise ParameterError(f"integration step must be > 0 s, got {step!r}")
         self.n_actuators = int(n_actuators)
-        self.step_size = float(step)
+        self.step_size = checks.positive("integration step", step, "s")
         self._initial_payload = self._checked_payload(payload_mass)
         self._payload = 0.0
         self._configuration: np.ndarray | None = None
@@ -95,8 +90,8 @@ class PlantState:
         Raises:
             ParameterError: `duration` is not a finite time > 0.
         """
-        if not (type(duration) is float or _is_number(duration)) or not (math.isfinite(duration) and duration > 0):
-            raise ParameterError(f"advance: duration must be a finite time > 0 s, got {duration!r}")
+        if not (type(duration) is float and 0.0 < duration < math.inf):  # the per-step path: a float
+            duration = checks.positive("advance: duration", duration, "s")
         steps = max(1, math.ceil(duration / self.step_size - 1e-9))
         return steps, duration / steps
 
@@ -104,11 +99,7 @@ class PlantState:
 
     @staticmethod
     def _checked_payload(mass: float) -> float:
-        if not _is_number(mass):
-            raise ParameterError(f"payload mass must be a number >= 0 kg, got {mass!r}")
-        if not (math.isfinite(mass) and mass >= 0):
-            raise ParameterError(f"payload mass must be >= 0 kg, got {mass!r}")
-        return float(mass)
+        return checks.nonnegative("payload mass", mass, "kg")
 
     @property
     def payload_mass(self) -> float:

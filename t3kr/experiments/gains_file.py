@@ -47,16 +47,13 @@ def load_gains(path: Path, plugins: Mapping[str, str] | None = None) -> dict[str
     return gains
 
 
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def _gain_value(path: Path, controller: str, key: str, value):
+    from t3kr import checks
     from t3kr.errors import ParameterError
 
-    if _is_number(value):
+    if checks.is_real(value):
         return float(value)
-    if isinstance(value, list) and value and all(_is_number(v) for v in value):
+    if isinstance(value, list) and value and all(checks.is_real(v) for v in value):
         return [float(v) for v in value]
     raise ParameterError(
         f"gains file {path}: {controller}.{key} = {json.dumps(value)}: expected a number or a non-empty list "

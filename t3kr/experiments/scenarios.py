@@ -23,6 +23,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.control import Controller, FiniteDifference
 from t3kr.engine.friction import FrictionCompensated
 from t3kr.errors import ParameterError
@@ -235,8 +236,9 @@ class Scenario:
 
         Raises:
             ParameterError: neither `name` nor `controller`, or a controller without a
-                string ``name``.
+                string ``name``, or a `seed` that is not an integer >= 0.
         """
+        seed = checks.seed("seed", seed)
         if controller is None:
             if name is None:
                 raise ParameterError("Scenario.run needs a controller name or a controller object")

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.control import Controller, DynamicsModel, JointReference
 from t3kr.engine.protocol import Plant
 from t3kr.errors import ParameterError
@@ -155,8 +156,10 @@ class Task:
 
         Raises:
             DivergenceError: the run diverged (`simulate`).
-            ParameterError: options given with a controller instance, or bad options.
+            ParameterError: options given with a controller instance, bad options, or a `seed`
+                that is not an integer >= 0.
         """
+        seed = checks.seed("seed", seed)
         if isinstance(controller, str):
             display, instance = _label(controller), self.controller(controller, **options)
         else:

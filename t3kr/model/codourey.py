@@ -25,8 +25,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError, WorkspaceError
-from t3kr.model.kinematics import Kinematics, _as_vector
+from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 
 NEWTON_ITERATIONS = 10
@@ -172,7 +173,7 @@ class CodoureyModel:
     # workspace (where the unrolled Newton does not converge) into numbers without a word.
 
     def _q(self, q: np.ndarray) -> np.ndarray:
-        q = _as_vector(q, "joint angles q")
+        q = checks.vector("joint angles q", q, 4)
         pose = np.asarray(self.forward_kinematics_fn(q)).ravel()
         residual = self._kinematics.closure_residual(pose, q) if np.all(np.isfinite(pose)) else [np.inf]
         if not np.max(np.abs(residual)) < 1e-9:
@@ -188,7 +189,7 @@ class CodoureyModel:
 
     def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Coriolis matrix [kg·m²/s], shape (4, 4)."""
-        return np.asarray(self.coriolis_fn(self._q(q), _as_vector(qd, "joint rates qd")))
+        return np.asarray(self.coriolis_fn(self._q(q), checks.vector("joint rates qd", qd, 4)))
 
     def G(self, q: np.ndarray) -> np.ndarray:
         """Gravity torque [N·m], shape (4,)."""
@@ -196,12 +197,20 @@ class CodoureyModel:
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """τ = M q̈ + C q̇ + G [N·m], shape (4,)."""
-        q, qd, qdd = self._q(q), _as_vector(qd, "joint rates qd"), _as_vector(qdd, "joint accelerations qdd")
+        q, qd, qdd = (
+            self._q(q),
+            checks.vector("joint rates qd", qd, 4),
+            checks.vector("joint accelerations qdd", qdd, 4),
+        )
         return np.asarray(self.inverse_dynamics_fn(q, qd, qdd)).ravel()
 
     def regressor(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Y(q, q̇, q̈), shape (4, 5), with τ = Y θ."""
-        q, qd, qdd = self._q(q), _as_vector(qd, "joint rates qd"), _as_vector(qdd, "joint accelerations qdd")
+        q, qd, qdd = (
+            self._q(q),
+            checks.vector("joint rates qd", qd, 4),
+            checks.vector("joint accelerations qdd", qdd, 4),
+        )
         return np.asarray(self.regressor_fn(q, qd, qdd))
 
     def generate_c(self, directory: Path, name: str = "t3kr_codourey") -> Path:

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.errors import ParameterError, SingularityError, WorkspaceError
+from t3kr import checks
+from t3kr.errors import SingularityError, WorkspaceError
 from t3kr.model.parameters import Geometry
 
 N_CHAINS = 4
@@ -41,15 +42,6 @@ SERIAL_MARGIN = 1e-3
 
 def _format_pose(pose: np.ndarray) -> str:
     return "[" + ", ".join(f"{v:.6g}" for v in pose) + "]"
-
-
-def _as_vector(value: np.ndarray, name: str, size: int = N_CHAINS) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.shape != (size,):
-        raise ParameterError(f"{name} must have shape ({size},), got {array.shape}")
-    if not np.isfinite(array).all():  # the method: np.all costs ~2 µs more on a small array
-        raise ParameterError(f"{name} must be finite, got {array}")
-    return array
 
 
 @dataclass(frozen=True)
@@ -160,7 +152,7 @@ class Kinematics:
         Raises:
             WorkspaceError: a chain cannot reach the pose; the message names the chain.
         """
-        pose = _as_vector(pose, "pose X")
+        pose = checks.vector("pose X", pose, 4)
         self.check_mode(pose)
         geometry = self.geometry
         w = self.forearm_ends(pose) - self.actuator_positions
@@ -243,9 +235,9 @@ class Kinematics:
                 or only to a pose of another assembly mode (plate above the base, |ψ| > π/2,
                 an elbow-in arm); a guess that leads there is dropped for the central pose.
         """
-        q = _as_vector(q, "joint angles q")
+        q = checks.vector("joint angles q", q, 4)
         if guess is not None:
-            guess = _as_vector(guess, "guess")
+            guess = checks.vector("guess", guess, 4)
             pose = self._newton(q, guess.copy(), tolerance, max_iterations)
             if pose is not None and self._is_assembly_of(pose, q):
                 return pose

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 
 GRAVITY = 9.81
@@ -19,15 +20,6 @@ GRAVITY = 9.81
 
 STANDARD_GRAVITY_G = 9.81
 """One G for motion limits [m/s²]."""
-
-
-def _require_positive(owner: object, name: str, strictly: bool = True) -> None:
-    value = getattr(owner, name)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ParameterError(f"{type(owner).__name__}.{name} must be a finite number, got {value!r}")
-    if (value <= 0.0) if strictly else (value < 0.0):
-        bound = "> 0" if strictly else ">= 0"
-        raise ParameterError(f"{type(owner).__name__}.{name} must be {bound}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -61,9 +53,8 @@ class Geometry:
             "subplate_distance",
             "forearm_width",
         ):
-            _require_positive(self, name)
-        if not math.isfinite(self.first_actuator_angle):
-            raise ParameterError(f"Geometry.first_actuator_angle must be finite, got {self.first_actuator_angle!r}")
+            checks.positive(f"{type(self).__name__}.{name}", getattr(self, name))
+        checks.real("Geometry.first_actuator_angle", self.first_actuator_angle, unit="rad")
         if self.plate_offset >= self.base_radius:
             raise ParameterError(
                 f"Geometry.plate_offset ({self.plate_offset} m) must be smaller than "
@@ -143,8 +134,7 @@ class Inertias:
     def __post_init__(self) -> None:
         for name in INERTIA_ERROR_FIELDS.values():
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > -1.0):
-                raise ParameterError(f"Inertias.{name} must be a finite relative error > -1, got {value!r}")
+            checks.real(f"Inertias.{name}", value, low=-1.0, low_open=True)
         for name in (
             "inertia_scale",
             "arm_mass",
@@ -154,13 +144,11 @@ class Inertias:
             "subplate_mass",
             "tcp_inertia_z",
         ):
-            _require_positive(self, name)
+            checks.positive(f"{type(self).__name__}.{name}", getattr(self, name))
         for name in ("actuator_inertia", "payload_mass"):
-            _require_positive(self, name, strictly=False)
+            checks.nonnegative(f"{type(self).__name__}.{name}", getattr(self, name))
         for name in ("forearm_inertia_share", "forearm_gravity_share"):
-            _require_positive(self, name, strictly=False)
-            if getattr(self, name) > 1.0:
-                raise ParameterError(f"Inertias.{name} must be in [0, 1], got {getattr(self, name)!r}")
+            checks.real(f"Inertias.{name}", getattr(self, name), low=0.0, high=1.0)
         if 2.0 * self.subplate_mass >= self.plate_mass:
             raise ParameterError(
                 f"Inertias.subplate_mass ({self.subplate_mass} kg) leaves no mass for the TCP "
@@ -211,8 +199,8 @@ class Drive:
     motor_torque_limit: float = 28.9
 
     def __post_init__(self) -> None:
-        _require_positive(self, "gear_ratio")
-        _require_positive(self, "motor_torque_limit")
+        checks.positive(f"{type(self).__name__}.gear_ratio", self.gear_ratio)
+        checks.positive(f"{type(self).__name__}.motor_torque_limit", self.motor_torque_limit)
 
     @property
     def joint_torque_limit(self) -> float:
@@ -237,7 +225,7 @@ class RobotParameters:
     gravity: float = GRAVITY
 
     def __post_init__(self) -> None:
-        _require_positive(self, "gravity", strictly=False)
+        checks.nonnegative(f"{type(self).__name__}.gravity", self.gravity)
 
     @property
     def reflected_actuator_inertia(self) -> float:
@@ -246,9 +234,8 @@ class RobotParameters:
 
     def with_payload(self, mass: float) -> RobotParameters:
         """A copy carrying `mass` [kg] at the TCP (replacing any previous payload)."""
-        if isinstance(mass, bool) or not isinstance(mass, (int, float)) or not (math.isfinite(mass) and mass >= 0):
-            raise ParameterError(f"payload mass must be a finite number >= 0 kg, got {mass!r}")
-        return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, payload_mass=float(mass)))
+        mass = checks.nonnegative("payload mass", mass, "kg")
+        return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, payload_mass=mass))
 
     def with_inertia_error(self, scale: float) -> RobotParameters:
         """A copy whose inertias (actuators, rear arms, forearms' inertial part) are scaled.
@@ -261,9 +248,8 @@ class RobotParameters:
         Args:
             scale: factor on the inertias, > 0.
         """
-        if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
-            raise ParameterError(f"inertia scale must be a finite number > 0, got {scale!r}")
-        return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, inertia_scale=float(scale)))
+        scale = checks.positive("inertia scale", scale)
+        return dataclasses.replace(self, inertias=dataclasses.replace(self.inertias, inertia_scale=scale))
 
     def with_group_inertia_errors(
         self, actuators: float = 0.0, rear_arms: float = 0.0, forearms: float = 0.0, plate: float = 0.0
@@ -302,8 +288,7 @@ class RobotParameters:
         """
         scales = {"actuators": actuators, "rear_arms": rear_arms, "forearms": forearms, "plate": plate}
         for group, scale in scales.items():
-            if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
-                raise ParameterError(f"mass scale of {group} must be a finite number > 0, got {scale!r}")
+            checks.positive(f"mass scale of {group}", scale)
         i = self.inertias
         return dataclasses.replace(
             self,

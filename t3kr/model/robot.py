@@ -7,12 +7,13 @@ from typing import cast
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.engine.dynamics import ReducedDynamics
 from t3kr.errors import ParameterError
 from t3kr.model.assembly import AssembledState, Assembly, ClosedFormAssembly
 from t3kr.model.build import build_closed_loop_model
 from t3kr.model.dynamics_along import TrajectoryDynamics
-from t3kr.model.kinematics import Kinematics, _as_vector
+from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.single_state import SingleStateDynamics
 
@@ -81,7 +82,7 @@ class T3KR:
             WorkspaceError: a chain cannot reach X (the message names the chain).
             SingularityError: X is at or near a singularity (with the condition number).
         """
-        pose = _as_vector(pose, "pose X")
+        pose = checks.vector("pose X", pose, 4)
         q = self.kinematics.inverse(pose)
         self.kinematics.check_regular(pose, q)
         return q
@@ -107,18 +108,18 @@ class T3KR:
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """J(q), shape (4, 4), with Ẋ = J q̇."""
-        q = _as_vector(q, "joint angles q")
+        q = checks.vector("joint angles q", q, 4)
         return self.kinematics.jacobian(self.forward_kinematics(q), q)
 
     def jacobian_derivative(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J and J̇ (4×4 each) at joint angles q [rad] moving with q̇ [rad/s]."""
-        q, qd = _as_vector(q, "joint angles q"), _as_vector(qd, "joint rates qd")
+        q, qd = checks.vector("joint angles q", q, 4), checks.vector("joint rates qd", qd, 4)
         return self.kinematics.jacobian_derivative(self.forward_kinematics(q), q, qd)
 
     def assemble(self, q: np.ndarray, qd: np.ndarray | None = None) -> AssembledState:
         """Full state of the Pinocchio tree at actuated angles q and rates q̇."""
-        q = _as_vector(q, "joint angles q")
-        qd = np.zeros(4) if qd is None else _as_vector(qd, "joint rates qd")
+        q = checks.vector("joint angles q", q, 4)
+        qd = np.zeros(4) if qd is None else checks.vector("joint rates qd", qd, 4)
         pose = self.forward_kinematics(q)
         return self.assembly.assemble(q, qd, pose)
 
@@ -146,7 +147,7 @@ class T3KR:
         """
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         if q.shape != (4,) or qd.shape != (4,):
-            q, qd = _as_vector(q, "joint angles q"), _as_vector(qd, "joint rates qd")  # raises
+            q, qd = checks.vector("joint angles q", q, 4), checks.vector("joint rates qd", qd, 4)  # raises
         key, rate_key = q.tobytes(), qd.tobytes()
         entry = self._cache.get(key)
         if entry is None or rate_key not in entry[2]:
@@ -172,7 +173,7 @@ class T3KR:
             single = self._single = SingleStateDynamics(self.closed_loop, self.assembly, self._gravity_model)
         terms = single.matrices(q, qd)
         if terms is None:  # slow Newton, another assembly mode or a singularity: the batched path decides
-            q, qd = _as_vector(q, "joint angles q"), _as_vector(qd, "joint rates qd")
+            q, qd = checks.vector("joint angles q", q, 4), checks.vector("joint rates qd", qd, 4)
             mass, coriolis, gravity = self._along.matrices(self._along.state(q[None], qd[None]))
             terms = (mass[0], coriolis[0], gravity[0])
         return terms
@@ -229,7 +230,7 @@ class T3KR:
 
         With a model-only inertia scale, this is the dynamics of that uncertain model.
         """
-        tau = _as_vector(tau, "torques tau")
+        tau = checks.vector("torques tau", tau, 4)
         if self._gravity_model is not self.closed_loop:
             mass, coriolis, gravity = self.dynamics(q, qd)
             return np.linalg.solve(mass, tau - coriolis @ np.asarray(qd, dtype=float) - gravity)
@@ -240,22 +241,33 @@ class T3KR:
         return full[self.closed_loop.actuated]
 
     def energy(self, q: np.ndarray, qd: np.ndarray) -> tuple[float, float]:
-        """Kinetic and potential energy (T, V) [J]; V is zero with every body at z = 0."""
+        """Kinetic and potential energy (T, V) [J]; V is zero with every body at z = 0.
+
+        Any finite rates are accepted (no physical bound is imposed on q̇); rates so large
+        that T (quadratic in q̇) overflows a float raise instead of returning inf or NaN.
+
+        Raises:
+            ParameterError: q or q̇ not 4 finite numbers, or q̇ beyond what the energy can
+                represent (T not finite); its `name` is "joint rates qd", its `value` q̇.
+        """
         state = self.assemble(q, qd)
-        return (
-            self.closed_loop.energy(state.configuration, state.velocity)[0],
-            self._gravity_model.energy(state.configuration, state.velocity)[1],
-        )
+        with np.errstate(over="ignore", invalid="ignore"):
+            kinetic = self.closed_loop.energy(state.configuration, state.velocity)[0]
+        if not np.isfinite(kinetic):
+            rates = state.velocity[self.closed_loop.actuated]
+            raise ParameterError(
+                f"joint rates qd = {rates} rad/s are beyond what the energy can represent (T = {kinetic})",
+                name="joint rates qd",
+                value=rates,
+                expected="rates whose kinetic energy is a finite float",
+            )
+        return kinetic, self._gravity_model.energy(state.configuration, state.velocity)[1]
 
     # --- copies --------------------------------------------------------------------
 
     def with_payload(self, mass: float) -> T3KR:
         """A copy carrying `mass` [kg] at the TCP."""
-        if isinstance(mass, bool) or not isinstance(mass, (int, float, np.integer, np.floating)):
-            raise ParameterError(f"payload mass must be a number >= 0 kg, got {mass!r}")
-        if not (np.isfinite(mass) and mass >= 0):
-            raise ParameterError(f"payload mass must be >= 0 kg, got {mass!r}")
-        return T3KR(self.params.with_payload(mass))
+        return T3KR(self.params.with_payload(checks.nonnegative("payload mass", mass, "kg")))
 
     def with_inertia_error(self, scale: float = 1.25) -> T3KR:
         """A copy whose model inertias are off by `scale` (1.25: the paper's 25% error)."""

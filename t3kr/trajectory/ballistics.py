@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.model.parameters import GRAVITY
 from t3kr.trajectory.path import LinearSegment
@@ -43,13 +44,6 @@ def _vector(name: str, value: npt.ArrayLike) -> np.ndarray:
     return arr
 
 
-def _positive(name: str, value: float, unit: str) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ParameterError(f"{name} = {value!r} {unit}: expected a finite value > 0")
-    return value
-
-
 def ballistic_position(p0: npt.ArrayLike, v0: npt.ArrayLike, t: npt.ArrayLike, g: float = GRAVITY) -> np.ndarray:
     """Position of a drag-free projectile.
 
@@ -63,7 +57,7 @@ def ballistic_position(p0: npt.ArrayLike, v0: npt.ArrayLike, t: npt.ArrayLike, g
         Positions [m], shape (3,) for a scalar ``t``, else (N, 3).
     """
     p0, v0 = _vector("p0", p0), _vector("v0", v0)
-    g = _positive("g", g, "m/s²")
+    g = checks.positive("g", g, "m/s²")
     t = np.asarray(t, dtype=float)[..., None]
     return p0 + v0 * t + 0.5 * np.array([0.0, 0.0, -g]) * t**2
 
@@ -80,7 +74,7 @@ def ballistic_velocity(v0: npt.ArrayLike, t: npt.ArrayLike, g: float = GRAVITY) 
         Velocities [m/s], shape (3,) for a scalar ``t``, else (N, 3).
     """
     v0 = _vector("v0", v0)
-    g = _positive("g", g, "m/s²")
+    g = checks.positive("g", g, "m/s²")
     t = np.asarray(t, dtype=float)[..., None]
     return v0 + np.array([0.0, 0.0, -g]) * t
 
@@ -105,7 +99,7 @@ def landing_point(
         ParameterError: The flight never reaches ``target_z`` (its apex is below it).
     """
     p0, v0 = _vector("p0", p0), _vector("v0", v0)
-    g = _positive("g", g, "m/s²")
+    g = checks.positive("g", g, "m/s²")
     target_z = float(target_z)
     if not math.isfinite(target_z):
         raise ParameterError(f"target_z = {target_z!r} m: expected a finite height")
@@ -177,7 +171,7 @@ class Throw:
             arr = _vector(name, getattr(self, name))
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
-        object.__setattr__(self, "flight_time", _positive("flight_time", self.flight_time, "s"))
+        object.__setattr__(self, "flight_time", checks.positive("flight_time", self.flight_time, "s"))
 
     @property
     def speed(self) -> float:
@@ -259,14 +253,14 @@ def release_for_target(
     """
     pick = _vector("pick", pick)
     target = _vector("target", target)
-    distance = _positive("distance", distance, "m")
+    distance = checks.positive("distance", distance, "m")
     elevation = float(elevation)
     if not math.isfinite(elevation) or not 0.0 < elevation < math.pi / 2:
         raise ParameterError(f"elevation = {elevation!r} rad: expected an upward angle in (0, pi/2)")
     max_speed = float(max_speed)
     if math.isnan(max_speed) or max_speed <= 0.0:
         raise ParameterError(f"max_speed = {max_speed!r} m/s: expected a value > 0")
-    g = _positive("g", g, "m/s²")
+    g = checks.positive("g", g, "m/s²")
 
     horizontal = target[:2] - pick[:2]
     reach = float(np.linalg.norm(horizontal))

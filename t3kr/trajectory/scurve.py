@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 
 __all__ = ["MotionLimits", "SCurve", "min_distance"]
@@ -36,13 +37,6 @@ _BISECTION_STEPS = 200
 #: may fall short of it by round-off; within this slack the request is accepted
 #: as the minimum-distance profile.
 DISTANCE_RTOL = 1e-9
-
-
-def _check_positive_finite(name: str, value: float, unit: str) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ParameterError(f"{name} = {value!r} {unit}: expected a finite value > 0")
-    return value
 
 
 @dataclass(frozen=True)
@@ -61,13 +55,13 @@ class MotionLimits:
     velocity: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "jerk", _check_positive_finite("jerk", self.jerk, "m/s³"))
+        object.__setattr__(self, "jerk", checks.positive("jerk", self.jerk, "m/s³"))
         object.__setattr__(
             self,
             "acceleration",
-            _check_positive_finite("acceleration", self.acceleration, "m/s²"),
+            checks.positive("acceleration", self.acceleration, "m/s²"),
         )
-        object.__setattr__(self, "velocity", _check_positive_finite("velocity", self.velocity, "m/s"))
+        object.__setattr__(self, "velocity", checks.positive("velocity", self.velocity, "m/s"))
 
 
 def _velocity_change(dv: float, limits: MotionLimits) -> tuple[float, float]:
@@ -170,7 +164,7 @@ class SCurve:
     def __post_init__(self) -> None:
         if not isinstance(self.limits, MotionLimits):
             raise ParameterError(f"limits = {self.limits!r}: expected a MotionLimits instance")
-        length = _check_positive_finite("length", self.length, "m")
+        length = checks.positive("length", self.length, "m")
         v0 = _check_boundary_speed("v_start", self.v_start, self.limits)
         v1 = _check_boundary_speed("v_end", self.v_end, self.limits)
         object.__setattr__(self, "length", length)

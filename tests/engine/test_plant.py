@@ -53,9 +53,9 @@ def test_every_plant_shares_the_state_checks(name):
     plant.reset(q)
     with pytest.raises(ParameterError, match="payload mass must be >= 0 kg"):
         plant.set_payload(-1.0)
-    with pytest.raises(ParameterError, match="a number"):
+    with pytest.raises(ParameterError, match="a finite number"):
         plant.set_payload(True)
-    with pytest.raises(ParameterError, match="duration must be a finite time > 0"):
+    with pytest.raises(ParameterError, match="duration must be > 0 s"):
         plant.advance(np.zeros(len(q)), 0.0)
     with pytest.raises(DivergenceError, match="finite values"):
         plant.advance(np.full(len(q), np.inf), 1e-3)

@@ -129,7 +129,7 @@ def test_higher_target_needs_more_elevation():
         (TARGET, {"elevation": 0.0}, r"elevation = 0.0 rad: expected an upward angle"),
         (TARGET, {"elevation": -0.2}, "expected an upward angle"),
         (TARGET, {"elevation": np.pi / 2}, "expected an upward angle"),
-        (TARGET, {"distance": 0.0}, r"distance = 0.0 m"),
+        (TARGET, {"distance": 0.0}, r"distance must be > 0 m, got 0.0"),
         (TARGET, {"distance": 0.02, "limits": LIMITS_42G}, "too short to reach the release speed"),
         (
             [6.0, 0.0, -1.0],

@@ -206,7 +206,7 @@ def test_bad_boundary_speeds_raise(kwargs, match):
 
 @pytest.mark.parametrize("length", [0.0, -0.1, float("inf")])
 def test_bad_length_raises(length):
-    with pytest.raises(ParameterError, match="length = "):
+    with pytest.raises(ParameterError, match="length must be"):
         SCurve(length, SCENARIO_LIMITS["9 G"])
 
 
@@ -214,7 +214,7 @@ def test_bad_length_raises(length):
 @pytest.mark.parametrize("value", [0.0, -1.0, float("inf"), float("nan")])
 def test_bad_limits_raise(field, value):
     good = {"jerk": 5000.0, "acceleration": 41.2, "velocity": 4.0}
-    with pytest.raises(ParameterError, match=f"{field} = "):
+    with pytest.raises(ParameterError, match=f"{field} must be "):
         MotionLimits(**{**good, field: value})
 
 

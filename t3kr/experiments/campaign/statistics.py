@@ -34,7 +34,7 @@ def columns(table) -> dict[str, np.ndarray]:
     return {key: np.asarray(value, dtype=object if key == "landing_error_mm" else None) for key, value in table.items()}
 
 
-def _finite(value: float) -> float | None:
+def _json_number(value: float) -> float | None:
     return float(value) if value is not None and math.isfinite(value) else None
 
 
@@ -70,11 +70,11 @@ def controller_statistics(table, metric: str = "rmse_x_mm") -> dict[str, dict]:
             "failed": int((status == "failed").sum()),
             "divergence_rate": float((status == "diverged").mean()),
             "failure_rate": float((status == "failed").mean()),
-            "median": _finite(median),
-            "p25": _finite(p25),
-            "p75": _finite(p75),
-            "iqr": _finite(p75 - p25),
-            "p90": _finite(p90),
+            "median": _json_number(median),
+            "p25": _json_number(p25),
+            "p75": _json_number(p75),
+            "iqr": _json_number(p75 - p25),
+            "p90": _json_number(p90),
         }
     return result
 
