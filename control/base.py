@@ -6,6 +6,7 @@ from typing import ClassVar, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError, T3KRError
 
 from ._validation import Gains, GainValue
@@ -197,12 +198,8 @@ class _FeedforwardTracking(_TrackingBase[GainsT]):
 
     def __init__(self, model: DynamicsModel, feedforward_offset: float = 0.0) -> None:
         super().__init__()
-        if not (isinstance(feedforward_offset, (int, float)) and 0.0 <= feedforward_offset <= 1.0):
-            raise ParameterError(
-                f"feedforward_offset must be a fraction of the period in [0, 1], got {feedforward_offset!r}"
-            )
         self.model = model
-        self.feedforward_offset = float(feedforward_offset)
+        self.feedforward_offset = checks.real("feedforward_offset", feedforward_offset, low=0.0, high=1.0)
 
     @property
     def feedforward(self) -> np.ndarray:

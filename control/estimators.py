@@ -36,6 +36,7 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 
 from ._ring import _Ring
@@ -73,18 +74,6 @@ class FirWeights:
     def window(self) -> int:
         """Number of output samples m."""
         return int(self.y.shape[0])
-
-
-def _check_window(window: int) -> int:
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < MIN_WINDOW:
-        raise ParameterError(f"Algebraic.window must be an integer >= {MIN_WINDOW} samples, got {window!r}")
-    return int(window)
-
-
-def _check_dt(dt: float) -> float:
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ParameterError(f"the control period dt must be > 0, got {dt!r}")
-    return float(dt)
 
 
 def zoh_input_weights(y_weights: np.ndarray, dt: float) -> np.ndarray:
@@ -128,7 +117,7 @@ def finite_difference_weights(dt: float, input_term: Literal["previous", "held"]
     Raises:
         ParameterError: dt <= 0 or an unknown input_term.
     """
-    dt = _check_dt(dt)
+    dt = checks.positive("the control period dt", dt, "s")
     y = np.array([1.0, -2.0, 1.0]) / dt**2
     if input_term == "held":
         u = zoh_input_weights(y, dt)
@@ -157,8 +146,8 @@ def algebraic_weights(window: int, dt: float) -> FirWeights:
     Raises:
         ParameterError: window < 3 or dt <= 0.
     """
-    dt = _check_dt(dt)
-    m = _check_window(window)
+    dt = checks.positive("the control period dt", dt, "s")
+    m = checks.integer("Algebraic.window", window, low=MIN_WINDOW)
     s = np.linspace(0.0, 1.0, m)  # σ/T
     h = np.full(m, 1.0 / (m - 1))
     h[0] = h[-1] = 0.5 / (m - 1)
@@ -259,7 +248,7 @@ class Algebraic:
     window: int = 11
 
     def __post_init__(self) -> None:
-        _check_window(self.window)
+        checks.integer("Algebraic.window", self.window, low=MIN_WINDOW)
 
     def weight_bank(self, dt: float) -> tuple[FirWeights, ...]:
         """Weights for windows of 3, 4, ..., window samples (start-up, then steady)."""
@@ -314,7 +303,7 @@ class UltraLocalEstimator:
 
     def __init__(self, spec: EstimatorSpec, dt: float, n: int) -> None:
         self.spec = spec
-        self._dt = _check_dt(dt)
+        self._dt = checks.positive("the control period dt", dt, "s")
         bank = spec.weight_bank(dt)
         self._m = bank[-1].window
         self._by_window: list[FirWeights | None] = [None] * (self._m + 1)

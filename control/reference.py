@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 
 _SPACING_RTOL = 1e-6
@@ -113,11 +113,8 @@ def rest_to_rest_moves(
     waypoints = np.asarray(waypoints, dtype=float)
     if waypoints.ndim != 2 or waypoints.shape[0] < 2 or not np.all(np.isfinite(waypoints)):
         raise ParameterError(f"waypoints must be finite, of shape (K, n) with K >= 2, got {waypoints.shape}")
-    for label, value in (("move_time", move_time), ("dt", dt)):
-        if not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"{label} must be > 0 s, got {value!r}")
-    if not (math.isfinite(dwell) and dwell >= 0):
-        raise ParameterError(f"dwell must be >= 0 s, got {dwell!r}")
+    move_time, dt = checks.positive("move_time", move_time, "s"), checks.positive("dt", dt, "s")
+    dwell = checks.nonnegative("dwell", dwell, "s")
     period = move_time + dwell
     n_moves = waypoints.shape[0] - 1
     t = np.arange(int(round(n_moves * period / dt)) + 1) * dt

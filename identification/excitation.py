@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError, T3KRError
 from t3kr.model.codourey import THETA_NAMES, CodoureyModel
 from t3kr.model.parameters import STANDARD_GRAVITY_G
@@ -69,9 +70,7 @@ class ExcitationLimits:
         if len(self.half_range) != 4 or not all(math.isfinite(v) and v >= 0 for v in self.half_range):
             raise ParameterError(f"ExcitationLimits.half_range must be 4 values >= 0, got {self.half_range!r}")
         for name in ("max_speed", "max_acceleration", "max_psi_rate", "max_psi_acceleration", "max_torque"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ParameterError(f"ExcitationLimits.{name} must be > 0, got {value!r}")
+            checks.positive(f"ExcitationLimits.{name}", getattr(self, name))
 
 
 @dataclass(frozen=True, eq=False)

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 
 
@@ -69,8 +70,7 @@ class FourierTrajectory:
             )
         if not np.all(np.isfinite(coefficients)):
             raise ParameterError("FourierTrajectory.coefficients must be finite")
-        if not (math.isfinite(self.period) and self.period > 0):
-            raise ParameterError(f"FourierTrajectory.period must be > 0 s, got {self.period!r}")
+        checks.positive("FourierTrajectory.period", self.period, "s")
         orders = np.arange(1, coefficients.shape[2] + 1)
         scale = max(1.0, float(np.abs(coefficients).max()))
         rate0 = coefficients[:, 0].sum(axis=1)

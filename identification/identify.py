@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.engine.friction import JointFriction
-from t3kr.errors import ParameterError
 from t3kr.experiments.simulation import DEFAULT_NOISE_STD
 from t3kr.model.codourey import THETA_NAMES, CodoureyModel, codourey_theta
 from t3kr.model.parameters import RobotParameters
@@ -107,12 +106,9 @@ class IdentificationSettings:
     pinocchio_models: bool = True
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.periods, int) and self.periods >= 1):
-            raise ParameterError(f"IdentificationSettings.periods must be an integer >= 1, got {self.periods!r}")
-        if not (math.isfinite(self.control_rate) and self.control_rate > 0):
-            raise ParameterError(f"IdentificationSettings.control_rate must be > 0 Hz, got {self.control_rate!r}")
-        if self.scenario not in (1, 2):
-            raise ParameterError(f"IdentificationSettings.scenario must be 1 or 2, got {self.scenario!r}")
+        checks.integer("IdentificationSettings.periods", self.periods, low=1)
+        checks.positive("IdentificationSettings.control_rate", self.control_rate, "Hz")
+        checks.choice("IdentificationSettings.scenario", self.scenario, (1, 2))
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready description."""

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError
 from t3kr.model.codourey import CodoureyModel
@@ -64,9 +65,7 @@ class ProcessingSettings:
 
     def __post_init__(self) -> None:
         for name in ("position_cutoff", "position_transition", "parallel_transition"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ParameterError(f"ProcessingSettings.{name} must be > 0 Hz, got {value!r}")
+            checks.positive(f"ProcessingSettings.{name}", getattr(self, name), "Hz")
         if self.parallel_cutoff is not None and not (math.isfinite(self.parallel_cutoff) and self.parallel_cutoff > 0):
             raise ParameterError(
                 f"ProcessingSettings.parallel_cutoff must be > 0 Hz or None, got {self.parallel_cutoff!r}"

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 
 from .errors import IdentificationError
@@ -93,10 +94,8 @@ class RecursiveLeastSquares:
     ) -> None:
         theta = np.atleast_1d(np.asarray(initial, dtype=float)).copy()
         std = np.broadcast_to(np.asarray(initial_std, dtype=float), theta.shape)
-        if not (0.0 < forgetting <= 1.0):
-            raise ParameterError(f"RLS forgetting factor must be in (0, 1], got {forgetting!r}")
-        if not (math.isfinite(noise_std) and noise_std > 0):
-            raise ParameterError(f"RLS noise_std must be > 0, got {noise_std!r}")
+        checks.real("RLS forgetting factor", forgetting, low=0.0, high=1.0, low_open=True)
+        checks.positive("RLS noise_std", noise_std)
         if not np.all(np.isfinite(std) & (std > 0)):
             raise ParameterError(f"RLS initial_std must be > 0, got {initial_std!r}")
         self.forgetting = float(forgetting)

@@ -172,7 +172,12 @@ def test_there_is_no_import_cycle(graph):
 def test_control_knows_nothing_of_the_robot(graph):
     for module, targets in graph.items():
         if unit_of(module) == "t3kr.control":
-            assert {unit_of(t) for t in targets} <= {"t3kr.control", "t3kr.errors"}, module
+            # t3kr.checks is as generic as the errors: numpy and t3kr.errors alone.
+            assert {unit_of(t) for t in targets} <= {"t3kr.control", "t3kr.checks", "t3kr.errors"}, module
+
+
+def test_the_checks_import_only_the_errors(graph):
+    assert graph["t3kr.checks"] <= {"t3kr.errors"}
 
 
 @pytest.mark.parametrize("folder", ["t3kr", "control", "identification", "examples", "studies", "benchmarks"])

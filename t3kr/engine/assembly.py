@@ -100,6 +100,7 @@ class NewtonAssembly:
         if q is None:
             raise WorkspaceError(
                 f"{self.source}: no assembly at actuated positions {np.array2string(q_actuated, precision=6)} "
-                f"near the guess (the closures cannot be met)"
+                f"near the guess (the closures cannot be met)",
+                q=q_actuated,
             )
         return q, self.nullspace(q) @ qd_actuated

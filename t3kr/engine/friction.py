@@ -20,12 +20,11 @@ opposes the motion: the friction power τ_f·q̇ + b_p|q̇_p|² is >= 0.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.errors import ParameterError
+from t3kr import checks
 
 
 @dataclass(frozen=True)
@@ -58,15 +57,10 @@ class JointFriction:
 
     def __post_init__(self) -> None:
         for name in ("coulomb", "viscous", "stribeck", "passive_viscous"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ParameterError(f"JointFriction.{name} must be >= 0, got {value!r}")
+            checks.nonnegative(f"JointFriction.{name}", getattr(self, name))
         for name in ("stribeck_velocity", "smoothing_velocity"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ParameterError(f"JointFriction.{name} must be > 0 rad/s, got {value!r}")
-        if not (math.isfinite(self.efficiency) and 0 < self.efficiency <= 1):
-            raise ParameterError(f"JointFriction.efficiency must be in (0, 1], got {self.efficiency!r}")
+            checks.positive(f"JointFriction.{name}", getattr(self, name), "rad/s")
+        checks.real("JointFriction.efficiency", self.efficiency, low=0.0, high=1.0, low_open=True)
 
     @property
     def is_zero(self) -> bool:
@@ -132,9 +126,7 @@ class FrictionCompensated:
         self.model = model
         self.coulomb = np.asarray(coulomb, dtype=float)
         self.viscous = np.asarray(viscous, dtype=float)
-        if not (math.isfinite(smoothing_velocity) and smoothing_velocity > 0):
-            raise ParameterError(f"smoothing_velocity must be > 0 rad/s, got {smoothing_velocity!r}")
-        self.smoothing_velocity = float(smoothing_velocity)
+        self.smoothing_velocity = checks.positive("smoothing_velocity", smoothing_velocity, "rad/s")
 
     def friction(self, qd: np.ndarray) -> np.ndarray:
         """τ_f(q̇) = F_c tanh(q̇/v_ε) + b q̇ [N·m], shape (n,)."""

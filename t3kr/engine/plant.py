@@ -28,6 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
+from t3kr import checks
 from t3kr.engine.constraints import Acceleration
 from t3kr.engine.friction import JointFriction
 from t3kr.engine.integration import rk4_step
@@ -70,10 +71,8 @@ class ClosedLoopPlant(PlantState):
         copy_robot: bool = True,
     ) -> None:
         super().__init__(robot.n_actuated, step, payload_mass)
-        if not (isinstance(projection_interval, int) and projection_interval >= 1):
-            raise ParameterError(f"projection_interval must be an integer >= 1, got {projection_interval!r}")
+        self.projection_interval = checks.integer("projection_interval", projection_interval, low=1)
         self.robot = robot.copy() if copy_robot else robot
-        self.projection_interval = projection_interval
         model = self.robot.model
         frame_name = payload_frame or robot.end_frame
         if not model.existFrame(frame_name):
@@ -177,12 +176,9 @@ class ClosedLoopPlant(PlantState):
         Raises:
             ParameterError: not 4 finite values.
         """
-        wrench = np.asarray(wrench, dtype=float)
-        if wrench.shape != (4,) or not np.all(np.isfinite(wrench)):
-            raise ParameterError(f"plate wrench must be 4 finite values [N, N, N, N·m], got {wrench!r}")
-        self._wrench = wrench.copy()
+        self._wrench = checks.vector("plate wrench", wrench, 4, unit="N, N, N, N·m").copy()
         if self._pose_index is not None:
-            self._tau_full[self._pose_index] = wrench
+            self._tau_full[self._pose_index] = self._wrench
 
     def _wrench_force(self, q: np.ndarray) -> np.ndarray:
         return self.robot.tree_frame_jacobian(q)[POSE_ROWS].T @ self._wrench

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.errors import ParameterError, T3KRError
+from t3kr import checks
+from t3kr.errors import T3KRError
 
 
 @dataclass(frozen=True)
@@ -38,12 +39,9 @@ class Actuator:
     bandwidth_hz: float | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.delay_periods, bool) or not isinstance(self.delay_periods, (int, np.integer)):
-            raise ParameterError(f"Actuator.delay_periods must be an integer >= 0, got {self.delay_periods!r}")
-        if self.delay_periods < 0:
-            raise ParameterError(f"Actuator.delay_periods must be >= 0, got {self.delay_periods!r}")
-        if self.bandwidth_hz is not None and not (math.isfinite(self.bandwidth_hz) and self.bandwidth_hz > 0):
-            raise ParameterError(f"Actuator.bandwidth_hz must be > 0 Hz or None, got {self.bandwidth_hz!r}")
+        checks.integer("Actuator.delay_periods", self.delay_periods, low=0)
+        if self.bandwidth_hz is not None:
+            checks.positive("Actuator.bandwidth_hz", self.bandwidth_hz, "Hz")
 
     @property
     def is_ideal(self) -> bool:

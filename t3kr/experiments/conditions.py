@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal, cast
 
+from t3kr import checks
 from t3kr.control import FiniteDifference
 from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError
@@ -111,32 +112,22 @@ class Conditions:
     duration: float | None = None
 
     def __post_init__(self) -> None:
-        if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
-            raise ParameterError(f"duration must be > 0 s or None, got {self.duration!r}")
+        if self.duration is not None:
+            checks.positive("duration", self.duration, "s")
         RobotParameters().with_inertia_error(self.inertia_error).with_group_inertia_errors(**self.group_inertia_errors)
-        if not (math.isfinite(self.control_rate) and self.control_rate > 0):
-            raise ParameterError(f"control_rate must be > 0 Hz, got {self.control_rate!r}")
-        if self.ff_model not in FF_MODELS:
-            raise ParameterError(f"ff_model must be one of {', '.join(FF_MODELS)}, got {self.ff_model!r}")
+        checks.positive("control_rate", self.control_rate, "Hz")
+        checks.choice("ff_model", self.ff_model, FF_MODELS)
         if self.ff_model == "identified" and self.identified_theta is None:
             raise ParameterError("ff_model 'identified' needs identified_theta (run `t3kr identify`)")
-        if not (math.isfinite(self.plant_step) and self.plant_step > 0):
-            raise ParameterError(f"plant_step must be > 0 s, got {self.plant_step!r}")
-        if self.plant not in PLANTS:
-            raise ParameterError(f"plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
-        if self.encoder_bits is not None and (
-            isinstance(self.encoder_bits, bool)
-            or not isinstance(self.encoder_bits, int)
-            or not 1 <= self.encoder_bits <= 40
-        ):
-            raise ParameterError(f"encoder_bits must be an integer in 1..40 or None, got {self.encoder_bits!r}")
-        if self.estimator_input not in ("applied", "commanded"):
-            raise ParameterError(f"estimator_input must be 'applied' or 'commanded', got {self.estimator_input!r}")
+        checks.positive("plant_step", self.plant_step, "s")
+        checks.choice("plant", self.plant, PLANTS)
+        if self.encoder_bits is not None:
+            checks.integer("encoder_bits", self.encoder_bits, low=1, high=40)
+        checks.choice("estimator_input", self.estimator_input, ("applied", "commanded"))
         FiniteDifference(cast(EstimatorTerm, self.estimator_input_term))
-        if self.payload_masses is not None and any(not (math.isfinite(m) and m >= 0) for m in self.payload_masses):
-            raise ParameterError(f"payload_masses must be >= 0 kg, got {self.payload_masses!r}")
-        if not (isinstance(self.feedforward_offset, (int, float)) and 0 <= self.feedforward_offset <= 1):
-            raise ParameterError(f"feedforward_offset must be in [0, 1] periods, got {self.feedforward_offset!r}")
+        for i, mass in enumerate(self.payload_masses or ()):
+            checks.nonnegative(f"payload_masses[{i}]", mass, "kg")
+        checks.real("feedforward_offset", self.feedforward_offset, low=0.0, high=1.0, unit="periods")
         self.sensor()
         self.friction()
         self.actuator()

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.errors import ParameterError
+from t3kr import checks
 
 
 @dataclass(frozen=True)
@@ -28,15 +27,10 @@ class Disturbance:
     torque_z: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.start) and self.start >= 0):
-            raise ParameterError(f"Disturbance.start must be >= 0 s, got {self.start!r}")
-        if not (math.isfinite(self.duration) and self.duration > 0):
-            raise ParameterError(f"Disturbance.duration must be > 0 s, got {self.duration!r}")
-        force = tuple(float(f) for f in self.force)
-        if len(force) != 3 or not all(math.isfinite(f) for f in force):
-            raise ParameterError(f"Disturbance.force must be 3 finite values [N], got {self.force!r}")
-        if not math.isfinite(self.torque_z):
-            raise ParameterError(f"Disturbance.torque_z must be finite [N·m], got {self.torque_z!r}")
+        checks.nonnegative("Disturbance.start", self.start, "s")
+        checks.positive("Disturbance.duration", self.duration, "s")
+        force = tuple(float(f) for f in checks.vector("Disturbance.force", self.force, 3, unit="N"))
+        checks.real("Disturbance.torque_z", self.torque_z, unit="N·m")
         object.__setattr__(self, "force", force)
 
     @property

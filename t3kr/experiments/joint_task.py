@@ -27,6 +27,7 @@ from typing import Any, cast
 import numpy as np
 import pinocchio as pin
 
+from t3kr import checks
 from t3kr.control import FiniteDifference, JointReference
 from t3kr.control.reference import rest_to_rest_moves
 from t3kr.engine.plant import ClosedLoopPlant
@@ -124,8 +125,7 @@ def scaled_links(robot: ClosedLoopRobot, scales: Mapping[str, float]) -> ClosedL
             raise ParameterError(
                 f"link {link!r} has no mass in {robot.source}; links with a mass: {', '.join(inertias)}"
             )
-        if isinstance(scale, bool) or not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
-            raise ParameterError(f"mass scale of link {link!r} must be > 0, got {scale!r}")
+        checks.positive(f"mass scale of link {link!r}", scale)
         frame = model.frames[model.getFrameId(link, pin.FrameType.BODY)]
         link_parameters = frame.placement.act(inertias[link]).toDynamicParameters()
         joint_parameters = model.inertias[frame.parentJoint].toDynamicParameters()
@@ -202,9 +202,7 @@ def rest_to_rest_task(
         if count < reference.t.shape[0]:
             arrays = (reference.t, reference.q, reference.qd, reference.qdd)
             reference = JointReference(*(np.asarray(array)[:count] for array in arrays))
-    payload = float(parameters.get("payload_mass", 0.0))
-    if not (math.isfinite(payload) and payload >= 0):
-        raise ParameterError(f"rest_to_rest: payload_mass must be >= 0 kg, got {payload!r}")
+    payload = checks.nonnegative("rest_to_rest: payload_mass", parameters.get("payload_mass", 0.0), "kg")
     plant_robot = scaled_links(robot, _scales(parameters, PLANT_LINK_SCALE))
     model_robot = scaled_links(robot, _scales(parameters, MODEL_LINK_SCALE))
     step = conditions.plant_step if plant_step is None else plant_step

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import RunFileError
 
 MAX_RUN_BYTES = 2 * 1024**3
@@ -109,9 +110,7 @@ def _member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, key: st
 def _check_metadata(metadata: dict, path: Path) -> None:
     target = metadata.get("target")
     if target is not None and not (
-        isinstance(target, list)
-        and len(target) == 3
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in target)
+        isinstance(target, list) and len(target) == 3 and all(checks.is_real(v) and math.isfinite(v) for v in target)
     ):
         raise RunFileError(f"run file {path}: metadata target = {target!r}: expected 3 finite coordinates [m]")
     diverged = metadata.get("diverged")

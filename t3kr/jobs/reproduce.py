@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import DivergenceError
 from t3kr.experiments import figures as plots
 from t3kr.experiments.gains_file import load_gains
@@ -194,8 +195,7 @@ def reproduce(
     from t3kr.experiments.controllers import resolve_controller
 
     conditions = conditions or Conditions()
-    if isinstance(seeds, bool) or not isinstance(seeds, (int, np.integer)) or seeds < 1:
-        raise ParameterError(f"seeds = {seeds!r}: expected an integer >= 1")
+    seeds = checks.integer("seeds", seeds, low=1)
     bad = [n for n in scenarios if n not in (1, 2)]
     if bad or not scenarios:
         raise ParameterError(f"scenarios = {list(scenarios)!r}: expected a non-empty list of 1 and 2")

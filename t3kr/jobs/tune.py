@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.experiments.tuning.figures import plot_pareto
 from t3kr.experiments.tuning.heldout import describe, heldout_rows, paired
@@ -60,8 +61,7 @@ def run_tuning(
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not resume:
         raise FileExistsError(f"output folder {out} is not empty; pass --resume to continue its studies")
-    if heldout_samples < 0:
-        raise ParameterError(f"--heldout-samples must be >= 0, got {heldout_samples!r}")
+    checks.integer("--heldout-samples", heldout_samples, low=0)
     spec = load_spec(train)
     heldout_seed = spec.seed + 1000 if heldout_seed is None else heldout_seed
 

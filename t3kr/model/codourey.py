@@ -179,7 +179,8 @@ class CodoureyModel:
         if not np.max(np.abs(residual)) < 1e-9:
             raise WorkspaceError(
                 f"Codourey model: q = {np.array2string(q, precision=6)} rad is not an assembly of the robot "
-                "its forward kinematics reaches (outside the workspace)"
+                "its forward kinematics reaches (outside the workspace)",
+                q=q,
             )
         return q
 

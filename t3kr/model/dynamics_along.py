@@ -126,7 +126,8 @@ class TrajectoryState:
         else:
             k = int(np.argmax(np.nan_to_num(np.abs(residual), nan=np.inf).max(axis=1)))
             raise WorkspaceError(
-                f"sample k = {k}: the closures cannot be met at q = {np.array2string(q[k], precision=6)} rad"
+                f"sample k = {k}: the closures cannot be met at q = {np.array2string(q[k], precision=6)} rad",
+                q=q[k],
             )
         self.pose, self._a = pose, a_matrix
         self._f = (fx, fy, fz, fr, ft)

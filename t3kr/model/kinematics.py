@@ -170,7 +170,9 @@ class Kinematics:
             raise WorkspaceError(
                 f"pose X = {_format_pose(pose)} (m, rad) is outside the workspace of chain "
                 f"{chain}: the forearm ({geometry.forearm_length} m) cannot reach the plate "
-                f"from the rear arm (|k/ρ| = {abs(ratio[chain - 1]):.4f} > 1)"
+                f"from the rear arm (|k/ρ| = {abs(ratio[chain - 1]):.4f} > 1)",
+                pose=pose,
+                chain=chain,
             )
         return -np.arctan2(w_z, w_radial) - np.arccos(ratio)
 
@@ -182,12 +184,14 @@ class Kinematics:
         """Raise `WorkspaceError` unless X is in the working assembly mode (`in_working_mode`)."""
         if not pose[2] < 0.0:
             raise WorkspaceError(
-                f"pose X = {_format_pose(pose)} (m, rad) is not below the base: z must be < 0 m (the base plane)"
+                f"pose X = {_format_pose(pose)} (m, rad) is not below the base: z must be < 0 m (the base plane)",
+                pose=pose,
             )
         if not abs(pose[3]) <= WORKING_PSI:
             raise WorkspaceError(
                 f"pose X = {_format_pose(pose)} (m, rad): ψ = {pose[3]:.4g} rad is outside the working mode "
-                f"(|ψ| < π/2; beyond the parallel singularity near ±88° is another assembly mode)"
+                f"(|ψ| < π/2; beyond the parallel singularity near ±88° is another assembly mode)",
+                pose=pose,
             )
 
     def check_regular(self, pose: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -248,11 +252,14 @@ class Kinematics:
         if pose is not None:
             raise WorkspaceError(
                 f"forward kinematics of q = {_format_pose(q)} (rad) found X = {_format_pose(pose)}, which is not "
-                "an assembly in the working mode (plate below the base, |ψ| < π/2, elbow-out arms)"
+                "an assembly in the working mode (plate below the base, |ψ| < π/2, elbow-out arms)",
+                pose=pose,
+                q=q,
             )
         raise WorkspaceError(
             f"forward kinematics of q = {_format_pose(q)} (rad) did not converge in "
-            f"{max_iterations} iterations: no assembly of the robot near X = {_format_pose(CENTRAL_POSE)}"
+            f"{max_iterations} iterations: no assembly of the robot near X = {_format_pose(CENTRAL_POSE)}",
+            q=q,
         )
 
     def _is_assembly_of(self, pose: np.ndarray, q: np.ndarray) -> bool:

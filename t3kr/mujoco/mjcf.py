@@ -28,6 +28,7 @@ import dataclasses
 import math
 import xml.etree.ElementTree as ET
 
+from t3kr import checks
 from t3kr.engine.closures import parse_closures
 from t3kr.errors import ModelFileError, ParameterError
 from t3kr.model.build import PAYLOAD_JOINT
@@ -116,10 +117,8 @@ def _visuals(link: ET.Element, body: ET.Element, colors: dict[str, str]) -> None
 
 
 def _check_options(integrator: str, timestep: float, solref: tuple, solimp: tuple) -> None:
-    if integrator not in INTEGRATORS:
-        raise ParameterError(f"integrator must be one of {', '.join(INTEGRATORS)}, got {integrator!r}")
-    if not (isinstance(timestep, (int, float)) and math.isfinite(timestep) and timestep > 0):
-        raise ParameterError(f"timestep must be > 0 s, got {timestep!r}")
+    checks.choice("integrator", integrator, INTEGRATORS)
+    checks.positive("timestep", timestep, "s")
     if len(solref) != 2 or not all(math.isfinite(v) for v in solref) or (solref[0] < 0) != (solref[1] < 0):
         raise ParameterError(
             f"solref must be (timeconst > 0, dampratio) or direct (-stiffness, -damping), got {solref!r}"

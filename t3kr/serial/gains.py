@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.control import (
     ComputedTorqueGains,
     DynamicsModel,
@@ -109,8 +110,7 @@ def scale_gains(
     inertia = np.asarray(joint_inertia, dtype=float)
     if inertia.ndim != 1 or not np.all(np.isfinite(inertia) & (inertia > 0)):
         raise ParameterError(f"joint_inertia must be a vector of inertias > 0 kg·m², got {joint_inertia!r}")
-    if not (np.isfinite(reference_inertia) and reference_inertia > 0):
-        raise ParameterError(f"reference_inertia must be > 0 kg·m², got {reference_inertia!r}")
+    reference_inertia = checks.positive("reference_inertia", reference_inertia, "kg·m²")
     ratio = inertia / reference_inertia
     changes: dict[str, Any] = {}  # per-joint vectors; Any: `replace` of a union of gain classes
     for field in _TORQUE_FIELDS.get(name, ()):

@@ -11,10 +11,9 @@ Timeline: move i (0-based) starts at i (T + dwell) and arrives at i (T + dwell) 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from t3kr import checks
 from t3kr.control import JointReference
 from t3kr.control.reference import rest_to_rest_moves
 from t3kr.errors import ParameterError
@@ -53,11 +52,8 @@ def point_to_point_reference(
         )
     if not np.all(np.isfinite(waypoints)):
         raise ParameterError(f"{robot.name}: waypoints must be finite")
-    for label, value, minimum in (("move_time", move_time, 0.0), ("dt", dt, 0.0)):
-        if not (math.isfinite(value) and value > minimum):
-            raise ParameterError(f"{label} must be > 0 s, got {value!r}")
-    if not (math.isfinite(dwell) and dwell >= 0):
-        raise ParameterError(f"dwell must be >= 0 s, got {dwell!r}")
+    move_time, dt = checks.positive("move_time", move_time, "s"), checks.positive("dt", dt, "s")
+    dwell = checks.nonnegative("dwell", dwell, "s")
     reference = rest_to_rest_moves(waypoints, move_time, dt, dwell)
     check_within_limits(robot, reference)
     return reference

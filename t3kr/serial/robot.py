@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from t3kr import checks
 from t3kr.errors import ModelFileError, ParameterError
 from t3kr.serial.catalog import RobotEntry, example_robot_data_version, robot_entry, robots_directory
 
@@ -58,8 +59,7 @@ def add_point_mass(model: pin.Model, frame: int, bare_inertia: pin.Inertia, mass
     Raises:
         ParameterError: mass is negative or not finite.
     """
-    if not (math.isfinite(mass) and mass >= 0):
-        raise ParameterError(f"payload mass must be >= 0 kg, got {mass!r}")
+    mass = checks.nonnegative("payload mass", mass, "kg")
     placement = model.frames[frame]
     point = pin.Inertia(float(mass), placement.placement.translation.copy(), np.zeros((3, 3)))
     model.inertias[placement.parentJoint] = bare_inertia + point
@@ -98,10 +98,8 @@ class SerialDynamics:
     """
 
     def __init__(self, robot: SerialRobot, inertia_scale: float = 1.0, payload_mass: float = 0.0) -> None:
-        if not (isinstance(inertia_scale, (int, float)) and math.isfinite(inertia_scale) and inertia_scale > 0):
-            raise ParameterError(f"inertia_scale must be a finite number > 0, got {inertia_scale!r}")
+        self.inertia_scale = checks.positive("inertia_scale", inertia_scale)
         self.robot = robot
-        self.inertia_scale = float(inertia_scale)
         self.payload_mass = float(payload_mass)
         frame = robot.end_effector_index
         self._inertial = scale_inertias(robot.model, self.inertia_scale)

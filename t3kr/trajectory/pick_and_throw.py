@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.control import JointReference
 from t3kr.errors import ParameterError, SingularityError, T3KRError, WorkspaceError
 from t3kr.model.kinematics import SERIAL_MARGIN, SINGULAR_CONDITION, Kinematics
@@ -65,14 +66,11 @@ class PickAndThrowTask:
             raise ParameterError(f"picks must have shape (K, 3), K >= 1, got {picks.shape}")
         if len(self.masses) != picks.shape[0]:
             raise ParameterError(f"masses must give one mass per pick ({picks.shape[0]}), got {self.masses!r}")
-        if any(not (math.isfinite(m) and m >= 0) for m in self.masses):
-            raise ParameterError(f"masses must be >= 0 kg, got {self.masses!r}")
+        for i, mass in enumerate(self.masses):
+            checks.nonnegative(f"masses[{i}]", mass, "kg")
         for name in ("acceleration_g", "jerk_time", "velocity", "release_distance", "grasp_time"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ParameterError(f"PickAndThrowTask.{name} must be > 0, got {value!r}")
-        if not (math.isfinite(self.settle_time) and self.settle_time >= 0):
-            raise ParameterError(f"PickAndThrowTask.settle_time must be >= 0 s, got {self.settle_time!r}")
+            checks.positive(f"PickAndThrowTask.{name}", getattr(self, name))
+        checks.nonnegative("PickAndThrowTask.settle_time", self.settle_time, "s")
 
     @property
     def limits(self) -> MotionLimits:
@@ -84,8 +82,7 @@ class PickAndThrowTask:
 def scenario_task(scenario: int) -> PickAndThrowTask:
     """The task of Scenario 1 (4.2 G) or Scenario 2 (9 G)."""
     accelerations = {1: 4.2, 2: 9.0}
-    if scenario not in accelerations:
-        raise ParameterError(f"scenario must be 1 or 2, got {scenario!r}")
+    checks.choice("scenario", scenario, tuple(accelerations))
     return PickAndThrowTask(acceleration_g=accelerations[scenario])
 
 

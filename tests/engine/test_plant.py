@@ -106,5 +106,5 @@ def test_an_end_frame_wrench_is_held_by_the_jacobian_transpose_torque():
     plant.set_plate_wrench(np.zeros(4))
     plant.advance(hold, 0.05)
     assert np.abs(plant.q - q_a).max() > 1e-4  # without the wrench it moves
-    with pytest.raises(ParameterError, match="plate wrench must be 4 finite values"):
+    with pytest.raises(ParameterError, match=r"plate wrench must have shape \(4,\)"):
         plant.set_plate_wrench(np.zeros(3))

@@ -48,7 +48,7 @@ def test_the_t3kr_plants_masses_scale_while_the_controllers_model_stays_nominal(
     assert not np.array_equal(nominal.tau, scaled.tau)
     with pytest.raises(ParameterError, match="unknown body group 'arms'; valid: actuators"):
         scenario.task({"arms": 1.1})
-    with pytest.raises(ParameterError, match="mass scale of plate must be a finite number > 0, got 0"):
+    with pytest.raises(ParameterError, match="mass scale of plate must be > 0, got 0"):
         scenario.task({"plate": 0})
 
 

@@ -15,11 +15,11 @@ The task is `t3kr.experiments.joint_task.rest_to_rest_task` on the robot loaded 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from t3kr import checks
 from t3kr.errors import ParameterError, T3KRError
 from t3kr.experiments.campaign.task_source import TASK_KINDS, TaskParameter, TaskSource, load_robot
 from t3kr.experiments.joint_task import parameter_names
@@ -84,8 +84,7 @@ def _waypoints(value: Any, width: int, joints: list[str]) -> tuple[tuple[float, 
                 f"joint {joints})"
             )
         for item in row:
-            if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
-                raise ParameterError(f"task.waypoints: row {index} {row!r}: expected finite angles [rad]")
+            checks.real(f"task.waypoints: an angle of row {index} {row!r}", item, unit="rad")
     return tuple(tuple(float(item) for item in row) for row in value)
 
 
@@ -94,13 +93,6 @@ def _duration(task: Mapping, key: str, required: bool) -> float:
         if required:
             raise ParameterError(f"task.{key}: required key missing from the [task] table")
         return 0.0
-    value = task[key]
-    positive = key == "move_time"
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float))
-        or not math.isfinite(value)
-        or (value <= 0 if positive else value < 0)
-    ):
-        raise ParameterError(f"task.{key}: expected a duration {'>' if positive else '>='} 0 s, got {value!r}")
-    return float(value)
+    if key == "move_time":
+        return checks.positive(f"task.{key}", task[key], "s")
+    return checks.nonnegative(f"task.{key}", task[key], "s")

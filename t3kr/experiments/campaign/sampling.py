@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
@@ -62,12 +63,8 @@ class Distribution:
 def _numbers(key: str, kind: str, value: Any) -> tuple[float, float]:
     if not (isinstance(value, (list, tuple)) and len(value) == 2):
         raise ParameterError(f"vary.{key}: {kind} expects a list of two numbers [a, b], got {value!r}")
-    numbers = []
-    for item in value:
-        if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
-            raise ParameterError(f"vary.{key}: {kind} expects finite numbers, got {item!r}")
-        numbers.append(float(item))
-    return numbers[0], numbers[1]
+    low, high = (checks.real(f"vary.{key}: {kind} bound", item) for item in value)
+    return low, high
 
 
 def parse_distribution(key: str, value: Any, numeric: bool) -> Distribution:

@@ -36,6 +36,7 @@ if sys.version_info >= (3, 11):
 else:  # Python 3.10: the `campaign` extra installs tomli
     import tomli as tomllib
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.experiments.campaign.robot_table import robot_source
 from t3kr.experiments.campaign.sampling import Distribution, parse_distribution
@@ -74,10 +75,7 @@ REQUIRED_KEYS = ("controllers", "samples", "seed")
 
 
 def _integer(document: Mapping, key: str, low: int) -> int:
-    value = document[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ParameterError(f"{key}: expected an integer >= {low}, got {value!r}")
-    return value
+    return checks.integer(key, document[key], low=low)
 
 
 @dataclass(frozen=True)

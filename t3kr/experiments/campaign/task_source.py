@@ -36,12 +36,12 @@ import dataclasses
 import functools
 import importlib
 import inspect
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.experiments.conditions import Conditions
 from t3kr.experiments.joint_task import rest_to_rest_task
@@ -100,12 +100,7 @@ class TaskParameter:
         """
         if not self.numeric:
             return value
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ParameterError(f"{where}: expected a finite number, got {value!r}")
-        if self.low is not None and (value < self.low if self.inclusive else value <= self.low):
-            bound = ">=" if self.inclusive else ">"
-            raise ParameterError(f"{where}: expected a value {bound} {self.low:g}, got {value!r}")
-        return float(value)
+        return checks.real(where, value, low=self.low, low_open=not self.inclusive)
 
 
 @dataclass(frozen=True)

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.control import Controller, JointReference
 from t3kr.errors import DivergenceError, ParameterError
 from t3kr.experiments.simulation.recorder import Recorder
-from t3kr.experiments.simulation.sensor import is_real
 
 MAX_TRACKING_ERROR = 0.5
 """A joint error above this [rad] stops the run as diverged."""
@@ -29,8 +29,7 @@ class Saturation:
     limit: float
 
     def __post_init__(self) -> None:
-        if not (is_real(self.limit) and math.isfinite(self.limit) and self.limit > 0):
-            raise ParameterError(f"Saturation.limit must be > 0 N·m, got {self.limit!r}")
+        checks.positive("Saturation.limit", self.limit, "N·m")
 
 
 class ControllerStage:

@@ -17,6 +17,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from t3kr import checks
 from t3kr.engine import AcceptsWrench, Plant
 from t3kr.errors import ParameterError
 from t3kr.experiments.disturbance import Disturbance, wrench_at
@@ -157,12 +158,7 @@ def checked_time(value: object, duration: float, name: str) -> float:
     Raises:
         ParameterError: not a real number, or outside [0, duration].
     """
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(f"simulate: {name} entry {value!r}: expected a time [s]")
-    value = float(value)
-    if not (math.isfinite(value) and 0.0 <= value <= duration):
-        raise ParameterError(f"simulate: {name} entry {value!r} s is outside the reference's [0, {duration:g}] s")
-    return value
+    return checks.real(f"simulate: {name} entry", value, low=0.0, high=duration, unit="s")
 
 
 def checked_event(event: Any, duration: float) -> tuple[float, float]:
@@ -176,8 +172,4 @@ def checked_event(event: Any, duration: float) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise ParameterError(f"simulate: payload_schedule entry {event!r}: expected (time [s], mass [kg])") from None
     instant = checked_time(instant, duration, "payload_schedule")
-    if isinstance(mass, bool) or not isinstance(mass, (int, float, np.integer, np.floating)) or not mass >= 0:
-        raise ParameterError(f"simulate: payload_schedule mass {mass!r}: expected a finite mass >= 0 kg")
-    if not math.isfinite(mass):
-        raise ParameterError(f"simulate: payload_schedule mass {mass!r}: expected a finite mass >= 0 kg")
-    return instant, float(mass)
+    return instant, checks.nonnegative("simulate: payload_schedule mass", mass, "kg")

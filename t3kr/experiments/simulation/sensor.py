@@ -2,21 +2,15 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.errors import ParameterError
+from t3kr import checks
 
 DEFAULT_NOISE_STD = 1e-6
 """Default standard deviation of the joint-angle measurement noise [rad] [ours]: the
 quantisation noise of a 22-bit absolute encoder (2π/2²² / √12 ≈ 4.3e-7 rad) with margin."""
-
-
-def is_real(value: object) -> bool:
-    """Whether `value` is a real number (a bool is not)."""
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
 @dataclass(frozen=True)
@@ -34,10 +28,8 @@ class Sensor:
     quantum: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (is_real(self.noise_std) and math.isfinite(self.noise_std) and self.noise_std >= 0):
-            raise ParameterError(f"Sensor.noise_std must be >= 0 rad, got {self.noise_std!r}")
-        if not (math.isfinite(self.quantum) and self.quantum >= 0):
-            raise ParameterError(f"Sensor.quantum must be >= 0 rad, got {self.quantum!r}")
+        checks.nonnegative("Sensor.noise_std", self.noise_std, "rad")
+        checks.nonnegative("Sensor.quantum", self.quantum, "rad")
 
     def quantise(self, angle: np.ndarray) -> np.ndarray:
         """The reading of `angle` [rad]: the nearest multiple of `quantum` (unchanged if 0)."""

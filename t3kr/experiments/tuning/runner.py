@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.tuning.objective import Evaluation, evaluate
@@ -74,16 +75,15 @@ class TuneSettings:
             check_within(choice.source, start_gains(choice.source))
         if not self.controllers or len(set(self.controllers)) != len(self.controllers):
             raise ParameterError(f"--controllers must name distinct controllers, got {list(self.controllers)}")
-        if not (isinstance(self.trials, int) and self.trials >= 1):
-            raise ParameterError(f"--trials must be an integer >= 1, got {self.trials!r}")
+        checks.integer("--trials", self.trials, low=1)
         if self.sampler not in SAMPLERS:
             raise ParameterError(f"unknown sampler {self.sampler!r}; valid: {', '.join(SAMPLERS)}")
         if self.objective not in OBJECTIVES:
             raise ParameterError(f"unknown objective {self.objective!r}; valid: {', '.join(OBJECTIVES)}")
-        if self.quantile is not None and not 0 < self.quantile <= 1:
-            raise ParameterError(f"--quantile must be in (0, 1], got {self.quantile!r}")
-        if self.max_torque_noise is not None and not self.max_torque_noise > 0:
-            raise ParameterError(f"--max-torque-noise must be > 0 N·m, got {self.max_torque_noise!r}")
+        if self.quantile is not None:
+            checks.real("--quantile", self.quantile, low=0.0, high=1.0, low_open=True)
+        if self.max_torque_noise is not None:
+            checks.positive("--max-torque-noise", self.max_torque_noise, "N·m")
 
     def source(self, label: str) -> str:
         """What builds the controller of `label`: the label itself, or a plug-in's path."""

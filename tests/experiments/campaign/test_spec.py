@@ -33,7 +33,7 @@ def test_every_conditions_field_can_be_varied_by_name():
     [
         ({"sampels": 3}, "sampels: unknown key"),
         ({"scenario": 3}, "scenario: expected 1"),
-        ({"samples": 0}, "samples: expected an integer >= 1"),
+        ({"samples": 0}, "samples must be an integer >= 1"),
         ({"controllers": ["IRC", "LQR"]}, "controllers: unknown controller 'LQR'"),
         ({"reference": "FF-ST-SMC"}, "reference: 'FF-ST-SMC' is not one of"),
         ({"vary": {"noise": {"uniform": [0, 1]}}}, "vary.noise: unknown condition"),
