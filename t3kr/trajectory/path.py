@@ -16,6 +16,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.trajectory.scurve import MotionLimits, SCurve, min_distance
 
@@ -259,9 +260,7 @@ class PathEvent:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"name = {self.name!r}: expected a non-empty string")
-        if isinstance(self.segment, bool) or not isinstance(self.segment, (int, np.integer)):
-            raise ParameterError(f"segment = {self.segment!r}: expected an integer index")
-        object.__setattr__(self, "segment", int(self.segment))
+        object.__setattr__(self, "segment", checks.integer("segment", self.segment))
         if self.at not in ("start", "end"):
             raise ParameterError(f"at = {self.at!r} for event {self.name!r}: expected 'start' or 'end'")
 

@@ -14,7 +14,8 @@ from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future
 
-from t3kr.errors import ParameterError, T3KRError
+from t3kr import checks
+from t3kr.errors import T3KRError
 from t3kr.experiments.tuning.study import MissingExtraError
 
 POLL_INTERVAL = 0.02
@@ -105,8 +106,7 @@ def executor(workers: int = 1, scheduler: str | None = None) -> Iterator:
         ParameterError: workers < 1.
         MissingExtraError: Dask is needed and not installed.
     """
-    if workers < 1:
-        raise ParameterError(f"--workers must be >= 1, got {workers!r}")
+    checks.integer("--workers", workers, low=1)
     if workers == 1 and scheduler is None:
         yield InProcess()
         return
