@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from t3kr.errors import ParameterError, SingularityError, WorkspaceError
+from t3kr import checks
+from t3kr.errors import SingularityError, WorkspaceError
 from t3kr.model.parameters import Geometry
 
 N_CHAINS = 4
@@ -41,15 +42,6 @@ SERIAL_MARGIN = 1e-3
 
 def _format_pose(pose: np.ndarray) -> str:
     return "[" + ", ".join(f"{v:.6g}" for v in pose) + "]"
-
-
-def _as_vector(value: np.ndarray, name: str, size: int = N_CHAINS) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.shape != (size,):
-        raise ParameterError(f"{name} must have shape ({size},), got {array.shape}")
-    if not np.isfinite(array).all():  # the method: np.all costs ~2 µs more on a small array
-        raise ParameterError(f"{name} must be finite, got {array}")
-    return array
 
 
 @dataclass(frozen=True)
@@ -160,7 +152,7 @@ class Kinematics:
         Raises:
             WorkspaceError: a chain cannot reach the pose; the message names the chain.
         """
-        pose = _as_vector(pose, "pose X")
+        pose = checks.vector("pose X", pose, 4)
         self.check_mode(pose)
         geometry = self.geometry
         w = self.forearm_ends(pose) - self.actuator_positions
@@ -178,7 +170,9 @@ class Kinematics:
             raise WorkspaceError(
                 f"pose X = {_format_pose(pose)} (m, rad) is outside the workspace of chain "
                 f"{chain}: the forearm ({geometry.forearm_length} m) cannot reach the plate "
-                f"from the rear arm (|k/ρ| = {abs(ratio[chain - 1]):.4f} > 1)"
+                f"from the rear arm (|k/ρ| = {abs(ratio[chain - 1]):.4f} > 1)",
+                pose=pose,
+                chain=chain,
             )
         return -np.arctan2(w_z, w_radial) - np.arccos(ratio)
 
@@ -190,12 +184,14 @@ class Kinematics:
         """Raise `WorkspaceError` unless X is in the working assembly mode (`in_working_mode`)."""
         if not pose[2] < 0.0:
             raise WorkspaceError(
-                f"pose X = {_format_pose(pose)} (m, rad) is not below the base: z must be < 0 m (the base plane)"
+                f"pose X = {_format_pose(pose)} (m, rad) is not below the base: z must be < 0 m (the base plane)",
+                pose=pose,
             )
         if not abs(pose[3]) <= WORKING_PSI:
             raise WorkspaceError(
                 f"pose X = {_format_pose(pose)} (m, rad): ψ = {pose[3]:.4g} rad is outside the working mode "
-                f"(|ψ| < π/2; beyond the parallel singularity near ±88° is another assembly mode)"
+                f"(|ψ| < π/2; beyond the parallel singularity near ±88° is another assembly mode)",
+                pose=pose,
             )
 
     def check_regular(self, pose: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -243,9 +239,9 @@ class Kinematics:
                 or only to a pose of another assembly mode (plate above the base, |ψ| > π/2,
                 an elbow-in arm); a guess that leads there is dropped for the central pose.
         """
-        q = _as_vector(q, "joint angles q")
+        q = checks.vector("joint angles q", q, 4)
         if guess is not None:
-            guess = _as_vector(guess, "guess")
+            guess = checks.vector("guess", guess, 4)
             pose = self._newton(q, guess.copy(), tolerance, max_iterations)
             if pose is not None and self._is_assembly_of(pose, q):
                 return pose
@@ -256,11 +252,14 @@ class Kinematics:
         if pose is not None:
             raise WorkspaceError(
                 f"forward kinematics of q = {_format_pose(q)} (rad) found X = {_format_pose(pose)}, which is not "
-                "an assembly in the working mode (plate below the base, |ψ| < π/2, elbow-out arms)"
+                "an assembly in the working mode (plate below the base, |ψ| < π/2, elbow-out arms)",
+                pose=pose,
+                q=q,
             )
         raise WorkspaceError(
             f"forward kinematics of q = {_format_pose(q)} (rad) did not converge in "
-            f"{max_iterations} iterations: no assembly of the robot near X = {_format_pose(CENTRAL_POSE)}"
+            f"{max_iterations} iterations: no assembly of the robot near X = {_format_pose(CENTRAL_POSE)}",
+            q=q,
         )
 
     def _is_assembly_of(self, pose: np.ndarray, q: np.ndarray) -> bool:
