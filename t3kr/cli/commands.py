@@ -14,7 +14,7 @@ from t3kr.cli import options as types
 from t3kr.cli.conditions import _add_conditions, _add_noise, _conditions
 from t3kr.cli.options import progress_bar as _progress
 from t3kr.cli.tune import add_tune_command
-from t3kr.errors import DivergenceError, OutputExistsError
+from t3kr.errors import OutputExistsError
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -54,14 +54,13 @@ def _identified_model(args: argparse.Namespace, out: Path):
 
 
 def _run(args: argparse.Namespace) -> int:
+    from t3kr.cli.run_spec import run_and_save, run_spec
     from t3kr.experiments.controllers import resolve_controller
     from t3kr.experiments.records import check_writable
     from t3kr.experiments.scenarios import Scenario
     from t3kr.jobs.reproduce import load_gains
 
     if args.spec is not None:
-        from t3kr.cli.run_spec import run_spec
-
         return run_spec(args)
     args.controller = args.controller or "irc"
     label = resolve_controller(args.controller).label
@@ -77,14 +76,7 @@ def _run(args: argparse.Namespace) -> int:
     if friction is not None:
         conditions = dataclasses.replace(conditions, identified_friction=tuple(friction))
     scenario = Scenario(args.scenario, conditions)
-    try:
-        run = _simulate(args, scenario, overrides)
-    except DivergenceError as error:
-        if error.run is None:
-            raise
-        error.run.save(path, overwrite=args.overwrite)
-        raise error.with_note(f"the run up to then is saved in {path}: `t3kr replay` shows it") from None
-    path = run.save(path, overwrite=args.overwrite)
+    run, path = run_and_save(lambda: _simulate(args, scenario, overrides), path, args.overwrite)
     indices = run.indices()
     print(f"wrote {path}")
     print(f"  RMSE_x = {indices.rmse_x_mm:.4f} mm, RMSE_J = {indices.rmse_j_deg:.5f} deg")

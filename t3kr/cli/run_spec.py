@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -43,15 +45,8 @@ def run_spec(args: argparse.Namespace) -> int:
         if path.exists() and not args.overwrite:
             raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
         check_writable(path)
-        try:
-            gains: dict[str, Any] = dict(spec.gains.get(label, {}))
-            run = task.run(source, seed=sample.noise_seed, **gains)
-        except DivergenceError as error:
-            if error.run is None:
-                raise
-            error.run.save(path, overwrite=args.overwrite)
-            raise error.with_note(f"the run up to then is saved in {path}: `t3kr replay` shows it") from None
-        path = run.save(path, overwrite=args.overwrite)
+        gains: dict[str, Any] = dict(spec.gains.get(label, {}))
+        run, path = run_and_save(partial(task.run, source, seed=sample.noise_seed, **gains), path, args.overwrite)
         indices = run.indices()
         print(f"wrote {path}")
         print(
@@ -59,3 +54,20 @@ def run_spec(args: argparse.Namespace) -> int:
             f"torque noise = {float(np.mean(indices.torque_noise_nm)):.3g} N·m"
         )
     return 0
+
+
+def run_and_save(simulate: Callable[[], Any], path: Path, overwrite: bool) -> tuple[Any, Path]:
+    """Run `simulate()` and save its `Run` at `path`: (run, saved path).
+
+    Raises:
+        DivergenceError: the run diverged; the run up to then is saved at `path`, and the
+            error's note says so.
+    """
+    try:
+        run = simulate()
+    except DivergenceError as error:
+        if error.run is None:
+            raise
+        error.run.save(path, overwrite=overwrite)
+        raise error.with_note(f"the run up to then is saved in {path}: `t3kr replay` shows it") from None
+    return run, run.save(path, overwrite=overwrite)

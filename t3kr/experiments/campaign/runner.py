@@ -87,7 +87,8 @@ def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...])
                 row = _nan_row(sample, controller, "ok", "")
                 row.update(index_values(run.indices(), task.indices))
             except DivergenceError as error:
-                row = _nan_row(sample, controller, "diverged", str(error).splitlines()[0], error.time)
+                reason = error.headline + (f" ({error.detail})" if error.detail else "")
+                row = _nan_row(sample, controller, "diverged", reason, error.time)
             except Exception as error:  # noqa: BLE001 - any other failure is a row, not a lost campaign
                 row = _nan_row(sample, controller, "failed", f"{type(error).__name__}: {error}".splitlines()[0])
         row.update(sample.values)

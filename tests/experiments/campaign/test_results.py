@@ -96,4 +96,4 @@ def test_a_diverged_run_is_a_row_with_the_time_the_simulator_gave():
     assert row["status"] == "diverged"
     assert raised.value.time is not None and 0.0 < raised.value.time < 0.08
     assert row["diverged_at_s"] == raised.value.time
-    assert row["error"] == str(raised.value).splitlines()[0] and math.isnan(row["rmse_x_mm"])
+    assert row["error"].startswith(raised.value.headline) and math.isnan(row["rmse_x_mm"])  # from its fields
