@@ -119,7 +119,7 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--duration",
-        type=types.TIME,
+        type=types.DURATION,
         default=None,
         help="run only the first DURATION seconds of the task [s] (default: all of it; a quick smoke run)",
     )

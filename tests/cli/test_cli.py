@@ -218,3 +218,18 @@ def test_reproduce_realistic_states_its_conditions(tmp_path, capsys):
     assert results["scenarios"]["1"]["IRC"]["rmse_x_mm"] > 0
     table = (out / "table.md").read_text()
     assert "Preset realistic" in table and "input term previous" in table and "drive delay 1" in table
+
+
+def test_reproduce_and_run_take_a_duration_for_a_quick_smoke_run(tmp_path, capsys):
+    from t3kr.experiments.run import Run
+
+    out = tmp_path / "smoke"
+    assert main(["reproduce", "--out", str(out), "--seeds", "1", "--duration", "0.2"]) == 0
+    run = Run.load(out / "runs" / "s2_irc_seed0.npz")
+    assert run.t[-1] == pytest.approx(0.2) and run.metadata["conditions"]["duration"] == 0.2
+    assert main(["run", "--scenario", "1", "--duration", "0.1", "--out", str(tmp_path)]) == 0
+    assert Run.load(tmp_path / "s1_irc_seed0.npz").t[-1] == pytest.approx(0.1)
+    for bad in ("0", "-1"):
+        with pytest.raises(SystemExit) as stopped:
+            main(["run", "--scenario", "1", "--duration", bad, "--out", str(tmp_path / "bad")])
+        assert stopped.value.code == 2 and "--duration" in capsys.readouterr().err
