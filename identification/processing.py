@@ -22,7 +22,6 @@ available `latency` seconds after t_k.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,10 +65,8 @@ class ProcessingSettings:
     def __post_init__(self) -> None:
         for name in ("position_cutoff", "position_transition", "parallel_transition"):
             checks.positive(f"ProcessingSettings.{name}", getattr(self, name), "Hz")
-        if self.parallel_cutoff is not None and not (math.isfinite(self.parallel_cutoff) and self.parallel_cutoff > 0):
-            raise ParameterError(
-                f"ProcessingSettings.parallel_cutoff must be > 0 Hz or None, got {self.parallel_cutoff!r}"
-            )
+        if self.parallel_cutoff is not None:
+            checks.positive("ProcessingSettings.parallel_cutoff", self.parallel_cutoff, "Hz")
         if not (isinstance(self.decimation, int) and self.decimation >= 1):
             raise ParameterError(f"ProcessingSettings.decimation must be an integer >= 1, got {self.decimation!r}")
         if self.parallel_cutoff is None and self.decimation != 1:

@@ -16,7 +16,6 @@ function (`rls_update`), and `RecursiveLeastSquares` a thin object around them.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,6 +134,7 @@ class RecursiveLeastSquares:
 
 def forgetting_for_memory(memory: float, dt: float) -> float:
     """λ = 1 − dt / memory: the forgetting factor whose memory is `memory` [s] at period dt [s]."""
-    if not (math.isfinite(memory) and math.isfinite(dt) and memory > dt > 0):
+    checks.positive("RLS sample period dt", dt, "s")
+    if not checks.positive("RLS memory", memory, "s") > dt:
         raise ParameterError(f"RLS memory ({memory!r} s) must exceed the sample period ({dt!r} s) > 0")
     return 1.0 - dt / memory

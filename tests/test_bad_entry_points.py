@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 from t3kr.control import Algebraic
 from t3kr.control.reference import rest_to_rest_moves
+from t3kr.identification.processing import ProcessingSettings
+from t3kr.identification.rls import forgetting_for_memory
 
 import t3kr
 from t3kr.engine.friction import JointFriction
@@ -15,9 +17,11 @@ from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.experiments.simulation import Saturation, Sensor
+from t3kr.experiments.tuning.space import Bounds
 from t3kr.model.parameters import Drive, Geometry, Inertias, RobotParameters
 from t3kr.trajectory.ballistics import ballistic_position
 from t3kr.trajectory.pick_and_throw import PickAndThrowTask, scenario_task
+from t3kr.viewer.replay import write_replay
 
 HOME = np.array([0.0, 0.0, -0.9, 0.0])
 
@@ -75,6 +79,14 @@ CASES = {
     "task mass < 0": (lambda r, s: PickAndThrowTask(masses=(-1.0, 0.0, 0.0)), "masses[0]", ">= 0 kg"),
     "scenario 3": (lambda r, s: scenario_task(3), "scenario", "one of 1, 2"),
     "gravity 0": (lambda r, s: ballistic_position(np.zeros(3), np.zeros(3), 0.1, g=0.0), "g", "> 0 m/s²"),
+    "replay fps": (lambda r, s: write_replay([], "/nonexistent/r.html", fps=-5), "fps", "fps must be"),
+    "gain bounds": (lambda r, s: Bounds(0.0, 10.0), "gain bounds' low", "must be"),
+    "RLS memory": (lambda r, s: forgetting_for_memory(0.5, -1e-3), "RLS sample period dt", "must be"),
+    "parallel cutoff": (
+        lambda r, s: ProcessingSettings(parallel_cutoff=float("nan")),
+        "ProcessingSettings.parallel_cutoff",
+        "must be",
+    ),
 }
 
 

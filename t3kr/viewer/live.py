@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import math
 import subprocess
 import time
 from typing import Any
@@ -26,7 +25,8 @@ from typing import Any
 import numpy as np
 import zmq
 
-from t3kr.errors import ParameterError, T3KRError
+from t3kr import checks
+from t3kr.errors import T3KRError
 from t3kr.model.robot import T3KR
 from t3kr.viewer.camera import camera_for_points
 from t3kr.viewer.drawing import RobotVisual
@@ -93,9 +93,7 @@ class LiveViewer:
         reference: np.ndarray | None = None,
         target: np.ndarray | None = None,
     ) -> None:
-        fps = float(fps)
-        if not (math.isfinite(fps) and fps > 0.0):
-            raise ParameterError(f"fps = {fps!r} frames/s: expected a finite value > 0")
+        fps = checks.positive("fps", fps, "frames/s")
         self.fps = fps
         self.realtime = bool(realtime)
         self.robot = robot or T3KR()

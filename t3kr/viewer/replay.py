@@ -35,11 +35,11 @@ t = 1.25 s (a link to a moment of a run; the browser test uses it).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from t3kr.errors import OutputExistsError, ParameterError, ReplayError
+from t3kr import checks
+from t3kr.errors import OutputExistsError, ReplayError
 from t3kr.experiments.records import atomic_path, check_writable
 from t3kr.experiments.run import Run
 from t3kr.model.robot import T3KR
@@ -98,9 +98,7 @@ def write_replay(
     if out.exists() and not overwrite:
         raise OutputExistsError(f"{out} exists; pass overwrite=True (or --overwrite) to replace it")
     check_writable(out)
-    fps = float(fps)
-    if not (math.isfinite(fps) and fps > 0.0):
-        raise ParameterError(f"fps = {fps!r} frames/s: expected a finite value > 0")
+    fps = checks.positive("fps", fps, "frames/s")
     if len(run_paths_or_runs) == 0:
         raise ReplayError("write_replay needs at least one run")
     runs = [load_replay_run(source, f"run {i + 1}") for i, source in enumerate(run_paths_or_runs)]

@@ -13,10 +13,10 @@ dimension by the number of joints for the same budget.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
+from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.experiments.controllers import resolve_controller
 
@@ -34,7 +34,9 @@ class Bounds:
     high: float
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.low) and math.isfinite(self.high) and 0 < self.low < self.high):
+        checks.positive("gain bounds' low", self.low)
+        checks.positive("gain bounds' high", self.high)
+        if not self.low < self.high:
             raise ParameterError(f"gain bounds must satisfy 0 < low < high, got [{self.low!r}, {self.high!r}]")
 
     def __contains__(self, value: float) -> bool:
