@@ -15,6 +15,7 @@ from importlib.metadata import version as _distribution_version
 from t3kr.engine.friction import FrictionCompensated, JointFriction
 from t3kr.engine.loading import load_closed_loop
 from t3kr.engine.plant import ClosedLoopPlant
+from t3kr.engine.protocol import Plant
 from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import (
     DivergenceError,
@@ -59,6 +60,7 @@ __all__ = [
     "JointFriction",
     "ModelFileError",
     "ParameterError",
+    "Plant",
     "RobotParameters",
     "Run",
     "RunFileError",
