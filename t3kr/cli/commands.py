@@ -14,7 +14,7 @@ from t3kr.cli import options as types
 from t3kr.cli.conditions import _add_conditions, _add_noise, _conditions
 from t3kr.cli.options import progress_bar as _progress
 from t3kr.cli.tune import add_tune_command
-from t3kr.errors import OutputExistsError
+from t3kr.errors import OutputExistsError, ParameterError
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -62,6 +62,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.spec is not None:
         return run_spec(args)
+    if args.sample != 0:
+        raise ParameterError(f"--sample {args.sample}: only with --spec (a campaign spec's sample)")
     args.controller = args.controller or "irc"
     label = resolve_controller(args.controller).label
     out = Path(args.out)

@@ -27,6 +27,11 @@ def run_spec(args: argparse.Namespace) -> int:
     from t3kr.experiments.controllers import resolve_controller
     from t3kr.experiments.records import check_writable
 
+    ignored = [option for option, given in _scenario_options(args).items() if given]
+    if ignored:
+        raise ParameterError(
+            f"{', '.join(ignored)}: not with --spec (the spec gives the task, the conditions and the gains)"
+        )
     spec_path = Path(args.spec)
     spec = load_spec(spec_path)
     sample = sample_conditions(spec, args.sample)
@@ -38,13 +43,16 @@ def run_spec(args: argparse.Namespace) -> int:
     task = spec.task.build(conditions, sample.parameters)
     names = (args.controller,) if args.controller is not None else spec.controllers
     out = Path(args.out)
-    for name in names:
+    planned = []
+    for name in names:  # every output checked before any run: no half-written result
         source = spec.plugins.get(name, name)
         label = resolve_controller(source, spec.plugins).label
         path = out / f"{spec_path.stem}_sample{args.sample}_{label.lower()}.npz"  # the sample fixes the seed
         if path.exists() and not args.overwrite:
             raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
         check_writable(path)
+        planned.append((source, label, path))
+    for source, label, path in planned:
         gains: dict[str, Any] = dict(spec.gains.get(label, {}))
         run, path = run_and_save(partial(task.run, source, seed=sample.noise_seed, **gains), path, args.overwrite)
         indices = run.indices()
@@ -71,3 +79,19 @@ def run_and_save(simulate: Callable[[], Any], path: Path, overwrite: bool) -> tu
         error.run.save(path, overwrite=overwrite)
         raise error.with_note(f"the run up to then is saved in {path}: `t3kr replay` shows it") from None
     return run, run.save(path, overwrite=overwrite)
+
+
+def _scenario_options(args: argparse.Namespace) -> dict[str, bool]:
+    """The options of `t3kr run --scenario` that a spec replaces: option → given."""
+    from t3kr.cli.conditions import _CONDITION_OPTIONS
+
+    given = {f"--{dest.replace('_', '-')}": getattr(args, dest, None) is not None for dest in _CONDITION_OPTIONS}
+    given.pop("--duration")  # a spec's run may be cut short too
+    return given | {
+        "--seed": args.seed != 0,
+        "--gains": args.gains is not None,
+        "--live": bool(args.live),
+        "--preset": args.preset != "paper",
+        "--ff-model": args.ff_model != "pinocchio",
+        "--plant": args.plant != "pinocchio",
+    }

@@ -17,16 +17,15 @@ TORQUE_NOISE = types.bounded_float(0.0, 1e4, "N·m", low_open=True)
 
 def _tune(args: argparse.Namespace) -> int:
     from t3kr.experiments.tuning.runner import TuneSettings
+    from t3kr.experiments.tuning.study import require_optuna
+    from t3kr.experiments.tuning.training import load_spec
     from t3kr.jobs.tune import run_tuning
 
-    controllers = args.controllers
-    if controllers is None:  # the spec's, as a campaign of it would run them
-        from t3kr.experiments.tuning.study import require_optuna
-        from t3kr.experiments.tuning.training import load_spec
-
-        require_optuna()  # the missing extra first, then the spec
-        spec = load_spec(Path(args.train))
-        controllers = [spec.plugins.get(name, name) for name in spec.controllers]
+    require_optuna()  # the missing extra first, then the spec
+    spec = load_spec(Path(args.train))
+    # The spec's controllers unless told; a plug-in may be named by the label the spec gives it.
+    names = spec.controllers if args.controllers is None else args.controllers
+    controllers = [spec.plugins.get(name, name) for name in names]
     settings = TuneSettings(
         controllers=tuple(controllers),
         trials=args.trials,

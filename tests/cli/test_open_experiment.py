@@ -81,8 +81,22 @@ def test_campaign_and_tune_take_the_same_spec(foreign_controllers, spec, tmp_pat
     assert {row["status"] for row in rows} == {"ok"}
     assert "link_mass_scale.distal_1" in json.loads((campaign / "summary.json").read_text())["plant_varied"]
     tuning = tmp_path / "tuning"
-    argv = ["tune", "--train", str(spec), "--controllers", PATH, "--trials", "3", "--sampler", "random"]
+    argv = ["tune", "--train", str(spec), "--controllers", "tests-pd", "--trials", "3", "--sampler", "random"]
     assert main([*argv, "--heldout-samples", "2", "--out", str(tuning)]) == 0
-    tuned = json.loads((tuning / "gains.json").read_text())[PATH]["tuned"]
+    tuned = json.loads((tuning / "gains.json").read_text())[PATH]["tuned"]  # named by its label in the spec
     assert set(tuned) == {"kp", "kd"}
     capsys.readouterr()
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [(["--seed", "7"], "--seed"), (["--noise", "1e-3"], "--noise"), (["--preset", "realistic"], "--preset")],
+)
+def test_run_with_a_spec_refuses_the_options_the_spec_gives(foreign_controllers, spec, tmp_path, capsys, extra, match):
+    assert main(["run", "--spec", str(spec), *extra, "--out", str(tmp_path / "runs")]) == 2
+    assert match in capsys.readouterr().err and not (tmp_path / "runs").exists()
+
+
+def test_a_sample_needs_a_spec(tmp_path, capsys):
+    assert main(["run", "--scenario", "1", "--sample", "3", "--out", str(tmp_path)]) == 2
+    assert "--sample 3: only with --spec" in capsys.readouterr().err

@@ -41,8 +41,10 @@ def test_a_failed_start_leaves_no_folder_and_the_retry_is_not_refused(spec, tmp_
 def test_a_failed_start_keeps_what_the_folder_held(spec, tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
-    assert main(["tune", "--train", str(spec), "--trials", "1", *REFUSED, "--out", str(out)]) == 2
-    assert list(out.iterdir()) == []
+    (out / "notes.txt").write_text("mine")
+    argv = ["tune", "--train", str(spec), "--trials", "1", *REFUSED, "--resume", "--out", str(out)]
+    assert main(argv) == 2
+    assert [path.name for path in out.iterdir()] == ["notes.txt"] and (out / "notes.txt").read_text() == "mine"
 
 
 def test_tune_takes_the_specs_controllers_unless_told(spec, tmp_path, capsys):

@@ -88,7 +88,7 @@ def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...])
                 row.update(index_values(run.indices(), task.indices))
             except DivergenceError as error:
                 reason = error.headline + (f" ({error.detail})" if error.detail else "")
-                row = _nan_row(sample, controller, "diverged", reason, error.time)
+                row = _nan_row(sample, controller, "diverged", " ".join(reason.split()), error.time)  # one line
             except Exception as error:  # noqa: BLE001 - any other failure is a row, not a lost campaign
                 row = _nan_row(sample, controller, "failed", f"{type(error).__name__}: {error}".splitlines()[0])
         row.update(sample.values)
@@ -180,9 +180,10 @@ def dask_client(
 def _distributed_logs(verbose: bool) -> Iterator[None]:
     """The loggers of distributed at CRITICAL in this process for the block (unchanged if `verbose`).
 
-    Each of them: distributed gives some ("distributed.client", ...) levels of their own.
+    Every `distributed.*` logger: some carry a level of their own and would not follow the parent's.
     """
-    names = ["distributed", *(name for name in logging.root.manager.loggerDict if name.startswith("distributed."))]
+    known = list(logging.root.manager.loggerDict)  # a snapshot: another thread may add loggers
+    names = ["distributed", *(name for name in known if name.startswith("distributed."))]
     loggers = [logging.getLogger(name) for name in names]
     levels = [logger.level for logger in loggers]
     if not verbose:
@@ -214,8 +215,9 @@ def _local_client(workers: int | None, config: Mapping | None, verbose: bool) ->
                 silence_logs=logging.WARNING if verbose else logging.CRITICAL,
             )
         except RuntimeError as error:
-            if "Nanny failed to start" in str(error) and getattr(sys.modules["__main__"], "__file__", None):
-                raise CampaignError(UNGUARDED_SCRIPT) from None
+            script = getattr(sys.modules["__main__"], "__file__", None)
+            if "Nanny failed to start" in str(error) and script and _calls_at_top_level(script):
+                raise CampaignError(f"{UNGUARDED_SCRIPT} ({script})") from error
             raise
         with cluster, Client(cluster) as client:
             yield client
@@ -231,10 +233,27 @@ UNGUARDED_SCRIPT = (
 
 def refuse_inside_a_worker_import() -> None:
     """Raise `CampaignError` when called while a spawned worker process imports the user's script."""
-    # A spawned process runs the parent's script as "__mp_main__" (Python's multiprocessing, which
-    # Dask's nanny uses): a campaign started from there is the script's unguarded call, run again.
-    if getattr(sys.modules.get("__mp_main__"), "__name__", None) == "__mp_main__":
+    import multiprocessing
+
+    # While a spawned process (Python's multiprocessing, which Dask's nanny uses) runs the parent's
+    # script as "__mp_main__", the standard library marks it `_inheriting`, and refuses to start
+    # processes for the same reason; later, a task in that process may start what it likes.
+    if getattr(multiprocessing.current_process(), "_inheriting", False) and "__mp_main__" in sys.modules:
         raise CampaignError(UNGUARDED_SCRIPT)
+
+
+def _calls_at_top_level(path: str) -> bool:
+    """Whether the script at `path` has no top-level `if __name__ == "__main__":` (unreadable: False)."""
+    import ast
+
+    try:
+        tree = ast.parse(Path(path).read_text(encoding="utf-8"))
+    except (OSError, SyntaxError, ValueError):
+        return False
+    for node in tree.body:
+        if isinstance(node, ast.If) and "__name__" in ast.unparse(node.test) and "__main__" in ast.unparse(node.test):
+            return False
+    return True
 
 
 def run_campaign(

@@ -210,12 +210,15 @@ def tune(
 
 def _restore(out: Path, found: list[str] | None) -> None:
     """Remove what a failed start wrote in `out`: the folder if it was absent, else the new entries."""
-    if found is None:
-        shutil.rmtree(out, ignore_errors=True)
-        return
-    for path in out.iterdir():
-        if path.name not in found:
-            shutil.rmtree(path) if path.is_dir() else path.unlink()
+    try:
+        if found is None:
+            shutil.rmtree(out, ignore_errors=True)
+            return
+        for path in out.iterdir():
+            if path.name not in found:
+                shutil.rmtree(path) if path.is_dir() else path.unlink()
+    except OSError:  # the start's own error is the one to report
+        pass
 
 
 def batch_size(workers: int, studies: int) -> int:

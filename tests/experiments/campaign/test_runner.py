@@ -221,10 +221,14 @@ def test_a_worker_killed_mid_campaign_is_survived_with_the_same_table(comparable
         pids = sorted(client.run(os.getpid).values())
         assert len(pids) == 2
         outcome: dict = {}
-        campaign = threading.Thread(
-            target=lambda: outcome.update(result=run_campaign(spec, out, client=client, write_report=False)),
-            daemon=True,
-        )
+
+        def run() -> None:
+            try:
+                outcome["result"] = run_campaign(spec, out, client=client, write_report=False)
+            except BaseException as error:  # re-raised below, in the test's thread
+                outcome["error"] = error
+
+        campaign = threading.Thread(target=run, daemon=True)
         campaign.start()
         deadline = time.monotonic() + TIMEOUT
         while time.monotonic() < deadline and not list((out / RUNS).glob("part-*.parquet")):
@@ -232,7 +236,9 @@ def test_a_worker_killed_mid_campaign_is_survived_with_the_same_table(comparable
         assert campaign.is_alive(), "the campaign finished before a worker could be killed"
         os.kill(pids[0], signal.SIGKILL)  # one of the two worker processes; its nanny starts another
         campaign.join(TIMEOUT)
-        assert not campaign.is_alive() and "result" in outcome
+        assert not campaign.is_alive()
+        if "error" in outcome:
+            raise outcome["error"]
     table = read_table(out, controllers=spec.controllers)
     assert comparable(table) == comparable(tables[2].table)  # complete, and equal to an uninterrupted run's
 

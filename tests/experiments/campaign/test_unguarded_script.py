@@ -39,3 +39,27 @@ def test_a_campaign_script_without_a_main_guard_is_told_what_to_add(tmp_path, gu
         assert done.returncode != 0
         last = done.stderr.strip().splitlines()[-1]
         assert 'if __name__ == "__main__":' in last and "Nanny" not in last
+
+
+def test_a_task_in_a_spawned_process_of_a_guarded_script_is_not_refused(tmp_path):
+    (tmp_path / "pool.py").write_text(
+        textwrap.dedent(
+            """
+            import multiprocessing
+
+            from t3kr.experiments.campaign.runner import refuse_inside_a_worker_import
+
+
+            def task(_):
+                refuse_inside_a_worker_import()  # after the import of this script: a task may start a campaign
+                return "ok"
+
+
+            if __name__ == "__main__":
+                with multiprocessing.get_context("spawn").Pool(1) as pool:
+                    print(pool.map(task, [0]))
+            """
+        )
+    )
+    done = subprocess.run([sys.executable, "pool.py"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and "['ok']" in done.stdout, done.stderr
