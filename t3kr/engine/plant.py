@@ -255,10 +255,7 @@ class ClosedLoopPlant(PlantState):
                 self._configuration, self._velocity = q_next, v_next
 
     def _diverged(self, reason: str) -> None:
-        raise DivergenceError(
-            f"the plant diverged ({reason}) from q = {np.array2string(self.q, precision=6)}, "
-            f"q̇ = {np.array2string(self.qd, precision=4)}, X = {np.array2string(self.pose, precision=6)}"
-        )
+        raise DivergenceError(f"the plant diverged ({reason})", q=self.q, qd=self.qd, pose=self.pose)
 
     # --- diagnostics ---------------------------------------------------------------
 

@@ -198,10 +198,7 @@ class MujocoPlant(PlantState):
         mujoco.mj_step(model, data, nstep=steps)
         state = data.qpos @ data.qpos + data.qvel @ data.qvel
         if not math.isfinite(state) or sum(int(data.warning[k].number) for k in _INSTABILITY_WARNINGS) > warnings:
-            raise DivergenceError(
-                f"the MuJoCo plant diverged from q = {np.array2string(before[0], precision=6)} rad, "
-                f"q̇ = {np.array2string(before[1], precision=4)} rad/s, X = {np.array2string(before[2], precision=6)}"
-            )
+            raise DivergenceError("the MuJoCo plant diverged", q=before[0], qd=before[1], pose=before[2])
 
     # --- diagnostics ---------------------------------------------------------------
 

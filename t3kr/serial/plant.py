@@ -120,10 +120,7 @@ class SerialPlant(PlantState):
             q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
             v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
             if not (np.isfinite(q_next).all() and np.isfinite(v_next).all()):
-                raise DivergenceError(
-                    f"the plant diverged (non-finite state) from q = {np.array2string(q, precision=6)}, "
-                    f"q̇ = {np.array2string(v, precision=4)}"
-                )
+                raise DivergenceError("the plant diverged (non-finite state)", q=q, qd=v)
             q, v = q_next, v_next
         self._configuration, self._velocity = q, v
         self._cartesian = None

@@ -68,9 +68,10 @@ def test_bad_use_raises_named_errors(robot, central_pose, tmp_path, monkeypatch)
         MujocoPlant(t3kr.RobotParameters().with_inertia_error(1.25))
     unstable = MujocoPlant(step=1e-3, solref=(-1e8, -2e4))  # k·h² = 100: the closures blow up, and it is said
     unstable.reset(robot.inverse_kinematics(central_pose))
-    with pytest.raises(DivergenceError, match="diverged from q = "):
+    with pytest.raises(DivergenceError, match="diverged: q = ") as diverged:
         for _ in range(100):
             unstable.advance(np.zeros(4), 1e-3)
+    assert diverged.value.q.shape == (4,) and diverged.value.pose.shape == (4,)  # the state before, as data
 
 
 def test_cli_runs_on_mujoco_and_the_run_replays(tmp_path, capsys):
