@@ -6,11 +6,8 @@ import pytest
 from t3kr.engine.friction import JointFriction
 from t3kr.engine.loading import load_closed_loop
 from t3kr.engine.plant import ClosedLoopPlant
-from t3kr.engine.state import PlantState
-from t3kr.errors import DivergenceError, ParameterError, T3KRError
+from t3kr.errors import ParameterError
 from t3kr.model.example_robots import example_path
-from t3kr.model.plant import T3KRPlant
-from t3kr.model.robot import T3KR
 from t3kr.serial import SerialPlant, load_robot
 
 HOLD_ATOL = 1e-9
@@ -23,47 +20,6 @@ def five_bar():
 
 def delta():
     return load_closed_loop(example_path("delta.urdf"), example_path("delta.yaml"))
-
-
-def _mujoco_plant():
-    mujoco = pytest.importorskip("t3kr.mujoco")
-    return mujoco.MujocoPlant()
-
-
-T3KR_HOME = T3KR().inverse_kinematics([0.0, 0.0, -0.9, 0.0])
-PLANTS = {
-    "T3KR": (T3KRPlant, T3KR_HOME),
-    "five-bar": (lambda: ClosedLoopPlant(five_bar()), np.zeros(2)),
-    "UR5": (lambda: SerialPlant(load_robot("ur5")), np.zeros(6)),
-    "MuJoCo T3KR": (_mujoco_plant, T3KR_HOME),
-}
-
-
-@pytest.mark.parametrize("name", list(PLANTS))
-def test_every_plant_shares_the_state_checks(name):
-    factory, q = PLANTS[name]
-    plant = factory()
-    assert isinstance(plant, PlantState)
-    with pytest.raises(T3KRError, match="call reset"):
-        _ = plant.q
-    with pytest.raises(ParameterError, match=rf"q must be {len(q)} finite values"):
-        plant.reset(np.zeros(len(q) + 1))
-    with pytest.raises(ParameterError, match="qd must be"):
-        plant.reset(q, np.full(len(q), np.nan))
-    plant.reset(q)
-    with pytest.raises(ParameterError, match="payload mass must be >= 0 kg"):
-        plant.set_payload(-1.0)
-    with pytest.raises(ParameterError, match="a finite number"):
-        plant.set_payload(True)
-    with pytest.raises(ParameterError, match="duration must be > 0 s"):
-        plant.advance(np.zeros(len(q)), 0.0)
-    with pytest.raises(DivergenceError, match="finite values"):
-        plant.advance(np.full(len(q), np.inf), 1e-3)
-    plant.set_payload(0.2)
-    assert plant.payload_mass == 0.2
-    plant.reset(q)
-    assert plant.payload_mass == 0.0  # back to the construction's payload
-    np.testing.assert_array_equal(plant.q, q)
 
 
 def test_a_bad_step_is_refused_by_every_plant():

@@ -6,6 +6,8 @@ import pytest
 from t3kr.engine import AcceptsWrench, DescribedRobot, Plant, ShowsItsRobot
 from t3kr.engine.loading import load_closed_loop
 from t3kr.engine.plant import ClosedLoopPlant
+from t3kr.engine.state import PlantState
+from t3kr.errors import DivergenceError, ParameterError, T3KRError
 from t3kr.model.example_robots import example_path
 from t3kr.model.plant import T3KRPlant
 from t3kr.model.robot import T3KR
@@ -72,3 +74,30 @@ def test_the_plants_of_other_robots_show_a_robot_that_describes_itself(name, des
         assert plant.robot.metadata()["joint_names"] and plant.robot.metadata()["robot"]
     else:  # the T3KR's engine robot is built from its parameters: a T3KR run replays by default
         assert plant.robot.metadata() == {}
+
+
+@pytest.mark.parametrize("name", list(PLANTS))
+def test_every_plant_shares_the_state_checks(name):
+    factory, q = PLANTS[name]
+    plant = factory()
+    assert isinstance(plant, PlantState)
+    with pytest.raises(T3KRError, match="call reset"):
+        _ = plant.q
+    with pytest.raises(ParameterError, match=rf"q must be {len(q)} finite values"):
+        plant.reset(np.zeros(len(q) + 1))
+    with pytest.raises(ParameterError, match="qd must be"):
+        plant.reset(q, np.full(len(q), np.nan))
+    plant.reset(q)
+    with pytest.raises(ParameterError, match="payload mass must be >= 0 kg"):
+        plant.set_payload(-1.0)
+    with pytest.raises(ParameterError, match="a finite number"):
+        plant.set_payload(True)
+    with pytest.raises(ParameterError, match="duration must be > 0 s"):
+        plant.advance(np.zeros(len(q)), 0.0)
+    with pytest.raises(DivergenceError, match="finite values"):
+        plant.advance(np.full(len(q), np.inf), 1e-3)
+    plant.set_payload(0.2)
+    assert plant.payload_mass == 0.2
+    plant.reset(q)
+    assert plant.payload_mass == 0.0  # back to the construction's payload
+    np.testing.assert_array_equal(plant.q, q)
