@@ -16,7 +16,15 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from t3kr.control import Algebraic, Controller, controller_class, gain_space, is_controller_path, make_controller
+from t3kr.control import (
+    Algebraic,
+    Controller,
+    FiniteDifference,
+    controller_class,
+    gain_space,
+    is_controller_path,
+    make_controller,
+)
 from t3kr.control.plugins import gain_defaults
 from t3kr.errors import ParameterError
 
@@ -91,6 +99,20 @@ class ControllerChoice:
         if "gains" in options:
             defaults = {key: value for key, value in defaults.items() if key == "estimator"}
         return make_controller(self.key, model=model, **{**defaults, **options})
+
+    def condition_options(self, conditions: Any) -> dict[str, Any]:
+        """The options a run's `Conditions` give this controller, beside its gains.
+
+        The estimator's input term for IRC and iPID (unless the label brings its own estimator,
+        as IRC-alg does), the feedforward offset for FF-RISE and FF-ST-SMC; none for others.
+        """
+        options: dict[str, Any] = {}
+        term = conditions.estimator_input_term
+        if self.key in ("irc", "ipid") and "estimator" not in self.options and term != "previous":
+            options["estimator"] = FiniteDifference(term)
+        if self.key in ("ff-rise", "ff-st-smc") and conditions.feedforward_offset:
+            options["feedforward_offset"] = conditions.feedforward_offset
+        return options
 
     def gain_space(self) -> dict[str, tuple[float, float]]:
         """{gain: (low, high)}: the class's validated ``GAIN_SPACE`` ({} if it declares none)."""

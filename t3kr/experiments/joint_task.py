@@ -22,19 +22,19 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from t3kr import checks
-from t3kr.control import FiniteDifference, JointReference
+from t3kr.control import JointReference
 from t3kr.control.reference import rest_to_rest_moves
 from t3kr.engine.plant import ClosedLoopPlant
 from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.errors import ParameterError
 from t3kr.experiments.closed_loop_task import transferred_gains
-from t3kr.experiments.conditions import Conditions, EstimatorTerm
+from t3kr.experiments.conditions import Conditions
 from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.task import Task
 
@@ -216,11 +216,7 @@ def rest_to_rest_task(
         key = choice.key
         if key not in nominal_gains:
             nominal_gains[key] = transferred_gains(_fresh(robot), key, reference)
-        defaults: dict[str, Any] = {"gains": nominal_gains[key]}
-        if key in ("irc", "ipid") and conditions.estimator_input_term != "previous":
-            defaults["estimator"] = FiniteDifference(cast(EstimatorTerm, conditions.estimator_input_term))
-        if key in ("ff-rise", "ff-st-smc") and conditions.feedforward_offset:
-            defaults["feedforward_offset"] = conditions.feedforward_offset
+        defaults = {"gains": nominal_gains[key], **choice.condition_options(conditions)}
         return choice.build(_fresh(model_robot), **{**defaults, **options})
 
     return Task(

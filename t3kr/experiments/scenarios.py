@@ -19,18 +19,17 @@ import copy
 import dataclasses
 import math
 from collections.abc import Mapping
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from t3kr import checks
-from t3kr.control import Controller, FiniteDifference
+from t3kr.control import Controller
 from t3kr.engine.friction import FrictionCompensated
 from t3kr.errors import ParameterError
 from t3kr.experiments.conditions import FF_MODELS as FF_MODELS
 from t3kr.experiments.conditions import PLANTS as PLANTS
 from t3kr.experiments.conditions import Conditions as Conditions
-from t3kr.experiments.conditions import EstimatorTerm
 from t3kr.experiments.controllers import PAPER_CONTROLLERS as PAPER_CONTROLLERS
 from t3kr.experiments.controllers import label_of, resolve_controller
 from t3kr.experiments.gain_sets import recorded_gains
@@ -134,16 +133,7 @@ class Scenario:
             **options: gains and options of the controller (`t3kr.control.make_controller`).
         """
         choice = resolve_controller(name)
-        defaults: dict[str, Any] = {}
-        if (
-            choice.key in ("irc", "ipid")
-            and "estimator" not in choice.options
-            and self.conditions.estimator_input_term != "previous"
-        ):
-            defaults["estimator"] = FiniteDifference(cast(EstimatorTerm, self.conditions.estimator_input_term))
-        if choice.key in ("ff-rise", "ff-st-smc") and self.conditions.feedforward_offset:
-            defaults["feedforward_offset"] = self.conditions.feedforward_offset
-        return choice.build(self.model, **{**defaults, **options})
+        return choice.build(self.model, **{**choice.condition_options(self.conditions), **options})
 
     def make_plant(self, params: RobotParameters | None = None) -> Any:
         """A fresh plant of the conditions' engine for this scenario's robot (or for `params`).
