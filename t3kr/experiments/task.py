@@ -30,11 +30,13 @@ from t3kr import checks
 from t3kr.control import Controller, DynamicsModel, JointReference
 from t3kr.engine.protocol import Plant
 from t3kr.errors import ParameterError
+from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.conditions import Conditions
 from t3kr.experiments.controllers import label_of, resolve_controller
+from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.gain_sets import recorded_gains
 from t3kr.experiments.run import Run
-from t3kr.experiments.simulation import Saturation, simulate
+from t3kr.experiments.simulation import Saturation, Sensor, simulate
 
 INDEX_NAMES = ("rmse_x_mm", "rmse_j_deg", "peak_torque_nm", "rms_torque_nm", "torque_noise_nm", "landing_error_mm")
 """Indices a task may report (fields of `t3kr.experiments.run.Indices`)."""
@@ -159,6 +161,24 @@ class Task:
             ParameterError: options given with a controller instance, bad options, or a `seed`
                 that is not an integer >= 0.
         """
+        return self.prepare(controller, seed, plant=plant, **options).simulate()
+
+    def prepare(
+        self,
+        controller: str | Controller,
+        seed: int = 0,
+        *,
+        plant: Plant | None = None,
+        **options: Any,
+    ) -> PreparedRun:
+        """Everything `run` simulates, built but not run: a fresh plant and controller, the conditions.
+
+        `prepare(...).simulate()` is `run(...)`; the lockstep engine
+        (`t3kr.experiments.lockstep.run_lanes`) runs many prepared runs together.
+
+        Raises:
+            ParameterError: as `run`.
+        """
         seed = checks.seed("seed", seed)
         if isinstance(controller, str):
             display, instance = _label(controller), self.controller(controller, **options)
@@ -179,20 +199,66 @@ class Task:
             "gains": recorded_gains(gains),
             "task_parameters": {key: _json_ready(value) for key, value in self.parameters.items()},
         }
-        return simulate(
-            plant,
-            instance,
-            self.reference,
+        return PreparedRun(
+            task=self,
+            plant=plant,
+            controller=instance,
             sensor=conditions.sensor(),
             rng=np.random.default_rng(seed),
-            payload_schedule=self.payload_schedule,
             saturation=Saturation(self.torque_limit) if conditions.saturation and self.torque_limit else None,
-            cartesian_reference=self.cartesian_reference,
-            release_times=self.release_times,
-            metadata=metadata,
             actuator=conditions.actuator(),
             disturbances=conditions.disturbances(),
-            estimator_input=conditions.estimator_input,
+            metadata=metadata,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedRun:
+    """One run of a task, built and ready: `simulate()` runs it (`Task.prepare` makes it).
+
+    Attributes:
+        task: the task (its reference, events, Cartesian reference and estimator input).
+        plant: a fresh plant.
+        controller: a fresh controller.
+        sensor: the encoders.
+        rng: the measurement noise's generator, seeded.
+        saturation: the torque limit, or None.
+        actuator: the drive.
+        disturbances: the wrenches on the end frame.
+        metadata: stored with the run.
+    """
+
+    task: Task
+    plant: Plant
+    controller: Controller
+    sensor: Sensor
+    rng: np.random.Generator
+    saturation: Saturation | None
+    actuator: Actuator
+    disturbances: tuple[Disturbance, ...]
+    metadata: dict[str, Any]
+
+    def simulate(self) -> Run:
+        """Run it (`t3kr.experiments.simulation.simulate`).
+
+        Raises:
+            DivergenceError: the run diverged.
+        """
+        task = self.task
+        return simulate(
+            self.plant,
+            self.controller,
+            task.reference,
+            sensor=self.sensor,
+            rng=self.rng,
+            payload_schedule=task.payload_schedule,
+            saturation=self.saturation,
+            cartesian_reference=task.cartesian_reference,
+            release_times=task.release_times,
+            metadata=self.metadata,
+            actuator=self.actuator,
+            disturbances=self.disturbances,
+            estimator_input=task.conditions.estimator_input,
         )
 
 

@@ -13,7 +13,7 @@ from t3kr.errors import DivergenceError, ParameterError
 from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.simulation import Sensor, simulate
-from t3kr.experiments.simulation.schedule import TIME_TOLERANCE, _segments, _split_points
+from t3kr.experiments.simulation.schedule import TIME_TOLERANCE, period_segments, _split_points
 
 DT = 1e-3
 
@@ -108,7 +108,7 @@ def test_the_schedule_shortcut_gives_the_periods_of_a_period_by_period_walk(seed
     on_samples = DT * rng.integers(0, n, 4) + rng.choice([0.0, 1e-13, -1e-13, 2e-12], 4)  # at or near a sample
     inside = rng.uniform(0.0, n * DT, 4)
     changes = sorted({0.0, *on_samples.clip(0.0).tolist(), *inside.tolist(), n * DT + 0.5})
-    assert _segments(changes, DT, n, sub_steps) == _walk(changes, DT, n, sub_steps)
+    assert period_segments(changes, DT, n, sub_steps) == _walk(changes, DT, n, sub_steps)
 
 
 def test_a_payload_change_inside_a_period_splits_its_integration():

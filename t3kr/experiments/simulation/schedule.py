@@ -78,7 +78,7 @@ class EventSchedule:
         self._next_payload = self._next_release = 0
         edges = {d.start for d in self._disturbances} | {d.end for d in self._disturbances}
         changes = sorted({time for time, _ in self._payload} | set(self.releases) | edges)
-        self.periods = _segments(changes, dt, t.shape[0], sub_steps)
+        self.periods = period_segments(changes, dt, t.shape[0], sub_steps)
 
     def apply(self, instant: float) -> None:
         """Make the changes due by `instant` [s]: the wrench, the releases, the payload."""
@@ -96,7 +96,7 @@ class EventSchedule:
             self._next_payload += 1
 
 
-def _segments(changes: list[float], dt: float, n_samples: int, sub_steps: int) -> list[tuple[Segment, ...]]:
+def period_segments(changes: list[float], dt: float, n_samples: int, sub_steps: int) -> list[tuple[Segment, ...]]:
     """The sub-intervals of the N periods (see `EventSchedule.periods`).
 
     Most periods are one sub-interval with no change due: those are made at once, and
