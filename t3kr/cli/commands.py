@@ -185,6 +185,7 @@ def _campaign(args: argparse.Namespace) -> int:
         progress=_progress,
         on_start=lambda link: print(f"Dask dashboard: {link or '(none: install bokeh)'}", flush=True),
         verbose=args.verbose,
+        engine=args.engine,
     )
     print((Path(args.out) / "report.md").read_text())
     print(f"campaign in {args.out}: {result.table.num_rows} runs, {result.computed} new ({result.elapsed_s:.1f} s)")
@@ -276,6 +277,12 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
     campaign.add_argument("--resume", action="store_true", help="continue the campaign in --out (same spec)")
     campaign.add_argument("--verbose", action="store_true", help="show Dask's own log records (default: critical only)")
+    campaign.add_argument(
+        "--engine",
+        choices=("lockstep", "single"),
+        default="lockstep",
+        help="lockstep: each task's runs advance together in lanes (default); single: one run at a time",
+    )
     campaign.set_defaults(handler=_campaign)
     add_tune_command(commands)
     return parser

@@ -9,6 +9,7 @@ from typing import Any
 from t3kr.cli import options as types
 
 TRIALS = types.bounded_int(1, 100_000, "(trials per controller)")
+GENERATION = types.bounded_int(1, 10_000, "(trials per generation)")
 WORKERS = types.bounded_int(1, 1024, "(worker processes)")
 HELDOUT = types.bounded_int(0, 100_000, "(held-out samples, 0: none)")
 QUANTILE = types.bounded_float(0.0, 1.0, "(quantile)")
@@ -34,6 +35,8 @@ def _tune(args: argparse.Namespace) -> int:
         quantile=args.quantile,
         max_torque_noise=args.max_torque_noise,
         seed=args.seed,
+        engine=args.engine,
+        generation=args.generation,
     )
     result = run_tuning(
         Path(args.out),
@@ -80,4 +83,15 @@ def add_tune_command(commands: Any) -> None:
     tune.add_argument("--heldout-samples", type=HELDOUT, default=20, help="held-out conditions (default 20; 0: none)")
     tune.add_argument("--heldout-seed", type=types.SEED, help="their seed (default: the training seed + 1000)")
     tune.add_argument("--verbose", action="store_true", help="show Dask's own log records (default: critical only)")
+    tune.add_argument(
+        "--engine",
+        choices=("lockstep", "single"),
+        default="lockstep",
+        help="lockstep: a generation's runs advance together in lanes (default); single: one run at a time",
+    )
+    tune.add_argument(
+        "--generation",
+        type=GENERATION,
+        help="trials a study asks and evaluates at once (default: 8 with lockstep, else one per free worker)",
+    )
     tune.set_defaults(handler=_tune)

@@ -83,7 +83,7 @@ def run_tuning(
                 gain_sets[f"{name} Table 2"] = (entry["source"], entry["table2"])
                 if entry["tuned"] is not None:
                     gain_sets[f"{name} tuned"] = (entry["source"], entry["tuned"])
-            rows = heldout_rows(pool, gain_sets, draw_samples(spec, heldout_seed, heldout_samples))
+            rows = heldout_rows(pool, gain_sets, draw_samples(spec, heldout_seed, heldout_samples), settings.engine)
             heldout = _statistics(rows, list(results["controllers"]), gain_sets)
             heldout.update(seed=heldout_seed, samples=heldout_samples, seconds=time.perf_counter() - started)
             _write_rows(out / "heldout.csv", rows)
@@ -135,6 +135,11 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
         writer.writerows(rows)
 
 
+def _generations(results: dict) -> str:
+    sizes = sorted({int(size) for size in results.get("batch_size", {}).values()})
+    return "trials asked " + (" or ".join(map(str, sizes)) if sizes else "?") + " at a time"
+
+
 def _report(results: dict, heldout: dict | None) -> str:
     settings, training = results["settings"], results["training"] or {}
     aggregate = "mean" if settings["quantile"] is None else f"quantile {settings['quantile']}"
@@ -148,7 +153,8 @@ def _report(results: dict, heldout: dict | None) -> str:
         f"{training.get('samples', '?')} training samples, seed {training.get('seed', '?')}, "
         f"vary {training.get('vary', {})}, fixed {training.get('fixed', {})})"
         + (f", torque noise <= {settings['max_torque_noise']} N·m" if settings["max_torque_noise"] else "")
-        + f". Study time this session: {results['wall_seconds_this_session']:.0f} s.",
+        + f". Study time this session: {results['wall_seconds_this_session']:.0f} s "
+        f"({results.get('engine', 'single')} engine, {_generations(results)}).",
         "",
         "| controller | trials (failed) | train RMSE_x [mm] Table 2 → tuned | tuned gains |",
         "|---|---|---|---|",

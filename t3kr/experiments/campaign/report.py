@@ -42,7 +42,8 @@ def markdown(summary: dict) -> str:
     if spec.get("description"):
         lines += [spec["description"], ""]
     lines += [
-        f"{summary['rows']} runs ({summary['computed']} computed in this call, {summary['elapsed_s']:.0f} s); "
+        f"{summary['rows']} runs ({summary['computed']} computed in this call, {summary['elapsed_s']:.0f} s, "
+        f"{summary.get('engine', 'single')} engine); "
         f"seed {spec['seed']}, preset {spec['preset'] or 'paper (defaults)'}.",
         "",
         "Varied: "
@@ -131,8 +132,13 @@ def _json_ready(value):
     return value
 
 
-def write_outputs(out: Path, spec: CampaignSpec, table, elapsed_s: float, computed: int) -> dict:
-    """Write summary.json, report.md, and the two figures into `out`; return the summary."""
+def write_outputs(
+    out: Path, spec: CampaignSpec, table, elapsed_s: float, computed: int, engine: str = "lockstep"
+) -> dict:
+    """Write summary.json, report.md, and the two figures into `out`; return the summary.
+
+    `engine` is the engine that ran this call's runs ("lockstep" or "single").
+    """
     out = Path(out)
     varied = list(spec.vary)
     figures = {"ecdf": ecdf_figure(table, out / ECDF_FIGURE).name}
@@ -150,6 +156,7 @@ def write_outputs(out: Path, spec: CampaignSpec, table, elapsed_s: float, comput
         "rows": table.num_rows,
         "computed": computed,
         "elapsed_s": elapsed_s,
+        "engine": engine,
         **summarize(table, spec.reference, spec.bootstrap_resamples),
         "main_factors": main_factors(table, varied),
         "figures": figures,

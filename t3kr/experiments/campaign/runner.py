@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from t3kr.errors import DivergenceError
+from t3kr.errors import DivergenceError, ParameterError
 from t3kr.experiments.campaign import CampaignError
 from t3kr.experiments.campaign.results import (
     append_rows,
@@ -40,6 +40,16 @@ from t3kr.experiments.campaign.sampling import Sample, sample_conditions
 from t3kr.experiments.campaign.spec import CampaignSpec
 from t3kr.experiments.campaign.task_source import MODEL_AND_RUN_FIELDS as MODEL_AND_RUN_FIELDS
 from t3kr.experiments.campaign.task_source import scenario_for as scenario_for
+from t3kr.experiments.lockstep import run_lanes
+from t3kr.experiments.run import Run
+from t3kr.experiments.task import PreparedRun, Task
+
+ENGINES = ("lockstep", "single")
+"""How a campaign or a tuning study runs its runs: in lockstep lanes (the default), or one at a time."""
+
+LOCKSTEP_TASKS_PER_WORKER = 4
+"""With the lockstep engine, a campaign's samples are cut into this many Dask tasks per worker
+(unless `samples_per_task` asks for more per task): few enough for long lanes, enough to balance."""
 
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
@@ -73,27 +83,77 @@ def _nan_row(sample: Sample, controller: str, status: str, error: str, diverged_
 
 
 def run_sample(spec: CampaignSpec, sample: Sample, controllers: tuple[str, ...]) -> list[dict]:
-    """Rows of `controllers` on one sample: same conditions, same noise seed for each."""
+    """Rows of `controllers` on one sample, run one by one: same conditions, same noise seed for each."""
     rows = []
     task = None
     for controller in controllers:
         if sample.conditions is None:
-            row = _nan_row(sample, controller, "failed", sample.error)
-        else:
+            rows.append(_unbuilt_row(sample, controller))
+            continue
+        try:
+            task = task or spec.task.build(sample.conditions, sample.parameters)
+            rows.append(outcome_row(sample, controller, _prepare(spec, task, sample, controller).simulate(), task))
+        except Exception as error:  # noqa: BLE001 - a divergence or any other failure is a row
+            rows.append(outcome_row(sample, controller, error, task))
+    return rows
+
+
+def _unbuilt_row(sample: Sample, controller: str) -> dict:
+    """The row of a run whose sample's conditions could not be built (`Sample.error` says why)."""
+    row = _nan_row(sample, controller, "failed", sample.error)
+    row.update(sample.values)
+    return row
+
+
+def _prepare(spec: CampaignSpec, task: Task, sample: Sample, controller: str) -> PreparedRun:
+    gains: dict[str, Any] = dict(spec.gains.get(controller, {}))
+    return task.prepare(spec.plugins.get(controller, controller), seed=sample.noise_seed, **gains)
+
+
+def outcome_row(sample: Sample, controller: str, outcome: Run | Exception, task: Task | None) -> dict:
+    """The row of one run: its indices, or why it diverged or failed (with the sample's values)."""
+    if isinstance(outcome, Run) and task is not None:
+        row = _nan_row(sample, controller, "ok", "")
+        row.update(index_values(outcome.indices(), task.indices))
+    elif isinstance(outcome, DivergenceError):
+        reason = outcome.headline + (f" ({outcome.detail})" if outcome.detail else "")
+        row = _nan_row(sample, controller, "diverged", " ".join(reason.split()), outcome.time)  # one line
+    else:
+        row = _nan_row(sample, controller, "failed", f"{type(outcome).__name__}: {outcome}".splitlines()[0])
+    row.update(sample.values)
+    return row
+
+
+def lockstep_rows(spec: CampaignSpec, batch: list[tuple[int, tuple[str, ...]]]) -> list[dict]:
+    """The rows of a batch run in lockstep lanes (`run_lanes`), in the order `run_sample` gives them.
+
+    A run that cannot be built is a failed row at once; if the lanes themselves fail (a
+    controller that raises in a step, say), the batch is run again one run at a time, so
+    that the failure is the row of the run that caused it.
+    """
+    rows: list[dict | None] = []
+    pending: list[tuple[int, Sample, str, Task, PreparedRun]] = []
+    samples = [sample_conditions(spec, index) for index, _ in batch]
+    for sample, (_, controllers) in zip(samples, batch, strict=True):
+        task = None
+        for controller in controllers:
+            if sample.conditions is None:
+                rows.append(_unbuilt_row(sample, controller))
+                continue
             try:
                 task = task or spec.task.build(sample.conditions, sample.parameters)
-                gains: dict[str, Any] = dict(spec.gains.get(controller, {}))
-                run = task.run(spec.plugins.get(controller, controller), seed=sample.noise_seed, **gains)
-                row = _nan_row(sample, controller, "ok", "")
-                row.update(index_values(run.indices(), task.indices))
-            except DivergenceError as error:
-                reason = error.headline + (f" ({error.detail})" if error.detail else "")
-                row = _nan_row(sample, controller, "diverged", " ".join(reason.split()), error.time)  # one line
-            except Exception as error:  # noqa: BLE001 - any other failure is a row, not a lost campaign
-                row = _nan_row(sample, controller, "failed", f"{type(error).__name__}: {error}".splitlines()[0])
-        row.update(sample.values)
-        rows.append(row)
-    return rows
+                pending.append((len(rows), sample, controller, task, _prepare(spec, task, sample, controller)))
+                rows.append(None)
+            except Exception as error:  # noqa: BLE001 - a failure to build is this run's row
+                rows.append(outcome_row(sample, controller, error, task))
+    try:
+        outcomes = run_lanes([prepared for *_, prepared in pending])
+    except Exception:  # noqa: BLE001 - find the run that failed, one by one
+        return [row for sample, (_, controllers) in zip(samples, batch, strict=True)
+                for row in run_sample(spec, sample, controllers)]  # fmt: skip
+    for (position, sample, controller, task, _), outcome in zip(pending, outcomes, strict=True):
+        rows[position] = outcome_row(sample, controller, outcome, task)
+    return [row for row in rows if row is not None]
 
 
 def index_values(indices, reported: tuple[str, ...]) -> dict[str, Any]:
@@ -111,22 +171,39 @@ def index_values(indices, reported: tuple[str, ...]) -> dict[str, Any]:
     return row
 
 
-def run_batch(spec: CampaignSpec, batch: list[tuple[int, tuple[str, ...]]]) -> list[dict]:
-    """One task: rows of every (sample index, controllers) of `batch` (runs on a worker)."""
+def run_batch(spec: CampaignSpec, batch: list[tuple[int, tuple[str, ...]]], engine: str = "lockstep") -> list[dict]:
+    """One task: rows of every (sample index, controllers) of `batch` (runs on a worker).
+
+    Args:
+        spec: the campaign.
+        batch: (sample index, its pending controllers) pairs.
+        engine: "lockstep" (every run of the batch in lanes) or "single" (one run at a time);
+            the rows agree to integration round-off.
+    """
+    if engine == "lockstep":
+        return lockstep_rows(spec, batch)
     rows = []
     for index, controllers in batch:
         rows.extend(run_sample(spec, sample_conditions(spec, index), controllers))
     return rows
 
 
-def plan_batches(spec: CampaignSpec, done: set[tuple[int, str]]) -> list[list[tuple[int, tuple[str, ...]]]]:
-    """The tasks still to run: pending controllers per sample, `samples_per_task` samples per task."""
+def plan_batches(
+    spec: CampaignSpec, done: set[tuple[int, str]], engine: str = "single", workers: int = 1
+) -> list[list[tuple[int, tuple[str, ...]]]]:
+    """The tasks still to run: pending controllers per sample, `samples_per_task` samples per task.
+
+    With the lockstep engine a task takes more samples when that still gives every worker
+    `LOCKSTEP_TASKS_PER_WORKER` tasks: its runs share lanes.
+    """
     pending = []
     for index in range(spec.samples):
         controllers = tuple(name for name in spec.controllers if (index, name) not in done)
         if controllers:
             pending.append((index, controllers))
     size = spec.samples_per_task
+    if engine == "lockstep":
+        size = max(size, math.ceil(len(pending) / (LOCKSTEP_TASKS_PER_WORKER * max(1, workers))))
     return [pending[start : start + size] for start in range(0, len(pending), size)]
 
 
@@ -268,6 +345,7 @@ def run_campaign(
     on_start: Callable[[str], None] | None = None,
     write_report: bool = True,
     verbose: bool = False,
+    engine: str = "lockstep",
 ) -> CampaignResult:
     """Run every (sample, controller) of `spec` not yet in `out`, then write the statistics.
 
@@ -282,21 +360,24 @@ def run_campaign(
         on_start: called with the dashboard link once the client is connected.
         write_report: write summary.json, report.md and the figures at the end.
         verbose: show distributed's own log records (`dask_client`).
+        engine: "lockstep" (each task's runs in lanes) or "single" (one run at a time); the
+            report says which ran.
 
     Raises:
         FileExistsError: `out` is not empty and `resume` is False.
-        ParameterError: `resume` on a folder of another spec.
+        ParameterError: `resume` on a folder of another spec, or an unknown engine.
         CampaignError: called at the top level of a script that a local worker imports
             (the message says what to add), or a lost worker or scheduler.
     """
     from distributed import as_completed
 
     refuse_inside_a_worker_import()
+    if engine not in ENGINES:
+        raise ParameterError(name="engine", value=engine, expected=" or ".join(ENGINES))
     start = time.perf_counter()
     out = Path(out)
     prepare_folder(out, spec, resume)
     table_schema = schema(spec)
-    batches = plan_batches(spec, done_pairs(read_table(out, table_schema)))
     computed = 0
     dashboard = ""
     context = contextlib.nullcontext(client) if client is not None else dask_client(workers, scheduler, verbose=verbose)
@@ -304,6 +385,8 @@ def run_campaign(
         dashboard = getattr(active, "dashboard_link", "") or ""
         if on_start is not None:
             on_start(dashboard)
+        workers_now = len(active.scheduler_info().get("workers", {}))
+        batches = plan_batches(spec, done_pairs(read_table(out, table_schema)), engine, workers_now)
         bar: Any = (
             progress(
                 total=spec.runs,
@@ -314,7 +397,7 @@ def run_campaign(
             if progress
             else None
         )
-        futures = [active.submit(run_batch, spec, batch, pure=False) for batch in batches]
+        futures = [active.submit(run_batch, spec, batch, engine, pure=False) for batch in batches]
         try:
             for future in as_completed(futures):
                 try:
@@ -341,5 +424,6 @@ def run_campaign(
     if write_report:
         from t3kr.experiments.campaign.report import write_outputs
 
-        summary = write_outputs(out, spec, table, elapsed_s=time.perf_counter() - start, computed=computed)
+        elapsed = time.perf_counter() - start
+        summary = write_outputs(out, spec, table, elapsed_s=elapsed, computed=computed, engine=engine)
     return CampaignResult(out, table, summary, computed, time.perf_counter() - start, dashboard)

@@ -13,17 +13,21 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from t3kr.experiments.tuning.objective import evaluate
+from t3kr.experiments.tuning.objective import evaluate, evaluate_per_sample
 from t3kr.experiments.tuning.training import Sample
 
 
-def heldout_rows(executor, gain_sets: dict[str, tuple[str, dict]], samples: Sequence[Sample]) -> list[dict]:
+def heldout_rows(
+    executor, gain_sets: dict[str, tuple[str, dict]], samples: Sequence[Sample], engine: str = "lockstep"
+) -> list[dict]:
     """Run every gain set on every sample.
 
     Args:
         executor: where the runs go (`parallel.executor(...)`).
         gain_sets: {label: (controller, gains)}, e.g. {"IRC tuned": ("IRC", {...})}.
         samples: the held-out samples.
+        engine: "lockstep" (one submission per gain set, its samples in lanes) or "single"
+            (one submission per run).
 
     Returns:
         One row per (label, sample): label, controller, sample, status ("ok" or "diverged"),
@@ -31,25 +35,30 @@ def heldout_rows(executor, gain_sets: dict[str, tuple[str, dict]], samples: Sequ
     """
     keys = {}
     for label, (controller, gains) in gain_sets.items():
+        if engine == "lockstep":
+            future = executor.submit(evaluate_per_sample, controller, gains, list(samples))
+            keys[future] = (label, controller, [sample.index for sample in samples])
+            continue
         for sample in samples:
-            keys[executor.submit(evaluate, controller, gains, [sample])] = (label, controller, sample.index)
+            keys[executor.submit(evaluate, controller, gains, [sample])] = (label, controller, [sample.index])
     rows = []
     for _ in range(len(keys)):
         future = executor.next_done()
-        label, controller, index = keys[future]
-        result = future.result()
-        ok = result.diverged is None
-        rows.append(
-            {
-                "label": label,
-                "controller": controller,
-                "sample": index,
-                "status": "ok" if ok else "diverged",
-                "rmse_x_mm": result.rmse_x_mm[0] if ok else math.inf,
-                "torque_noise_nm": result.torque_noise_nm[0] if ok else math.inf,
-                "message": result.diverged or "",
-            }
-        )
+        label, controller, indices = keys[future]
+        results = future.result()
+        for index, result in zip(indices, results if engine == "lockstep" else [results], strict=True):
+            ok = result.diverged is None
+            rows.append(
+                {
+                    "label": label,
+                    "controller": controller,
+                    "sample": index,
+                    "status": "ok" if ok else "diverged",
+                    "rmse_x_mm": result.rmse_x_mm[0] if ok else math.inf,
+                    "torque_noise_nm": result.torque_noise_nm[0] if ok else math.inf,
+                    "message": result.diverged or "",
+                }
+            )
     return sorted(rows, key=lambda row: (row["label"], row["sample"]))
 
 

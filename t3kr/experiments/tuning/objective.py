@@ -2,6 +2,9 @@
 
 `evaluate(controller, gains, samples)` is a pure function of its arguments (picklable, so
 Dask workers run it); the tasks it needs are built once per process and cached (`Sample.task`).
+`evaluate_generation(controller, gain_sets, samples)` scores a generation of gain sets at once:
+its runs (gain sets × samples) advance together in lockstep lanes, and each gain set's
+`Evaluation` is what `evaluate` gives it, to integration round-off.
 A run that diverges ends the evaluation: the trial is then told to Optuna as failed
 (`TrialState.FAIL`), never scored with a made-up large number.
 """
@@ -17,6 +20,8 @@ from typing import Any
 import numpy as np
 
 from t3kr.errors import DivergenceError, ParameterError
+from t3kr.experiments.lockstep import run_lanes
+from t3kr.experiments.run import Run
 from t3kr.experiments.tuning.training import Sample
 
 
@@ -71,3 +76,47 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
         if not math.isfinite(rmse[-1]):
             return Evaluation(tuple(rmse), tuple(noise), f"sample {sample.index}: non-finite RMSE", 0.0)
     return Evaluation(tuple(rmse), tuple(noise), None, time.perf_counter() - started)
+
+
+def evaluate_generation(
+    controller: str, gain_sets: Sequence[dict[str, float]], samples: Sequence[Sample]
+) -> list[Evaluation]:
+    """Run `controller` with each of `gain_sets` on every sample, all the runs in lanes together.
+
+    Returns:
+        One `Evaluation` per gain set, as `evaluate` gives it: the samples in order up to the
+        first divergence (the runs past it are run but not scored); `seconds` is the
+        generation's wall time shared equally.
+    """
+    started = time.perf_counter()
+    outcomes = run_lanes([_prepared(controller, gains, sample) for gains in gain_sets for sample in samples])
+    share = (time.perf_counter() - started) / max(1, len(gain_sets))
+    size = len(samples)
+    return [_scored(samples, outcomes[p * size : (p + 1) * size], share) for p in range(len(gain_sets))]
+
+
+def evaluate_per_sample(controller: str, gains: dict[str, float], samples: Sequence[Sample]) -> list[Evaluation]:
+    """One gain set on every sample, in lanes together: one `Evaluation` per sample (held-out rows)."""
+    started = time.perf_counter()
+    outcomes = run_lanes([_prepared(controller, gains, sample) for sample in samples])
+    share = (time.perf_counter() - started) / max(1, len(samples))
+    return [_scored([sample], [outcome], share) for sample, outcome in zip(samples, outcomes, strict=True)]
+
+
+def _prepared(controller: str, gains: dict[str, float], sample: Sample):
+    return sample.task().prepare(controller, seed=sample.noise_seed, **dict(gains))
+
+
+def _scored(samples: Sequence[Sample], outcomes: Sequence[Run | DivergenceError], seconds: float) -> Evaluation:
+    """The `Evaluation` of one gain set from its runs on `samples`, as `evaluate` scores them."""
+    rmse: list[float] = []
+    noise: list[float] = []
+    for sample, outcome in zip(samples, outcomes, strict=True):
+        if not isinstance(outcome, Run):
+            return Evaluation(tuple(rmse), tuple(noise), f"sample {sample.index}: {outcome.headline}", seconds)
+        indices = outcome.indices()
+        rmse.append(indices.rmse_x_mm)
+        noise.append(math.sqrt(float(np.mean(np.square(indices.torque_noise_nm)))))
+        if not math.isfinite(rmse[-1]):
+            return Evaluation(tuple(rmse), tuple(noise), f"sample {sample.index}: non-finite RMSE", seconds)
+    return Evaluation(tuple(rmse), tuple(noise), None, seconds)

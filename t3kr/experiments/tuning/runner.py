@@ -23,7 +23,7 @@ from pathlib import Path
 from t3kr import checks
 from t3kr.errors import ParameterError
 from t3kr.experiments.controllers import resolve_controller
-from t3kr.experiments.tuning.objective import Evaluation, evaluate
+from t3kr.experiments.tuning.objective import Evaluation, evaluate, evaluate_generation
 from t3kr.experiments.tuning.parallel import InProcess
 from t3kr.experiments.tuning.space import check_within, start_gains, suggest
 from t3kr.experiments.tuning.study import (
@@ -41,6 +41,13 @@ from t3kr.experiments.tuning.study import (
 )
 from t3kr.experiments.tuning.training import Sample
 
+ENGINES = ("lockstep", "single")
+"""How trials are run: a generation's runs in lockstep lanes, or one run at a time."""
+
+GENERATION = 8
+"""Trials a study evaluates at once with the lockstep engine by default: CMA-ES's own population
+for 4–5 gains (4 + ⌊3 ln d⌋), and 8 × the training samples lanes per generation."""
+
 
 @dataclass(frozen=True)
 class TuneSettings:
@@ -56,6 +63,12 @@ class TuneSettings:
         max_torque_noise: a trial whose torque noise exceeds this [N·m] is infeasible; None: no constraint.
         seed: the samplers' seed.
         plugins: {label: "package.module:Class"} of the controllers named by import path.
+        engine: "lockstep" (a study's generation of trials × the training samples run as
+            lanes together) or "single" (one run at a time); the scores agree to round-off.
+        generation: trials a study asks and evaluates at once (its sampler sees the results
+            generation by generation); None: `GENERATION` with the lockstep engine, else
+            enough to keep the workers busy (`batch_size`). Stored with a study: a resumed
+            study keeps its own.
     """
 
     controllers: tuple[str, ...]
@@ -66,6 +79,8 @@ class TuneSettings:
     max_torque_noise: float | None = None
     seed: int = 0
     plugins: dict[str, str] = field(default_factory=dict)
+    engine: str = "lockstep"
+    generation: int | None = None
 
     def __post_init__(self) -> None:
         choices = [resolve_controller(name, self.plugins) for name in self.controllers]
@@ -84,6 +99,10 @@ class TuneSettings:
             checks.real("--quantile", self.quantile, low=0.0, high=1.0, low_open=True)
         if self.max_torque_noise is not None:
             checks.positive("--max-torque-noise", self.max_torque_noise, "N·m")
+        if self.engine not in ENGINES:
+            raise ParameterError(name="--engine", value=self.engine, expected=" or ".join(ENGINES))
+        if self.generation is not None:
+            checks.integer("--generation", self.generation, low=1)
 
     def source(self, label: str) -> str:
         """What builds the controller of `label`: the label itself, or a plug-in's path."""
@@ -129,7 +148,8 @@ def tune(
     out.mkdir(parents=True, exist_ok=True)
     url = storage_url(storage, out)
     executor = executor or InProcess()
-    keyed = {key: value for key, value in asdict(settings).items() if key not in ("controllers", "trials", "plugins")}
+    how = ("controllers", "trials", "plugins", "engine", "generation")  # the study records the generation itself
+    keyed = {key: value for key, value in asdict(settings).items() if key not in how}
     study_settings = {**keyed, "samples": [sample.description() for sample in samples]}
     study_settings = json.loads(json.dumps(study_settings))  # as the storage gives it back (tuples as lists)
     try:
@@ -152,8 +172,11 @@ def tune(
         _restore(out, found)
         raise
     to_launch = {name: settings.trials - len(evaluated_trials(study)) for name, study in studies.items()}
-    size = batch_size(executor.workers, len(studies))
+    lockstep = settings.engine == "lockstep" and evaluate_fn is evaluate
+    size = settings.generation or (GENERATION if lockstep else batch_size(executor.workers, len(studies)))
     sizes = {name: _study_batch_size(study, size) for name, study in studies.items()}
+    # A generation is cut into as many submissions as keep the workers busy beside the other studies.
+    parts = batch_size(executor.workers, len(studies)) if lockstep else None
     bar = progress(total=sum(max(0, n) for n in to_launch.values()), desc="trials") if progress else None
     started = time.perf_counter()
     batches: dict[str, list] = {name: [] for name in studies}  # (trial, future), in trial order
@@ -161,14 +184,27 @@ def tune(
     owner: dict = {}  # future -> study name
 
     def launch(name: str) -> None:
+        asked = []
         for _ in range(min(sizes[name], to_launch[name])):
             trial = studies[name].ask()
             gains = suggest(trial, settings.source(name))
             check_within(settings.source(name), gains)
             to_launch[name] -= 1
-            future = executor.submit(evaluate_fn, settings.source(name), gains, list(samples))
+            asked.append((trial, gains))
+        if parts is None:  # one submission per trial
+            chunks = [asked[i : i + 1] for i in range(len(asked))]
+        else:  # the generation's runs in lanes, in `parts` submissions
+            step = math.ceil(len(asked) / parts)
+            chunks = [asked[i : i + step] for i in range(0, len(asked), step)]
+        for chunk in chunks:
+            trials = [trial for trial, _ in chunk]
+            if parts is None:
+                future = executor.submit(evaluate_fn, settings.source(name), chunk[0][1], list(samples))
+            else:
+                gain_sets = [gains for _, gains in chunk]
+                future = executor.submit(evaluate_generation, settings.source(name), gain_sets, list(samples))
             owner[future] = name
-            batches[name].append((trial, future))
+            batches[name].append((trials, future))
 
     def tell_batch(name: str) -> None:
         """Tell the batch of `name` in trial order.
@@ -177,16 +213,18 @@ def tune(
         whole batch is told.
         """
         error: BaseException | None = None
-        for trial, future in batches[name]:
+        for trials, future in batches[name]:
             try:
-                evaluation = future.result()
+                result = future.result()
             except BaseException as raised:
-                studies[name].tell(trial, state=optuna.trial.TrialState.FAIL)
+                for trial in trials:
+                    studies[name].tell(trial, state=optuna.trial.TrialState.FAIL)
                 error = error or raised
                 continue
-            _tell(studies[name], trial, evaluation, settings, optuna)
-            if bar is not None:
-                bar.update(1)
+            for trial, evaluation in zip(trials, result if parts is not None else [result], strict=True):
+                _tell(studies[name], trial, evaluation, settings, optuna)
+                if bar is not None:
+                    bar.update(1)
         batches[name], finished[name] = [], 0
         if error is not None:
             raise error
@@ -204,6 +242,7 @@ def tune(
         if bar is not None:
             bar.close()
     results = _results(studies, settings, url, spec, time.perf_counter() - started, sizes)
+    results["engine"] = "lockstep" if lockstep else "single"
     _write(out, results, studies)
     return results
 
