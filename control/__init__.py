@@ -1,7 +1,8 @@
 """Feedback and feedforward controllers, generic in the number of actuators.
 
 Every controller follows :class:`Controller`: ``reset(reference)`` once per run,
-then ``step(k, q, qd) -> torque`` once per control period. The control laws
+then ``step(k, q, qd) -> torque`` once per control period. :func:`stack_controllers`
+steps the controllers of B runs ("lanes") together (:class:`LaneController`). The control laws
 are also available as pure functions of an explicit state (``rise_step``,
 ``st_smc_step``, ``pid_step``, ``mfc_input``, ...). Gains are frozen
 dataclasses whose defaults are the paper's Table 2 where it gives them; each controller class
@@ -31,6 +32,7 @@ from .factory import make_controller
 from .ff_rise import FfRiseController
 from .ipid import IpidController, IpidGains, PidState, pid_step
 from .irc import IrcController, IrcGains
+from .lanes import VECTORISED_CLASSES, LaneBatch, LaneController, PerLane, stack_controllers
 from .mfc import ModelFreeController, mfc_input
 from .model import DynamicsModel, TrajectoryDynamicsModel, check_model, feedforward_torque, gravity_torque
 from .pd import PdController, PdGains, pd_torque
@@ -63,14 +65,18 @@ __all__ = [
     "IrcController",
     "IrcGains",
     "JointReference",
+    "LaneBatch",
+    "LaneController",
     "ModelFreeController",
     "PdController",
     "PdGains",
+    "PerLane",
     "PidState",
     "RiseGains",
     "RiseState",
     "StSmcGains",
     "StSmcState",
+    "VECTORISED_CLASSES",
     "TrajectoryDynamicsModel",
     "UltraLocalEstimator",
     "algebraic_weights",
@@ -93,6 +99,7 @@ __all__ = [
     "rise_step",
     "st_smc_initial_state",
     "st_smc_step",
+    "stack_controllers",
     "start_up_estimate",
     "zoh_input_weights",
 ]

@@ -34,6 +34,10 @@ class _Ring:
             self._buf[self._pos] = row
             self._buf[self._pos + self._size] = row
 
+    def keep_columns(self, columns: np.ndarray) -> None:
+        """Keep only these columns of every row, in this order (a lane batch dropping lanes)."""
+        self._buf = np.ascontiguousarray(self._buf[:, columns])  # C order: the FIR product sums as before
+
     def tail(self, c: int) -> np.ndarray:
         """View of the last c rows, oldest first (c <= size)."""
         end = self._pos + self._size + 1

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from typing import ClassVar, Generic, Protocol, TypeVar, runtime_checkable
+from collections.abc import Sequence
+from typing import Any, ClassVar, Generic, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
 from t3kr import checks
 from t3kr.errors import ParameterError, T3KRError
 
+from ._lane_state import stack_gains, stack_tables, take_gains, take_table
 from ._validation import Gains, GainValue
 from .model import DynamicsModel, feedforward_torque
 from .reference import JointReference
@@ -143,17 +145,47 @@ class _TrackingBase(Generic[GainsT]):
         if not isinstance(reference, JointReference):
             raise ParameterError(f"reset() needs a JointReference, got {type(reference).__name__}")
         self.gains.check_joints(reference.n)
+        self._start(reference, (reference.n,))
+        self._on_reset(reference)
+
+    def _start(self, reference: JointReference, shape: tuple[int, ...]) -> None:
         self._reference = reference
         self._q_d = reference.q
         self._qd_d = reference.qd
         self._qdd_d = reference.qdd
         self._dt = reference.dt
         self._n_samples = reference.t.shape[0]
-        self._shape = (reference.n,)
+        self._shape = shape
         self._next_k = -1
-        self._on_reset(reference)
 
     def _on_reset(self, reference: JointReference) -> None:
+        raise NotImplementedError
+
+    # Lanes (:mod:`.lanes`): a copy of one lane's controller becomes the kernel of a batch.
+    # Its step, the one-run code, then takes (B, n) arrays: the per-lane state is stacked
+    # with the lanes first ((B, n); tables (N, B, n)) and every operation is elementwise.
+
+    def _reset_lanes(self, reference: JointReference, lanes: Sequence[Any]) -> None:
+        """Become the kernel of `lanes` (this class each, each already ``reset(reference)``).
+
+        From then on ``step(k, q, qd)`` takes and returns arrays of shape (B, n), row j
+        what ``lanes[j].step(k, q[j], qd[j])`` gives; the lanes themselves are not stepped.
+        """
+        self.gains = stack_gains([lane.gains for lane in lanes], reference.n)
+        self._start(reference, (len(lanes), reference.n))
+        self._on_reset_lanes(reference, lanes)
+
+    def _on_reset_lanes(self, reference: JointReference, lanes: Sequence[Any]) -> None:
+        """Stack the lanes' tables and start the per-lane state at shape ``self._shape``."""
+        raise NotImplementedError
+
+    def _keep_lanes(self, index: np.ndarray) -> None:
+        """Keep the lanes `index` (distinct lane numbers, in their new order) of this kernel."""
+        self.gains = take_gains(self.gains, index)
+        self._shape = (index.shape[0], self._shape[-1])
+        self._on_keep_lanes(index)
+
+    def _on_keep_lanes(self, index: np.ndarray) -> None:
         raise NotImplementedError
 
     def _errors(self, k: int, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -212,4 +244,15 @@ class _FeedforwardTracking(_TrackingBase[GainsT]):
         self._reset_feedback(reference)
 
     def _reset_feedback(self, reference: JointReference) -> None:
+        raise NotImplementedError
+
+    def _on_reset_lanes(self, reference: JointReference, lanes: Sequence[Any]) -> None:
+        self._feedforward = stack_tables([lane._feedforward for lane in lanes])
+        self._reset_feedback(reference)
+
+    def _on_keep_lanes(self, index: np.ndarray) -> None:
+        self._feedforward = take_table(self._feedforward, index)
+        self._keep_feedback(index)
+
+    def _keep_feedback(self, index: np.ndarray) -> None:
         raise NotImplementedError

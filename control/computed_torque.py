@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -85,11 +86,31 @@ class ComputedTorqueController(_TrackingBase[ComputedTorqueGains]):
         super().__init__()
         self.model = model
         self.gains = ComputedTorqueGains() if gains is None else gains
+        self._lane_models: list[DynamicsModel] | None = None
 
     def _on_reset(self, reference: JointReference) -> None:
         check_model(self.model, reference.q[0], reference.qd[0])
 
+    def _on_reset_lanes(self, reference: JointReference, lanes: Sequence[Any]) -> None:
+        self._lane_models = [lane.model for lane in lanes]
+
+    def _on_keep_lanes(self, index: np.ndarray) -> None:
+        self._lane_models = [self._lane_models[j] for j in index]  # type: ignore[index]  # set at reset
+
     def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
         e1, e1_dot = self._errors(k, q, qd)
-        return computed_torque(self.model, self.gains, q, qd, self._qdd_d[k], e1, e1_dot)
+        if self._lane_models is None:
+            return computed_torque(self.model, self.gains, q, qd, self._qdd_d[k], e1, e1_dot)
+        return self._lane_torques(q, qd, self._qdd_d[k] + self.gains.Kd * e1_dot + self.gains.Kp * e1)
+
+    def _lane_torques(self, q: np.ndarray, qd: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """τ_j = M_j(q_j)v_j + C_j(q_j, q̇_j)q̇_j + G_j(q_j) for each lane j, each by its own model.
+
+        The models are the lanes' own objects, with no batched evaluation: one call of
+        each per lane, as a lone controller makes; the outer loop v is computed for all lanes.
+        """
+        tau = np.empty(self._shape)
+        for j, model in enumerate(self._lane_models):  # type: ignore[arg-type]  # set at reset
+            tau[j] = model.M(q[j]) @ v[j] + model.C(q[j], qd[j]) @ qd[j] + model.G(q[j])
+        return tau

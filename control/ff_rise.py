@@ -7,6 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ._lane_state import take_state
 from ._validation import GainSpace
 from .base import _FeedforwardTracking, filtered_error
 from .model import DynamicsModel
@@ -49,6 +50,9 @@ class FfRiseController(_FeedforwardTracking[RiseGains]):
 
     def _reset_feedback(self, reference: JointReference) -> None:
         self._state = None
+
+    def _keep_feedback(self, index: np.ndarray) -> None:
+        self._state = take_state(self._state, index)
 
     def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torque for sample k (see :class:`~t3kr.control.Controller`)."""

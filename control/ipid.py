@@ -8,6 +8,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from ._lane_state import take_state
 from ._validation import Gains, GainSpace, GainValue
 from .estimators import EstimatorSpec
 from .mfc import ModelFreeController
@@ -98,7 +99,10 @@ class IpidController(ModelFreeController[IpidGains]):
         self.gains = IpidGains() if gains is None else gains
 
     def _reset_feedback(self, reference: JointReference) -> None:
-        self._pid = PidState(np.zeros(reference.n))
+        self._pid = PidState(np.zeros(self._shape))  # (n,), or (B, n) for lanes
+
+    def _keep_feedback(self, index: np.ndarray) -> None:
+        self._pid = take_state(self._pid, index)  # type: ignore[assignment]  # not None
 
     def _feedback(self, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:
         u_c, self._pid = pid_step(self.gains, self._pid, e1, e1_dot, self._dt)

@@ -8,6 +8,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ._lane_state import take_state
 from ._validation import GainSpace, GainValue
 from .base import filtered_error
 from .estimators import EstimatorSpec
@@ -76,6 +77,9 @@ class IrcController(ModelFreeController[IrcGains]):
 
     def _reset_feedback(self, reference: JointReference) -> None:
         self._rise = None
+
+    def _keep_feedback(self, index: np.ndarray) -> None:
+        self._rise = take_state(self._rise, index)
 
     def _feedback(self, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:
         e2 = filtered_error(self.gains.lam, e1, e1_dot)

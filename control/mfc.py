@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any, cast
+
 import numpy as np
 
+from ._lane_estimator import LaneEstimator
 from ._validation import GainValue
 from .base import GainsT, _TrackingBase
 from .estimators import EstimatorSpec, UltraLocalEstimator, as_estimator_spec
@@ -48,6 +52,17 @@ class ModelFreeController(_TrackingBase[GainsT]):
         self._reset_feedback(reference)
 
     def _reset_feedback(self, reference: JointReference) -> None:
+        raise NotImplementedError
+
+    def _on_reset_lanes(self, reference: JointReference, lanes: Sequence[Any]) -> None:
+        self._f_estimator = LaneEstimator(self.estimator, reference.dt, (len(lanes), reference.n))
+        self._reset_feedback(reference)
+
+    def _on_keep_lanes(self, index: np.ndarray) -> None:
+        cast(LaneEstimator, self._f_estimator).keep(index)
+        self._keep_feedback(index)
+
+    def _keep_feedback(self, index: np.ndarray) -> None:
         raise NotImplementedError
 
     def _feedback(self, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:

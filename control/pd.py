@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
+from ._lane_state import stack_tables, take_table
 from ._validation import Gains, GainSpace, GainValue
 from .base import _TrackingBase
 from .model import DynamicsModel, gravity_torque
@@ -65,6 +67,17 @@ class PdController(_TrackingBase[PdGains]):
 
     def _on_reset(self, reference: JointReference) -> None:
         self._gravity = None if self.model is None else gravity_torque(self.model, reference)
+
+    def _on_reset_lanes(self, reference: JointReference, lanes: Sequence[Any]) -> None:
+        tables = [lane._gravity for lane in lanes]
+        if all(table is None for table in tables):
+            self._gravity = None
+        else:  # a lane without a model adds zeros: x + 0.0 is x
+            zeros = np.zeros(reference.q.shape)
+            self._gravity = stack_tables([zeros if table is None else table for table in tables])
+
+    def _on_keep_lanes(self, index: np.ndarray) -> None:
+        self._gravity = None if self._gravity is None else take_table(self._gravity, index)
 
     def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torque for sample k (see :class:`~t3kr.control.Controller`)."""

@@ -8,6 +8,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from ._lane_state import take_state
 from ._validation import Gains, GainSpace, GainValue
 from .base import _FeedforwardTracking, filtered_error
 from .model import DynamicsModel
@@ -100,7 +101,10 @@ class FfStSmcController(_FeedforwardTracking[StSmcGains]):
         self.gains = StSmcGains() if gains is None else gains
 
     def _reset_feedback(self, reference: JointReference) -> None:
-        self._state = st_smc_initial_state(reference.n)
+        self._state = StSmcState(np.zeros(self._shape))  # st_smc_initial_state(n), or (B, n) for lanes
+
+    def _keep_feedback(self, index: np.ndarray) -> None:
+        self._state = take_state(self._state, index)  # type: ignore[assignment]  # not None
 
     def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
