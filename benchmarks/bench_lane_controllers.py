@@ -3,12 +3,13 @@
 Usage: python benchmarks/bench_lane_controllers.py [--steps N] [--repeats R] [--lanes 1,10,100,1000]
 
 For every built-in controller: the floor is one step of a lone controller, measured in
-this process; then `stack_controllers` of B controllers whose gains differ lane by lane
-(each lane its own toy model for the model-based ones) steps all B lanes per call. The
-table gives the batch's µs per lane and per step, and that cost as a fraction of the floor.
-No plant is in the loop: the measured states are fixed arrays, so only the controllers'
-own cost is timed. Computed torque calls each lane's model in a loop (a model has no
-batched interface): its figure is the model's.
+this process beside each batch size (the least is kept); then `stack_controllers` of B
+controllers steps all B lanes per call, each lane on its own toy model, its gains
+differing lane by lane (or all equal: "same gains"). The table gives the batch's µs per
+lane and per step, and that cost as a fraction of the floor. No plant is in the loop:
+the measured states are fixed arrays, so only the controllers' own cost is timed.
+Computed torque calls each lane's model in a loop (a model has no batched interface):
+its figure is the model's.
 """
 
 from __future__ import annotations
@@ -56,12 +57,12 @@ def sine_reference(steps: int, n: int, dt: float) -> JointReference:
     return JointReference(t, q, qd, qdd)
 
 
-def lane_controller(name: str, options: dict[str, object], lane: int) -> Controller:
-    """Lane `lane`'s controller: the default gains scaled by 1 + 0.01·lane, its own model."""
+def lane_controller(name: str, options: dict[str, object], lane: int, vary_gains: bool = True) -> Controller:
+    """Lane `lane`'s controller on its own model; its default gains scaled by 1 + 0.01·lane if `vary_gains`."""
     scale = 1.0 + 0.01 * lane
     probe = make_controller(name, model=ToyModel(N_JOINTS), **options)
     gains = probe.gains  # type: ignore[attr-defined]
-    scaled = {f.name: getattr(gains, f.name) * scale for f in dataclasses.fields(gains)}
+    scaled = {f.name: getattr(gains, f.name) * scale for f in dataclasses.fields(gains)} if vary_gains else {}
     return make_controller(name, model=ToyModel(N_JOINTS, scale), **{**options, **scaled})
 
 
@@ -92,9 +93,11 @@ def time_single(name: str, options: dict[str, object], reference: JointReference
     return best_time(lambda: controller.reset(reference), run, steps, repeats)
 
 
-def time_batch(name: str, options: dict[str, object], reference: JointReference, lanes: int, repeats: int) -> float:
+def time_batch(
+    name: str, options: dict[str, object], reference: JointReference, lanes: int, repeats: int, vary_gains: bool
+) -> float:
     """µs per step of a batch of `lanes` lanes (with ``observe_applied`` if it observes)."""
-    batch = stack_controllers([lane_controller(name, options, j) for j in range(lanes)])
+    batch = stack_controllers([lane_controller(name, options, j, vary_gains) for j in range(lanes)])
     rng = np.random.default_rng(0)
     shape = (reference.t.shape[0], lanes, reference.n)
     q = reference.q[:, None, :] + 1e-3 * rng.standard_normal(shape)
@@ -122,26 +125,30 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     sizes = [int(b) for b in args.lanes.split(",")]
     reference = sine_reference(args.steps, N_JOINTS, DT)
-    cases: list[tuple[str, str, dict[str, object]]] = [
-        ("irc", "irc (finite differences)", {}),
-        ("irc", "irc (algebraic, window 11)", {"estimator": Algebraic(window=11)}),
-        ("ipid", "ipid (finite differences)", {}),
-        ("ff-rise", "ff-rise", {}),
-        ("ff-st-smc", "ff-st-smc", {}),
-        ("pd", "pd + gravity", {}),
-        ("computed-torque", "computed-torque (toy model)", {}),
+    cases: list[tuple[str, str, dict[str, object], bool]] = [
+        ("irc", "irc (finite differences)", {}, True),
+        ("irc", "irc (fd, same gains all lanes)", {}, False),
+        ("irc", "irc (algebraic, window 11)", {"estimator": Algebraic(window=11)}, True),
+        ("ipid", "ipid (finite differences)", {}, True),
+        ("ff-rise", "ff-rise", {}, True),
+        ("ff-rise", "ff-rise (same gains all lanes)", {}, False),
+        ("ff-st-smc", "ff-st-smc", {}, True),
+        ("pd", "pd + gravity", {}, True),
+        ("computed-torque", "computed-torque (toy model)", {}, True),
     ]
-    print(f"n = {N_JOINTS}, dt = {DT} s, {args.steps} steps, best of {args.repeats}; gains differ lane by lane")
+    print(f"n = {N_JOINTS}, dt = {DT} s, {args.steps} steps, best of {args.repeats}")
+    print("gains differ lane by lane unless 'same gains'; each lane has its own model")
     print("per lane: µs per lane per step of the batch (ratio: that / one lone step); reset not timed")
     header = f"{'controller':30s} {'alone µs':>8s}" + "".join(f" {'B=' + str(b):>16s}" for b in sizes)
     print(header)
-    for name, label, options in cases:
-        floor = time_single(name, options, reference, args.repeats)
-        cells = []
-        for lanes in sizes:
-            per_lane = time_batch(name, options, reference, lanes, args.repeats) / lanes
-            cells.append(f" {per_lane:7.3f} ({per_lane / floor:5.3f})")
-        print(f"{label:30s} {floor:8.2f}" + "".join(cells))
+    for name, label, options, vary_gains in cases:
+        floors, per_lane = [], []
+        for lanes in sizes:  # the floor again beside each batch: the machine's load drifts
+            floors.append(time_single(name, options, reference, args.repeats))
+            per_lane.append(time_batch(name, options, reference, lanes, args.repeats, vary_gains) / lanes)
+        floor = min(floors)
+        cells = "".join(f" {cost:7.3f} ({cost / floor:5.3f})" for cost in per_lane)
+        print(f"{label:30s} {floor:8.2f}{cells}")
     return 0
 
 
