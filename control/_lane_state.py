@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from typing import Any, NamedTuple, TypeVar
+from typing import Any, NamedTuple, TypeVar, overload
 
 import numpy as np
 
@@ -62,6 +62,10 @@ def take_gains(gains: GainsT, index: np.ndarray) -> GainsT:
     return kept
 
 
+@overload
+def take_state(state: None, index: np.ndarray) -> None: ...
+@overload
+def take_state(state: StateT, index: np.ndarray) -> StateT: ...
 def take_state(state: StateT | None, index: np.ndarray) -> StateT | None:
     """A law's state (a NamedTuple of (B, n) arrays) of the lanes `index` only; None stays None."""
     if state is None:

@@ -102,7 +102,7 @@ class IpidController(ModelFreeController[IpidGains]):
         self._pid = PidState(np.zeros(self._shape))  # (n,), or (B, n) for lanes
 
     def _keep_feedback(self, index: np.ndarray) -> None:
-        self._pid = take_state(self._pid, index)  # type: ignore[assignment]  # not None
+        self._pid = take_state(self._pid, index)
 
     def _feedback(self, e1: np.ndarray, e1_dot: np.ndarray) -> np.ndarray:
         u_c, self._pid = pid_step(self.gains, self._pid, e1, e1_dot, self._dt)

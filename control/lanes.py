@@ -119,15 +119,16 @@ def stack_controllers(controllers: Sequence[Controller]) -> LaneController:
     return PerLane(lanes)
 
 
-def _vectorisable(lanes: Sequence[Controller]) -> bool:
-    first: Any = lanes[0]
+def _vectorisable(lanes: Sequence[Any]) -> bool:
+    """Every lane of one class of VECTORISED_CLASSES (and one estimator design for all)."""
+    first = lanes[0]
     cls = type(first)
     if cls not in VECTORISED_CLASSES:
         return False
-    if any(type(lane) is not cls or type(lane.gains) is not type(first.gains) for lane in lanes):  # type: ignore[attr-defined]
+    if any(type(lane) is not cls or type(lane.gains) is not type(first.gains) for lane in lanes):
         return False
-    if isinstance(first, ModelFreeController):  # one estimator for all: one FIR weight set
-        return all(lane.estimator == first.estimator for lane in lanes)  # type: ignore[attr-defined]
+    if isinstance(first, ModelFreeController):  # one FIR weight set for all lanes
+        return all(lane.estimator == first.estimator for lane in lanes)
     return True
 
 
@@ -205,6 +206,7 @@ class LaneBatch(_Lanes):
 
     def reset(self, reference: JointReference) -> None:
         """Reset every lane's controller for `reference`, then the batch (see the class doc)."""
+        self._kernel, self._shape = None, None  # until every lane has taken the reference
         for lane in self._lanes:
             lane.reset(reference)
         kernel = copy.copy(self._lanes[0])
@@ -273,6 +275,7 @@ class PerLane(_Lanes):
         """
         if not isinstance(reference, JointReference):
             raise ParameterError(f"reset() needs a JointReference, got {type(reference).__name__}")
+        self._shape = None  # until every lane has taken the reference
         for lane in self._lanes:
             lane.reset(reference)
         self._shape = (self.n_lanes, reference.n)

@@ -72,7 +72,7 @@ class PdController(_TrackingBase[PdGains]):
         tables = [lane._gravity for lane in lanes]
         if all(table is None for table in tables):
             self._gravity = None
-        else:  # a lane without a model adds zeros: x + 0.0 is x
+        else:  # a lane without a model adds zeros (x + 0.0 == x)
             zeros = np.zeros(reference.q.shape)
             self._gravity = stack_tables([zeros if table is None else table for table in tables])
 

@@ -104,7 +104,7 @@ class FfStSmcController(_FeedforwardTracking[StSmcGains]):
         self._state = StSmcState(np.zeros(self._shape))  # st_smc_initial_state(n), or (B, n) for lanes
 
     def _keep_feedback(self, index: np.ndarray) -> None:
-        self._state = take_state(self._state, index)  # type: ignore[assignment]  # not None
+        self._state = take_state(self._state, index)
 
     def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
