@@ -311,3 +311,11 @@ def test_a_lane_returning_torques_of_the_wrong_shape_is_named(recorded):
     batch.reset(recorded.reference)
     with pytest.raises(ParameterError, match=r"lane 1 \(wrong-torque\) returned torques of shape \(5,\)"):
         batch.step(0, recorded.q[0, :2], recorded.qd[0, :2])
+
+
+def test_a_reset_that_a_lane_refuses_leaves_the_batch_unstarted(recorded):
+    batch = stack_controllers([PdController(), PdController(PdGains(Kp=[1.0, 2.0, 3.0]))])
+    with pytest.raises(ParameterError, match=r"PdGains.Kp has shape \(3,\)"):
+        batch.reset(recorded.reference)
+    with pytest.raises(T3KRError, match="reset"):
+        batch.step(0, recorded.q[0, :2], recorded.qd[0, :2])
