@@ -20,12 +20,28 @@ import numpy as np
 import pinocchio as pin
 
 from t3kr.engine.robot import ClosedLoopRobot
-from t3kr.errors import SingularityError, WorkspaceError
+from t3kr.errors import ParameterError, SingularityError, WorkspaceError
 from t3kr.model.assembly import MIN_REGULARITY, Assembly
 from t3kr.model.kinematics import SERIAL_MARGIN
 
 CENTRAL_POSE = np.array([0.0, 0.0, -0.85, 0.0])
 """Newton's starting pose when no guess is given [m, m, m, rad]."""
+
+
+def as_samples(value: object, name: str, n_samples: int | None = None) -> np.ndarray:
+    """`value` as a finite float array of shape (N, 4) (N = `n_samples` if given).
+
+    Raises:
+        ParameterError: another shape (expected and actual in the message), or a non-finite
+            entry (the first such sample k is named).
+    """
+    array = np.asarray(value, dtype=float)
+    if array.ndim != 2 or array.shape[1] != 4 or (n_samples is not None and array.shape[0] != n_samples):
+        expected = f"({'N' if n_samples is None else n_samples}, 4)"
+        raise ParameterError(f"{name} must have shape {expected}, got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"{name} is not finite at sample k = {int(np.argwhere(~np.isfinite(array))[0, 0])}")
+    return array
 
 
 class TrajectoryState:
@@ -219,6 +235,24 @@ class TrajectoryState:
         ]
         parts = [np.zeros_like(u), elbow_b, elbow_a, xdd] + [np.concatenate([s, xdd[:, :, 2:3]], axis=2) for s in sub]
         return np.concatenate(parts, axis=2)[:, :, self._order]
+
+
+def assembly_key(assembly: Assembly) -> tuple:
+    """What the closed-form mechanism of `assembly` depends on: its geometry and where the tree keeps each joint.
+
+    A value (the frozen `Geometry` and tuples of indices), so the work built from an
+    assembly can be shared by every assembly of equal key (`t3kr.model.shared_builds`).
+    """
+    subplates = tuple(
+        sorted((int(sign), tuple(int(i) for i in columns)) for sign, columns in assembly.subplate_index.items())
+    )
+    indices = (assembly.actuated, assembly.elbow_a, assembly.elbow_b, assembly.pose_index)
+    return (
+        assembly.kinematics.geometry,
+        int(assembly.nq),
+        subplates,
+        *(tuple(int(i) for i in index) for index in indices),
+    )
 
 
 class TrajectoryDynamics:

@@ -12,23 +12,14 @@ from t3kr.engine.dynamics import ReducedDynamics
 from t3kr.errors import ParameterError
 from t3kr.model.assembly import AssembledState, Assembly, ClosedFormAssembly
 from t3kr.model.build import build_closed_loop_model
-from t3kr.model.dynamics_along import TrajectoryDynamics
+from t3kr.model.dynamics_along import TrajectoryDynamics, as_samples
+from t3kr.model.feedforward_regressor import dynamic_parameters, reference_regressor
 from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.single_state import SingleStateDynamics
 
 DYNAMICS_CACHE_SIZE = 50_000
 """Configurations whose M, C, G a `T3KR` keeps (about 10 MB); cleared when full."""
-
-
-def _as_samples(value: object, name: str, n_samples: int | None = None) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.ndim != 2 or array.shape[1] != 4 or (n_samples is not None and array.shape[0] != n_samples):
-        expected = f"({'N' if n_samples is None else n_samples}, 4)"
-        raise ParameterError(f"{name} must have shape {expected}, got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ParameterError(f"{name} is not finite at sample k = {int(np.argwhere(~np.isfinite(array))[0, 0])}")
-    return array
 
 
 class T3KR:
@@ -192,11 +183,18 @@ class T3KR:
             ParameterError: q or qd is not a finite (N, 4) array.
             WorkspaceError, SingularityError: a sample is not a regular assembly (named).
         """
-        q, qd = _as_samples(q, "joint angles q"), _as_samples(qd, "joint rates qd", len(q))
+        q, qd = as_samples(q, "joint angles q"), as_samples(qd, "joint rates qd", len(q))
         return self._along.matrices(self._along.state(q, qd))
 
     def inverse_dynamics_along(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """τ = M q̈ + C q̇ + G [N·m], shape (N, 4), at N states (one batched RNEA).
+        """τ = M q̈ + C q̇ + G [N·m], shape (N, 4), at N states: Y θ, one matrix product.
+
+        The projected regressor Y along these samples depends on the geometry, not on the
+        inertias: it is built on the first call for these samples in the process (about
+        40 µs a sample) and shared by every `T3KR` of the same tree
+        (`t3kr.model.feedforward_regressor`); θ is this model's inertial parameters and
+        weights. Equal to one RNEA per sample (`TrajectoryDynamics.inverse_dynamics`) to
+        round-off.
 
         Args:
             q: joint angles [rad], shape (N, 4).
@@ -207,9 +205,11 @@ class T3KR:
             ParameterError: an input is not a finite (N, 4) array.
             WorkspaceError, SingularityError: a sample is not a regular assembly (named).
         """
-        q = _as_samples(q, "joint angles q")
-        qd, qdd = _as_samples(qd, "joint rates qd", len(q)), _as_samples(qdd, "joint accelerations qdd", len(q))
-        return self._along.inverse_dynamics(self._along.state(q, qd), qdd)
+        q = as_samples(q, "joint angles q")
+        qd, qdd = as_samples(qd, "joint rates qd", len(q)), as_samples(qdd, "joint accelerations qdd", len(q))
+        theta = dynamic_parameters(self.closed_loop.model, self._gravity_model.model)
+        regressor = reference_regressor(self.closed_loop, self._gravity_model, self.assembly, (q, qd, qdd), theta)
+        return regressor.torque(theta)
 
     def M(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia [kg·m²] at q, shape (4, 4)."""

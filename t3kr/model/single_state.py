@@ -32,8 +32,9 @@ import pinocchio as pin
 from t3kr.engine.robot import ClosedLoopRobot
 from t3kr.engine.tree_structure import constant_branches, constant_structure, tree_support
 from t3kr.model.assembly import MIN_REGULARITY, Assembly
-from t3kr.model.dynamics_along import CENTRAL_POSE
+from t3kr.model.dynamics_along import CENTRAL_POSE, assembly_key
 from t3kr.model.kinematics import SERIAL_MARGIN
+from t3kr.model.shared_builds import SharedBuilds, array_digest
 
 NEWTON_ITERATIONS = 5
 """Newton steps from the start guess: 4 reach ~4e-16 m over |x|, |y| ≤ 0.3 m, z in [-1.15, -0.65] m,
@@ -175,44 +176,77 @@ def _mechanism_function(assembly: Assembly, kept: np.ndarray) -> ca.Function:
     )  # fmt: skip
 
 
-def _projection_function(
-    support: np.ndarray,
-    actuated: np.ndarray,
-    kept: np.ndarray,
-    structure: tuple[np.ndarray, np.ndarray, np.ndarray],
-) -> ca.Function:
-    """(M_k, C_k, g_k, S, Ṡ) ↦ (M_a, C_aᵀ, G_a) as one SX Function.
+_MECHANISMS: SharedBuilds[ca.Function] = SharedBuilds("single-state mechanism", max_entries=8)
+_PROJECTIONS: SharedBuilds[ca.Function] = SharedBuilds("single-state projection", max_entries=32)
+
+
+def mechanism_function(assembly: Assembly, kept: np.ndarray) -> ca.Function:
+    """`_mechanism_function`, built once per geometry and joint layout in the process."""
+    key = (*assembly_key(assembly), tuple(int(i) for i in kept))
+    return _MECHANISMS.get(key, lambda: _mechanism_function(assembly, kept))
+
+
+class _ConstantPattern:
+    """Which entries of the tree's M and g are state-independent, split into zeros and values.
+
+    The projection Function depends on this pattern only; the values (which depend on the
+    inertias) are inputs, so models that differ only in their inertias share one Function.
+
+    Args:
+        support: `tree_support` of the tree, shape (nv, nv).
+        structure: `constant_structure` of the tree and its gravity model.
+    """
+
+    def __init__(self, support: np.ndarray, structure: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        mass_constant, self.coriolis_zero, gravity_constant = structure
+        rows, columns = np.nonzero(support)
+        constant = np.isfinite(mass_constant[rows, columns])
+        valued = constant & (mass_constant[rows, columns] != 0.0)
+        self.support = support
+        self.mass_entries = (rows[valued], columns[valued])
+        self.mass_varying = (rows[~constant], columns[~constant])
+        self.gravity_varying = np.flatnonzero(~np.isfinite(gravity_constant))
+        self.gravity_entries = np.flatnonzero(np.isfinite(gravity_constant) & (gravity_constant != 0.0))
+        self.mass_values = mass_constant[self.mass_entries]
+        self.gravity_values = gravity_constant[self.gravity_entries]
+
+    def key(self, actuated: np.ndarray, kept: np.ndarray) -> bytes:
+        """A digest of the pattern with the actuated and kept joints (not of the values)."""
+        index = (*self.mass_entries, *self.mass_varying, self.gravity_varying, self.gravity_entries, actuated, kept)
+        return array_digest(self.support, self.coriolis_zero, *(np.asarray(i, dtype=np.int64) for i in index))
+
+
+def _projection_function(pattern: _ConstantPattern, actuated: np.ndarray, kept: np.ndarray) -> ca.Function:
+    """(M_k, C_k, g_k, S, Ṡ, m, g_c) ↦ (M_a, C_aᵀ, G_a) as one SX Function.
 
     M_k, C_k, g_k are Pinocchio's terms of the tree without its constant branches (the
     joints `kept`), read where Pinocchio keeps them (`data.M`, `data.C`, column-major like
     CasADi); only the upper triangle of M_k and the entries in `support` are read (the others
-    are zero by structure). The entries that `structure` (`constant_structure`) gives as
-    constant are those constants, the zeros of C are left out, and the actuated rows of S
-    (unit rows) and of Ṡ (zero) are constants. C_a comes out transposed so that a row-major
-    (4, 4) array bound to that output holds C_a.
+    are zero by structure). The entries that `pattern` gives as constant are the inputs m
+    (M's non-zero constants, in the pattern's order) and g_c (g's), its constant zeros and
+    the zeros of C are left out, and the actuated rows of S (unit rows) and of Ṡ (zero) are
+    constants. C_a comes out transposed so that a row-major (4, 4) array bound to that
+    output holds C_a.
     """
-    mass_constant, coriolis_zero, gravity_constant = structure
-    nv, nk = support.shape[0], len(kept)
+    nv, nk = pattern.support.shape[0], len(kept)
     position = {int(index): k for k, index in enumerate(kept)}
     mass_in, coriolis_in = ca.SX.sym("M", nk, nk), ca.SX.sym("C", nk, nk)
     gravity_in = ca.SX.sym("g", nk)
     selection_in, selection_rate_in = ca.SX.sym("S", nv, 4), ca.SX.sym("Sdot", nv, 4)
+    mass_values = ca.SX.sym("m", len(pattern.mass_values))
+    gravity_values = ca.SX.sym("g_c", len(pattern.gravity_values))
     mass, coriolis, gravity = ca.SX(nv, nv), ca.SX(nv, nv), ca.SX(nv, 1)
-    for i, j in zip(*np.nonzero(support), strict=True):
-        if np.isfinite(mass_constant[i, j]):
-            if mass_constant[i, j] != 0.0:
-                mass[i, j] = float(mass_constant[i, j])
-        else:
-            a, b = position[i], position[j]
-            mass[i, j] = mass_in[min(a, b), max(a, b)]
-        if not coriolis_zero[i, j]:
-            coriolis[i, j] = coriolis_in[position[i], position[j]]
-    for i in range(nv):
-        if np.isfinite(gravity_constant[i]):
-            if gravity_constant[i] != 0.0:
-                gravity[i] = float(gravity_constant[i])
-        else:
-            gravity[i] = gravity_in[position[i]]
+    for n, (i, j) in enumerate(zip(*pattern.mass_entries, strict=True)):
+        mass[int(i), int(j)] = mass_values[n]
+    for i, j in zip(*pattern.mass_varying, strict=True):
+        a, b = position[int(i)], position[int(j)]
+        mass[int(i), int(j)] = mass_in[min(a, b), max(a, b)]
+    for i, j in zip(*np.nonzero(pattern.support & ~pattern.coriolis_zero), strict=True):
+        coriolis[int(i), int(j)] = coriolis_in[position[int(i)], position[int(j)]]
+    for n, i in enumerate(pattern.gravity_entries):
+        gravity[int(i)] = gravity_values[n]
+    for i in pattern.gravity_varying:
+        gravity[int(i)] = gravity_in[position[int(i)]]
     selection, selection_rate = ca.SX(selection_in), ca.SX(selection_rate_in)
     for column, row in enumerate(actuated):
         for k in range(4):
@@ -224,7 +258,7 @@ def _projection_function(
     reduced_mass = upper + ca.triu(upper, False).T  # exactly symmetric
     return ca.Function(
         "t3kr_projection",
-        [mass_in, coriolis_in, gravity_in, selection_in, selection_rate_in],
+        [mass_in, coriolis_in, gravity_in, selection_in, selection_rate_in, mass_values, gravity_values],
         [ca.densify(reduced_mass),
          ca.densify((selection.T @ (coriolis @ selection + mass @ selection_rate)).T),
          ca.densify(selection.T @ gravity)],
@@ -263,7 +297,7 @@ class _Buffers:
 def _flat(array: np.ndarray) -> np.ndarray:
     """The array's memory as a 1-D view (never a copy: the binding would not see later writes)."""
     flat = array.reshape(-1, order="A")
-    if not np.shares_memory(flat, array):
+    if array.size and not np.shares_memory(flat, array):
         raise ValueError("a CasADi buffer must be bound to contiguous memory")
     return flat
 
@@ -294,16 +328,21 @@ class SingleStateDynamics:
         if list(self._model.names)[1:] != names or list(self._g_model.names)[1:] != names:
             raise ValueError("the reduced tree does not keep the joints in their order")
         self._data, self._g_data = self._model.createData(), self._g_model.createData()
-        self._mechanism = _Buffers(_mechanism_function(assembly, kept))
+        self._mechanism = _Buffers(mechanism_function(assembly, kept))
         self._q, self._qd = self._mechanism.inputs
         self._configuration, self._velocity, selection, selection_rate, self._checks = self._mechanism.outputs
         # The projection reads M, C and g where Pinocchio writes them (`data.M` is a view of
         # Eigen's column-major storage, at a fixed address), and S, Ṡ where the mechanism does.
-        projection = _projection_function(tree_support(model), closed_loop.actuated, kept, structure)
+        pattern = _ConstantPattern(tree_support(model), structure)
+        actuated = closed_loop.actuated
+        projection = _PROJECTIONS.get(
+            pattern.key(actuated, kept), lambda: _projection_function(pattern, actuated, kept)
+        )
         self._mass, self._coriolis, self._gravity = np.zeros((4, 4)), np.zeros((4, 4)), np.zeros(4)
+        self._constants = (np.array(pattern.mass_values), np.array(pattern.gravity_values))
         self._projection = _Buffers(
             projection,
-            [self._data.M, self._data.C, self._g_data.g, selection, selection_rate],
+            [self._data.M, self._data.C, self._g_data.g, selection, selection_rate, *self._constants],
             [self._mass, self._coriolis, self._gravity],
         )
 
