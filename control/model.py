@@ -83,6 +83,8 @@ def feedforward_torque(model: DynamicsModel, reference: JointReference) -> np.nd
 
     τ_ff[k] = M(q_d[k]) q̈_d[k] + C(q_d[k], q̇_d[k]) q̇_d[k] + G(q_d[k]), by the model's
     `inverse_dynamics_along` if it has one (`TrajectoryDynamicsModel`), else sample by sample.
+    The vectorised path does not evaluate M, C and G (a model may build what they need
+    on their first call); it checks the table's shape instead.
 
     Args:
         model: joint-space dynamics model.
@@ -92,16 +94,16 @@ def feedforward_torque(model: DynamicsModel, reference: JointReference) -> np.nd
         Feedforward torque [N·m], shape (N, n), read-only.
 
     Raises:
-        ParameterError: the model returns wrong shapes or a non-finite torque.
+        ParameterError: the model lacks M, C or G, returns wrong shapes or a non-finite torque.
     """
     q, qd, qdd = reference.q, reference.qd, reference.qdd
-    check_model(model, q[0], qd[0])
-    if isinstance(model, TrajectoryDynamicsModel):
+    if isinstance(model, DynamicsModel) and isinstance(model, TrajectoryDynamicsModel):
         with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
             tau = np.array(model.inverse_dynamics_along(q, qd, qdd), dtype=float)
         if tau.shape != q.shape:
             raise ParameterError(f"model.inverse_dynamics_along must have shape {q.shape}, got {tau.shape}")
         return _checked(tau, "feedforward torque")
+    check_model(model, q[0], qd[0])
     tau = np.empty_like(q)
     with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
         for k in range(q.shape[0]):

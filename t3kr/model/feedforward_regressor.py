@@ -141,17 +141,24 @@ def _build(
     gravity = present[(present >= size) & (present < 2 * size)] - size
     armature = present[present >= 2 * size] - 2 * size
     n_samples, n_actuated = q.shape[0], state.selection.shape[2]
-    acceleration = np.einsum("nvi,ni->nv", state.selection, qdd) + state.drift
+    # Contiguous rows: Pinocchio copies a strided argument at every call.
+    acceleration = np.ascontiguousarray(np.einsum("nvi,ni->nv", state.selection, qdd) + state.drift)
+    configurations, velocities = np.ascontiguousarray(state.configuration), np.ascontiguousarray(state.velocity)
+    selections = np.ascontiguousarray(state.selection.transpose(0, 2, 1))  # Sᵀ, (N, n_a, nv)
     zero = np.zeros(nv)
     blocks = np.empty((n_samples, n_actuated, present.size))
-    tree_columns = np.empty((nv, dynamic.size + gravity.size))
+    n_tree = dynamic.size + gravity.size
+    tree_columns = np.empty((nv, n_tree))
     regressor = pin.computeJointTorqueRegressor
     for k in range(n_samples):
-        configuration, selection, rates = state.configuration[k], state.selection[k], acceleration[k]
-        tree_columns[:, : dynamic.size] = regressor(inertial, data, configuration, state.velocity[k], rates)[:, dynamic]
-        tree_columns[:, dynamic.size :] = regressor(weights, g_data, configuration, zero, zero)[:, gravity]
-        blocks[k, :, : tree_columns.shape[1]] = selection.T @ tree_columns
-        blocks[k, :, tree_columns.shape[1] :] = selection[armature].T * rates[armature]
+        configuration, rates = configurations[k], acceleration[k]
+        np.take(regressor(inertial, data, configuration, velocities[k], rates), dynamic, axis=1,
+                out=tree_columns[:, : dynamic.size])  # fmt: skip
+        np.take(regressor(weights, g_data, configuration, zero, zero), gravity, axis=1,
+                out=tree_columns[:, dynamic.size :])  # fmt: skip
+        np.matmul(selections[k], tree_columns, out=blocks[k, :, :n_tree])
+    # The rotors: Sᵀ diag(a) armature, on the joints that have one.
+    blocks[:, :, n_tree:] = selections[:, :, armature] * acceleration[:, None, armature]
     used = np.any(blocks != 0.0, axis=(0, 1))
     matrix = np.ascontiguousarray(blocks[:, :, used].reshape(n_samples * n_actuated, -1))
     return ReferenceRegressor(matrix, present[used].copy(), n_samples, n_actuated)
