@@ -52,7 +52,7 @@ class T3KR:
             self._gravity_model = self.closed_loop
         self._last_pose = np.array([0.0, 0.0, -0.85, 0.0])
         self._along = TrajectoryDynamics(self.closed_loop, self.assembly, self._gravity_model)
-        self._single: SingleStateDynamics | None = None  # built on the first `dynamics` call (~0.1 s)
+        self._single: SingleStateDynamics | None = None  # on the first `dynamics` call (its Functions are shared)
         # (q bytes) -> (M, G, {qd bytes: C}): feedforward tables ask M, C, G at the same
         # reference samples run after run.
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray, dict[bytes, np.ndarray]]] = {}

@@ -21,6 +21,12 @@ prismatic joints and ψ, found once by sampling), which leaves the four arms. A 
 Function reads Pinocchio's `data.M`, `data.C`, `data.g` in place, adds the constant
 branches and projects: M_a = Sᵀ M S, C_a = Sᵀ (C S + M Ṡ), G_a = Sᵀ g. A state whose
 checks fail is left to the batched path, which raises the error that names it.
+
+Both Functions are built once per process and shared by every model (`SharedBuilds`): the
+mechanism depends on the geometry and the tree's joint layout only (~60 ms to build), the
+projection on which entries are constant, their values (which depend on the inertias)
+being inputs. A new model of a known geometry then costs ~2 ms (the sampling of the
+constant structure, the reduced trees and the buffers).
 """
 
 from __future__ import annotations

@@ -130,3 +130,16 @@ def test_digests_tell_apart_values_shapes_and_dtypes():
     assert len({array_digest(values), *(array_digest(v) for v in different)}) == 1 + len(different)
     assert array_digest(values[:4], values[4:]) != array_digest(values[:5], values[5:])
     assert dataclasses.replace(Geometry(), arm_length=0.42) != Geometry()
+
+
+def test_codourey_functions_with_theta_bound_equal_those_taking_it():
+    model = CodoureyModel(SAMPLE_PARAMS[1])
+    q, qd, qdd = _motion(T3KR(), seed=3)
+    for k in (0, 5, 11):
+        np.testing.assert_allclose(np.asarray(model.mass_fn(q[k])), model.M(q[k]), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(np.asarray(model.coriolis_fn(q[k], qd[k])), model.C(q[k], qd[k]), rtol=1e-13,
+                                   atol=1e-13)  # fmt: skip
+        np.testing.assert_allclose(np.asarray(model.gravity_fn(q[k])).ravel(), model.G(q[k]), rtol=1e-12)
+        tau = np.asarray(model.inverse_dynamics_fn(q[k], qd[k], qdd[k])).ravel()
+        np.testing.assert_allclose(tau, model.inverse_dynamics(q[k], qd[k], qdd[k]), rtol=1e-13)
+    assert model.mass_fn.name() == "t3kr_codourey_M" and model.inverse_dynamics_fn.name() == "t3kr_codourey_tau"
