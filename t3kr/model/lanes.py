@@ -1,0 +1,427 @@
+"""`T3KRLanes`: B T3KR plants advanced together by the exact reduced dynamics of the closed chain.
+
+Each lane is one T3KR with its own parameters (masses, payload, friction, gravity); all
+lanes share one geometry. The state of a lane is its actuated angles and rates (q, q̇),
+shape (4,) each, and the scheme is classical RK4 of M_a(q) q̈ = τ − C_a q̇ − G_a − τ_f + Jᵀw
+with τ held, the terms in closed form (`t3kr.model.lane_formulas`): at every stage the pose
+follows by Newton on the four closures (warm-started from the lane's last pose), the
+passive joints and their rates in closed form, and the dynamics of every body with mass
+(the arms with their rotors, the forearms as full rigid bodies on their universal joints,
+the two sub-plates, the TCP body and the payload). Its inertial numbers are read from the
+lane's Pinocchio model (`build_closed_loop_model`), so a lane is the same robot as
+`T3KRPlant(params)`: the tests hold q̈ to `pin.constraintDynamics` and a run to the plant's.
+
+Two drivers evaluate the same formulas: numba (compiled, lane by lane; used when numba is
+installed) and numpy (vectorised over lanes, the fallback). Choose one with `backend`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from t3kr import checks
+from t3kr.engine.friction import JointFriction
+from t3kr.errors import ParameterError, T3KRError
+from t3kr.model import lanes_numpy
+from t3kr.model.build import PAYLOAD_JOINT, build_closed_loop_model
+from t3kr.model.kinematics import Kinematics
+from t3kr.model.lanes_numpy import (
+    ARM_AXIS, ARM_MX, ARM_MZ, CHAIN_FIELDS, COULOMB, EFFICIENCY, EXX, EXY, EXZ, EYY, EYZ, EZZ, FCX, FCY, FCZ,
+    FOREARM_MASS, GRAVITY, IXX, IXY, IXZ, IYY, IYZ, IZZ, LANE_FIELDS, NO_ASSEMBLY, NON_FINITE, OK, PARALLEL,
+    PASSIVE_VISCOUS, PAYLOAD_X, PAYLOAD_Y, PLATE_HX, PLATE_HY, PLATE_IZZ, PLATE_MASS, SERIAL, SMOOTHING_VELOCITY,
+    STRIBECK, STRIBECK_VELOCITY, VISCOUS, ChainGeometry,
+)  # fmt: skip
+from t3kr.model.parameters import RobotParameters
+from t3kr.model.plant import T3KRPlant
+from t3kr.model.urdf import TCP_FRAME
+
+try:  # the compiled driver is optional: numba is not a dependency of the toolkit
+    from t3kr.model import lanes_numba
+except ImportError:  # pragma: no cover - depends on the environment
+    lanes_numba = None  # type: ignore[assignment]
+
+BACKENDS = ("numba", "numpy")
+"""The drivers `T3KRLanes` can run on."""
+
+MASSIVE_JOINTS = ("actuator_", "elbow_", "subplate_", "psi")
+"""Joint-name prefixes whose bodies the lanes' dynamics handles (a body elsewhere must be massless)."""
+
+
+def default_backend() -> str:
+    """The driver a `T3KRLanes` takes by default: "numba" if numba imports, else "numpy"."""
+    return "numpy" if lanes_numba is None else "numba"
+
+
+def _chain_inertias(model: pin.Model, n: int) -> list[float]:
+    """One chain's row of the per-chain table (arm about its axis, forearm about its COM and its elbow)."""
+    arm_id = model.getJointId(f"actuator_{n}")
+    arm = model.inertias[arm_id]
+    lever = arm.lever
+    axis_inertia = arm.inertia[1, 1] + arm.mass * (lever[0] ** 2 + lever[2] ** 2)
+    armature = model.armature[model.joints[arm_id].idx_v]
+    forearm = model.inertias[model.getJointId(f"elbow_{n}_b")]
+    c, com_inertia = forearm.lever, forearm.inertia
+    elbow_inertia = com_inertia + forearm.mass * (c @ c * np.eye(3) - np.outer(c, c))
+    row = [0.0] * CHAIN_FIELDS
+    row[ARM_AXIS], row[ARM_MX], row[ARM_MZ] = axis_inertia + armature, arm.mass * lever[0], arm.mass * lever[2]
+    row[FOREARM_MASS], row[FCX], row[FCY], row[FCZ] = forearm.mass, c[0], c[1], c[2]
+    for rows, tensor in (((IXX, IYY, IZZ, IXY, IXZ, IYZ), com_inertia), ((EXX, EYY, EZZ, EXY, EXZ, EYZ), elbow_inertia)):
+        for field, (i, j) in zip(rows, ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)), strict=True):
+            row[field] = float(tensor[i, j])
+    return row
+
+
+def _lane_tables(label: str, params: RobotParameters, friction: JointFriction | None):
+    """(per-chain rows (4, CHAIN_FIELDS), per-lane row (LANE_FIELDS,)) of one lane, from its Pinocchio model."""
+    model = build_closed_loop_model(params.with_payload(0.0)).model
+    handled = {model.getJointId(f"actuator_{n}") for n in range(1, 5)}
+    handled |= {model.getJointId(f"elbow_{n}_b") for n in range(1, 5)}
+    handled |= {model.getJointId(name) for name in ("subplate_plus_z", "subplate_minus_z", PAYLOAD_JOINT)}
+    for joint_id in range(1, model.njoints):
+        mass = model.inertias[joint_id].mass
+        if joint_id not in handled and mass != 0.0:
+            raise ParameterError(
+                f"{label}: the body of joint {model.names[joint_id]!r} has mass {mass} kg; the lanes' dynamics "
+                "has the arms, forearms, sub-plates and the TCP body only"
+            )
+    gravity = model.gravity.linear
+    if gravity[0] != 0.0 or gravity[1] != 0.0:
+        raise ParameterError(f"{label}: gravity must point along −z, got {gravity}")
+    chains = [_chain_inertias(model, n) for n in range(1, 5)]
+    lane = [0.0] * LANE_FIELDS
+    tcp = model.inertias[model.getJointId(PAYLOAD_JOINT)]
+    half = 0.5 * params.geometry.subplate_distance
+    plus = model.inertias[model.getJointId("subplate_plus_z")].mass
+    minus = model.inertias[model.getJointId("subplate_minus_z")].mass
+    lane[PLATE_MASS] = tcp.mass + plus + minus
+    # First moment of the plate about the TCP in the ψ body's frame: the TCP body's and the sub-plates'.
+    lane[PLATE_HX] = tcp.mass * tcp.lever[0] + half * (plus - minus)
+    lane[PLATE_HY] = tcp.mass * tcp.lever[1]
+    lane[PLATE_IZZ] = tcp.inertia[2, 2] + tcp.mass * (tcp.lever[0] ** 2 + tcp.lever[1] ** 2) + (plus + minus) * half**2
+    point = model.frames[model.getFrameId(TCP_FRAME)].placement.translation
+    lane[PAYLOAD_X], lane[PAYLOAD_Y] = point[0], point[1]
+    lane[GRAVITY] = -gravity[2]
+    f = friction or JointFriction()
+    lane[COULOMB], lane[VISCOUS], lane[STRIBECK] = f.coulomb, f.viscous, f.stribeck
+    lane[STRIBECK_VELOCITY], lane[SMOOTHING_VELOCITY] = f.stribeck_velocity, f.smoothing_velocity
+    lane[EFFICIENCY], lane[PASSIVE_VISCOUS] = f.efficiency, f.passive_viscous
+    return chains, lane
+
+
+def _reason(status: int, q: np.ndarray, pose: np.ndarray) -> str:
+    """The message of a failed lane, in the words of the plant's errors."""
+    if status == NO_ASSEMBLY:
+        return (
+            f"the closures cannot be met at q = {np.array2string(q, precision=6)} rad "
+            f"(no assembly near X = {np.array2string(pose, precision=6)})"
+        )
+    if status == PARALLEL:
+        return f"parallel singularity near X = {np.array2string(pose, precision=6)} (Hadamard ratio of A too small)"
+    if status == SERIAL:
+        return f"serial singularity (a chain's arm and forearm aligned) near q = {np.array2string(q, precision=6)} rad"
+    if status == NON_FINITE:
+        return "non-finite state"
+    return "non-finite torque command"
+
+
+class T3KRLanes:
+    """B T3KR plants advanced together by the exact reduced dynamics (closed form, vectorised over lanes).
+
+    Args:
+        params: each lane's parameters (exact inertias, as a plant's; one geometry for all);
+            a lane's payload in them is its payload at reset.
+        step: RK4 step [s]; `advance(tau, duration)` takes ceil(duration / step) steps.
+        friction: each lane's joint friction (None: frictionless), or None for no friction.
+        backend: "numba", "numpy", or None for `default_backend()`.
+
+    Attributes:
+        n_lanes: B.
+        n_actuators: 4.
+        step_size: the step [s].
+        backend: the driver in use.
+
+    Raises:
+        ParameterError: no lane, a lane whose geometry differs from lane 0's, inexact
+            inertias, a friction list of another length, a bad step, or an unknown backend.
+    """
+
+    n_actuators = 4
+
+    def __init__(
+        self,
+        params: Sequence[RobotParameters],
+        step: float = 1e-3,
+        friction: Sequence[JointFriction | None] | None = None,
+        *,
+        backend: str | None = None,
+    ) -> None:
+        params = list(params)
+        if not params:
+            raise ParameterError("T3KRLanes needs at least one lane's parameters, got none")
+        frictions = [None] * len(params) if friction is None else list(friction)
+        if len(frictions) != len(params):
+            raise ParameterError(f"friction: one per lane ({len(params)}) or None, got {len(frictions)}")
+        self.backend = checks.choice("backend", backend or default_backend(), BACKENDS)
+        if self.backend == "numba" and lanes_numba is None:
+            raise ParameterError("backend 'numba' needs the numba package (pip install numba)")
+        self.step_size = checks.positive("integration step", step, "s")
+        geometry = params[0].geometry
+        chains, lanes, cache = [], [], {}
+        for k, (lane_params, lane_friction) in enumerate(zip(params, frictions, strict=True)):
+            if not isinstance(lane_params, RobotParameters):
+                raise ParameterError(f"lane {k}: parameters must be RobotParameters, got {type(lane_params).__name__}")
+            if lane_params.geometry != geometry:
+                raise ParameterError(f"lane {k}: geometry {lane_params.geometry} differs from lane 0's {geometry}")
+            if not lane_params.inertias.is_exact:
+                raise ParameterError(f"lane {k}: a plant's inertia_scale must be 1 and its group errors 0")
+            if lane_friction is not None and not isinstance(lane_friction, JointFriction):
+                raise ParameterError(f"lane {k}: friction must be a JointFriction or None")
+            key = (lane_params.with_payload(0.0), lane_friction)
+            if key not in cache:  # a campaign's lanes often share parameters: one model each
+                cache[key] = _lane_tables(f"lane {k}", lane_params, lane_friction)
+            chain_rows, lane_row = cache[key]
+            chains.append(chain_rows)
+            lanes.append(lane_row)
+        self._chain = np.ascontiguousarray(np.transpose(np.array(chains), (2, 0, 1)))  # (fields, B, 4)
+        self._lane = np.ascontiguousarray(np.array(lanes).T)  # (fields, B)
+        self.kinematics = Kinematics(geometry)
+        kin = self.kinematics
+        self._geometry = ChainGeometry(
+            ca=kin._cos_alpha.copy(), sa=kin._sin_alpha.copy(), signs=kin.signs.copy(), kx=kin._constant_x.copy(),
+            ky=kin._constant_y.copy(), kz=kin._constant_z.copy(), la=geometry.arm_length,
+            lf=geometry.forearm_length, half=0.5 * geometry.subplate_distance,
+        )  # fmt: skip
+        self._initial_payload = np.array([p.inertias.payload_mass for p in params], dtype=float)
+        self._payload = self._initial_payload.copy()
+        self._wrench = np.zeros((len(params), 4))
+        self._q: np.ndarray | None = None
+        self._qd = np.zeros((len(params), 4))
+        self._pose = np.zeros((len(params), 4))
+
+    @classmethod
+    def from_plants(cls, plants: Sequence[T3KRPlant], *, backend: str | None = None) -> T3KRLanes:
+        """Lanes of the same robots as `plants` (their params, friction and step; one step for all).
+
+        Raises:
+            ParameterError: no plant, or plants with different steps.
+        """
+        plants = list(plants)
+        if not plants:
+            raise ParameterError("T3KRLanes.from_plants needs at least one plant, got none")
+        steps = {plant.step_size for plant in plants}
+        if len(steps) != 1:
+            raise ParameterError(f"the plants' steps differ ({sorted(steps)} s): lanes advance with one step")
+        return cls([p.params for p in plants], plants[0].step_size, [p.friction for p in plants], backend=backend)
+
+    @property
+    def n_lanes(self) -> int:
+        """B, the number of lanes."""
+        return int(self._lane.shape[1])
+
+    # --- inputs --------------------------------------------------------------------
+
+    def _lanes_array(self, name: str, value: object, unit: str, *, finite: bool = True) -> np.ndarray:
+        """`value` as a float array of shape (B, 4); ParameterError naming it otherwise."""
+        try:
+            array = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(name=name, value=value, expected=f"numbers [{unit}], shape ({self.n_lanes}, 4)") from None
+        if array.shape != (self.n_lanes, 4):
+            raise ParameterError(
+                f"{name} must have shape ({self.n_lanes}, 4) [{unit}], got {array.shape}",
+                name=name, value=value, expected=f"shape ({self.n_lanes}, 4)",
+            )  # fmt: skip
+        if finite and not np.isfinite(array).all():
+            lane = int(np.argwhere(~np.isfinite(array))[0, 0])
+            raise ParameterError(
+                f"{name} must be finite, got {array[lane]} at lane {lane}", name=name, value=value, expected="finite"
+            )
+        return array
+
+    def _require_state(self) -> np.ndarray:
+        if self._q is None:
+            raise T3KRError("the lanes have no state yet: call reset(q) first")
+        return self._q
+
+    # --- state ---------------------------------------------------------------------
+
+    def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
+        """Place every lane at angles q [rad] with rates q̇ [rad/s] (zero if None), shapes (B, 4).
+
+        Each lane takes the working assembly mode (forward kinematics from the central pose,
+        as `T3KRPlant.reset`); its payload goes back to its parameters' one, the wrench to 0.
+
+        Raises:
+            ParameterError: q or q̇ is not (B, 4) finite values.
+            WorkspaceError, SingularityError: a lane's q is not a regular assembly (the
+                message names the lane).
+        """
+        q = self._lanes_array("lanes reset: q", q, "rad")
+        qd = np.zeros_like(q) if qd is None else self._lanes_array("lanes reset: qd", qd, "rad/s")
+        pose = np.empty_like(q)
+        for k in range(self.n_lanes):
+            try:
+                pose[k] = self.kinematics.forward(q[k])
+                self.kinematics.check_regular(pose[k], q[k])
+            except T3KRError as error:
+                raise type(error)(f"lane {k}: {error}") from error
+        self._q, self._qd, self._pose = q, qd, pose
+        self._payload = self._initial_payload.copy()
+        self._wrench = np.zeros((self.n_lanes, 4))
+
+    @property
+    def q(self) -> np.ndarray:
+        """Actuated angles [rad], shape (B, 4) (a copy)."""
+        return self._require_state().copy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Actuated rates [rad/s], shape (B, 4) (a copy)."""
+        self._require_state()
+        return self._qd.copy()
+
+    @property
+    def pose(self) -> np.ndarray:
+        """TCP pose X = [x, y, z, ψ] [m, rad] of each lane, shape (B, 4) (a copy)."""
+        self._require_state()
+        return self._pose.copy()
+
+    @property
+    def pose_rate(self) -> np.ndarray:
+        """Ẋ = [ẋ, ẏ, ż, ω_z] = J q̇ [m/s, rad/s] of each lane, shape (B, 4)."""
+        q = self._require_state()
+        zeros = np.zeros_like(q)
+        _, _, rate, _ = lanes_numpy.evaluate(
+            self._geometry, self._chain, self._lane, self._payload, q, self._qd, zeros, zeros, self._pose,
+            dynamics=False,
+        )  # fmt: skip
+        return rate
+
+    @property
+    def payload_mass(self) -> np.ndarray:
+        """Mass carried at the TCP of each lane [kg], shape (B,) (a copy)."""
+        return self._payload.copy()
+
+    def set_payload(self, mass: np.ndarray | float) -> None:
+        """Attach (> 0) or release (0) a point mass [kg] at each lane's TCP: one value, or shape (B,).
+
+        The rates are continuous: a grasp or a release changes the inertia, not the state.
+
+        Raises:
+            ParameterError: not finite values >= 0 of shape () or (B,).
+        """
+        masses = np.array(mass, dtype=float)
+        if masses.shape not in ((), (self.n_lanes,)):
+            raise ParameterError(f"payload mass must be one value or shape ({self.n_lanes},) [kg], got {masses.shape}")
+        if not (np.isfinite(masses).all() and (masses >= 0.0).all()):
+            raise ParameterError(f"payload mass must be finite values >= 0 kg, got {masses}")
+        self._payload = np.broadcast_to(masses, (self.n_lanes,)).copy()
+
+    @property
+    def plate_wrench(self) -> np.ndarray:
+        """External wrench on each lane's TCP: F_x, F_y, F_z [N] and torque about z [N·m], shape (B, 4)."""
+        return self._wrench.copy()
+
+    def set_plate_wrench(self, wrench: np.ndarray) -> None:
+        """Apply an external wrench at each lane's TCP, held until changed, shape (B, 4).
+
+        Its generalised force on the actuated joints is Jᵀ w (base-frame force, torque about z).
+
+        Raises:
+            ParameterError: not (B, 4) finite values.
+        """
+        self._wrench = self._lanes_array("plate wrench", wrench, "N, N, N, N·m")
+
+    def keep(self, lanes: np.ndarray) -> None:
+        """Keep only these lanes, in this order (the others are dropped; indices renumber from 0).
+
+        Args:
+            lanes: distinct lane indices, shape (K,), 1 <= K <= B.
+
+        Raises:
+            ParameterError: not distinct integers in [0, B), or none.
+        """
+        index = np.asarray(lanes)
+        if (
+            index.ndim != 1
+            or index.size == 0
+            or not np.issubdtype(index.dtype, np.integer)
+            or index.min() < 0
+            or index.max() >= self.n_lanes
+            or np.unique(index).size != index.size
+        ):
+            raise ParameterError(f"keep: lanes must be distinct integers in [0, {self.n_lanes}), got {lanes!r}")
+        self._chain = np.ascontiguousarray(self._chain[:, index])
+        self._lane = np.ascontiguousarray(self._lane[:, index])
+        self._initial_payload = self._initial_payload[index]
+        self._payload = self._payload[index]
+        self._wrench = self._wrench[index]
+        self._qd, self._pose = self._qd[index], self._pose[index]
+        if self._q is not None:
+            self._q = self._q[index]
+
+    # --- dynamics ------------------------------------------------------------------
+
+    def acceleration(self, tau: np.ndarray) -> np.ndarray:
+        """Q̈ [rad/s²] of every lane at its current state under drive torques τ [N·m], shapes (B, 4).
+
+        With the lanes' friction, payload and plate wrench, as `T3KRPlant.acceleration`.
+
+        Raises:
+            ParameterError: τ is not (B, 4) finite values.
+        """
+        q = self._require_state()
+        tau = self._lanes_array("torque tau", tau, "N·m")
+        if self.backend == "numba":
+            return lanes_numba.acceleration(self._geometry, self._chain, self._lane, self._payload, q, self._qd,
+                                            tau, self._wrench, self._pose)  # fmt: skip
+        qdd, *_ = lanes_numpy.evaluate(self._geometry, self._chain, self._lane, self._payload, q, self._qd, tau,
+                                       self._wrench, self._pose)  # fmt: skip
+        return qdd
+
+    def advance(self, tau: np.ndarray, duration: float) -> dict[int, str]:
+        """Integrate every lane for `duration` [s] with drive torques τ [N·m], shape (B, 4), held.
+
+        Takes ceil(duration / step − 1e-9) RK4 steps of equal length (as a plant does).
+
+        Returns:
+            {lane: reason} of the lanes that failed: a non-finite torque or state, closures
+            that cannot be met, a parallel or serial singularity. A failed lane is left at the
+            state before its failing step (for a non-finite torque: unchanged); the others
+            advance normally. Empty when every lane is fine.
+
+        Raises:
+            ParameterError: τ is not of shape (B, 4), or `duration` is not a finite time > 0.
+        """
+        q = self._require_state()
+        tau = self._lanes_array("torque tau", tau, "N·m", finite=False)
+        if not (type(duration) is float and 0.0 < duration < math.inf):
+            duration = checks.positive("advance: duration", duration, "s")
+        steps = max(1, math.ceil(duration / self.step_size - 1e-9))
+        h = duration / steps
+        status = np.where(np.isfinite(tau).all(axis=1), OK, -1)
+        if self.backend == "numba":
+            q, qd, pose, status = lanes_numba.advance(self._geometry, self._chain, self._lane, self._payload, q,
+                                                      self._qd, self._pose, tau, self._wrench, h, steps, status)  # fmt: skip
+        else:
+            qd, pose = self._qd, self._pose
+            for _ in range(steps):
+                active = status == OK
+                if not active.any():
+                    break
+                q_next, qd_next, pose_next, step_status = lanes_numpy.rk4_step(
+                    self._geometry, self._chain, self._lane, self._payload, q, qd, pose, np.where(active[:, None], tau, 0.0),
+                    self._wrench, h,
+                )  # fmt: skip
+                moved = active & (step_status == OK)
+                q = np.where(moved[:, None], q_next, q)
+                qd = np.where(moved[:, None], qd_next, qd)
+                pose = np.where(moved[:, None], pose_next, pose)
+                status = np.where(active, step_status, status)
+        self._q, self._qd, self._pose = q, qd, pose
+        failed = np.flatnonzero(status != OK)
+        return {int(k): _reason(int(status[k]), q[k], pose[k]) for k in failed}

@@ -1,0 +1,235 @@
+"""The numpy driver of `t3kr.model.lanes`: the closed-form dynamics vectorised over lanes.
+
+Each formula of `t3kr.model.lane_formulas` is evaluated once on arrays: per-chain values
+have shape (B, 4) (the 4 chains in columns), per-lane values (B, 1) or (B,). Python's cost
+is per array operation (~1 µs, whatever B), so this driver pays off for many lanes; the
+numba driver (`t3kr.model.lanes_numba`) runs the same formulas compiled, lane by lane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from t3kr.model import lane_formulas as lf_
+from t3kr.model.assembly import MIN_REGULARITY
+from t3kr.model.kinematics import SERIAL_MARGIN
+
+NEWTON_TOLERANCE = 1e-14
+"""Newton stops when every |½(|f_i|² − L_f²)| / L_f is below this [m] (as the plant's projection)."""
+NEWTON_ITERATIONS = 20
+"""Newton iterations before a lane's closures count as not met."""
+
+OK, NO_ASSEMBLY, PARALLEL, SERIAL, NON_FINITE = 0, 1, 2, 3, 4
+"""Status of a lane after an evaluation or a step."""
+
+# Rows of the per-chain table, shape (CHAIN_FIELDS, B, 4).
+(ARM_AXIS, ARM_MX, ARM_MZ, FOREARM_MASS, FCX, FCY, FCZ,
+ IXX, IYY, IZZ, IXY, IXZ, IYZ, EXX, EYY, EZZ, EXY, EXZ, EYZ, CHAIN_FIELDS) = range(20)  # fmt: skip
+# Rows of the per-lane table, shape (LANE_FIELDS, B).
+(PLATE_MASS, PLATE_HX, PLATE_HY, PLATE_IZZ, PAYLOAD_X, PAYLOAD_Y, GRAVITY, COULOMB, VISCOUS, STRIBECK,
+ STRIBECK_VELOCITY, SMOOTHING_VELOCITY, EFFICIENCY, PASSIVE_VISCOUS, LANE_FIELDS) = range(15)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ChainGeometry:
+    """The geometry every lane shares, per chain (arrays of shape (4,)) and scalars [m]."""
+
+    ca: np.ndarray
+    sa: np.ndarray
+    signs: np.ndarray
+    kx: np.ndarray
+    ky: np.ndarray
+    kz: np.ndarray
+    la: float
+    lf: float
+    half: float
+
+
+def _closure(geo: ChainGeometry, pose: np.ndarray, cq: np.ndarray, sq: np.ndarray):
+    cpsi, spsi = np.cos(pose[:, 3:4]), np.sin(pose[:, 3:4])
+    parts = lf_.chain_closure(pose[:, 0:1], pose[:, 1:2], pose[:, 2:3], cpsi, spsi, cq, sq, geo.ca, geo.sa,
+                              geo.signs, geo.kx, geo.ky, geo.kz, geo.la, geo.lf, geo.half)  # fmt: skip
+    return (*parts, cpsi, spsi)
+
+
+def _inverse(fx, fy, fz, a_psi):
+    """A⁻¹ entries (row-major, each (B,)) and det A; row i of A = (f_x, f_y, f_z, a_ψ) of chain i."""
+    entries = []
+    for i in range(4):
+        entries += [fx[:, i], fy[:, i], fz[:, i], a_psi[:, i]]
+    return lf_.inverse4(*entries)
+
+
+def _apply(inverse, vector: np.ndarray) -> np.ndarray:
+    """A⁻¹ v, shape (B, 4), for A⁻¹ entries from `_inverse` and v of shape (B, 4)."""
+    v0, v1, v2, v3 = vector[:, 0], vector[:, 1], vector[:, 2], vector[:, 3]
+    rows = [inverse[4 * k] * v0 + inverse[4 * k + 1] * v1 + inverse[4 * k + 2] * v2 + inverse[4 * k + 3] * v3
+            for k in range(4)]  # fmt: skip
+    return np.stack(rows, axis=1)
+
+
+def assemble(geo: ChainGeometry, q: np.ndarray, guess: np.ndarray):
+    """Newton on the closures from `guess`, all lanes together.
+
+    Returns:
+        (pose (B, 4), closure parts at it, converged (B,) bool).
+    """
+    cq, sq = np.cos(q), np.sin(q)
+    pose = guess.copy()
+    tolerance = NEWTON_TOLERANCE * geo.lf
+    for iteration in range(NEWTON_ITERATIONS + 1):
+        parts = _closure(geo, pose, cq, sq)
+        fx, fy, fz, _, _, residual, a_psi, _, _ = parts
+        converged = np.abs(residual).max(axis=1) < tolerance  # NaN: not converged
+        if iteration == NEWTON_ITERATIONS or converged.all():
+            break
+        step = _apply(_inverse(fx, fy, fz, a_psi), residual)
+        pose = np.where(converged[:, None], pose, pose - step)
+    return pose, parts, cq, sq, converged
+
+
+def evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, *, dynamics: bool = True):
+    """The closed mechanism and q̈ at B states.
+
+    Args:
+        geo: the shared geometry.
+        chain: per-chain table, shape (CHAIN_FIELDS, B, 4).
+        lane: per-lane table, shape (LANE_FIELDS, B).
+        payload: payload masses [kg], shape (B,).
+        q, qd: actuated angles [rad] and rates [rad/s], shape (B, 4).
+        tau: drive torques [N·m], shape (B, 4).
+        wrench: plate wrench (F_x, F_y, F_z [N], M_z [N·m]), shape (B, 4).
+        guess: poses to start Newton from, shape (B, 4).
+        dynamics: False to stop after the kinematics (q̈ is then None).
+
+    Returns:
+        (q̈ (B, 4) or None, X (B, 4), Ẋ (B, 4), status (B,) int: OK, NO_ASSEMBLY, PARALLEL,
+        SERIAL or NON_FINITE).
+    """
+    with np.errstate(all="ignore"):  # a failed lane's NaN is reported by its status
+        return _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics)
+
+
+def _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics):
+    la, lf, half, ca, sa, s = geo.la, geo.lf, geo.half, geo.ca, geo.sa, geo.signs
+    pose, parts, cq, sq, converged = assemble(geo, q, guess)
+    fx, fy, fz, fr, ft, _, a_psi, cpsi, spsi = parts
+    inverse = _inverse(fx, fy, fz, a_psi)
+    det = inverse[16]
+    bd = -la * (sq * fr + cq * fz)
+    norms = (fx * fx).sum(axis=1) * (fy * fy).sum(axis=1) * (fz * fz).sum(axis=1) * (a_psi * a_psi).sum(axis=1)
+    regularity = np.abs(det) / np.sqrt(norms)
+    serial = (np.abs(bd) / (la * lf)).min(axis=1)
+    status = np.where(regularity > MIN_REGULARITY, OK, PARALLEL)
+    status = np.where(serial < SERIAL_MARGIN, SERIAL, status)
+    status = np.where(converged, status, NO_ASSEMBLY)
+    pose_rate = _apply(inverse, bd * qd)
+    status = np.where((status == OK) & ~np.isfinite(pose_rate).all(axis=1), NON_FINITE, status)
+    if not dynamics:
+        return None, pose, pose_rate, status
+    xd, yd, zd, psid = (pose_rate[:, k : k + 1] for k in range(4))
+    fr_d, ft_d, fz_d, theta_d, b_d, rho2, root_b = lf_.chain_rates(
+        xd, yd, zd, psid, qd, cpsi, spsi, cq, sq, fr, ft, fz, ca, sa, s, la, lf, half
+    )
+    rhs, fr_q, ft_q, fz_q = lf_.chain_drift_rhs(psid, qd, cpsi, spsi, cq, sq, fr, ft, fz, fr_d, ft_d, fz_d,
+                                                ca, sa, s, la, half)  # fmt: skip
+    drift = _apply(inverse, rhs)
+    xdd, ydd, zdd, psidd = (drift[:, k : k + 1] for k in range(4))
+    theta_dd, b_dd = lf_.chain_drift(xdd, ydd, zdd, psidd, cpsi, spsi, fr, ft, fz, fr_d, ft_d, fz_d,
+                                     fr_q, ft_q, fz_q, theta_d, rho2, root_b, ca, sa, s, half)  # fmt: skip
+    cb, sb, ct, st, c_a, s_a = lf_.forearm_orientation(cq, sq, fr, ft, fz, rho2, root_b, lf)
+    g_lane = lane[GRAVITY][:, None]
+    mass, cx, cy, cz = chain[FOREARM_MASS], chain[FCX], chain[FCY], chain[FCZ]
+    t_q, t_t, t_b = lf_.forearm_wrench(qd, 0.0, theta_d, b_d, theta_dd, b_dd, cb, sb, ct, st, c_a, s_a, la,
+                                       g_lane, mass, cx, cy, cz, *chain[IXX : IYZ + 1])  # fmt: skip
+    # Elbow friction: −b_p ȧ on elbow_a (ȧ = θ̇ − q̇, so +b_p ȧ on q), −b_p ḃ on elbow_b.
+    b_p = lane[PASSIVE_VISCOUS][:, None]
+    a_d = theta_d - qd
+    t_q = t_q - b_p * a_d + g_lane * (-cq * chain[ARM_MX] - sq * chain[ARM_MZ])
+    t_t = t_t + b_p * a_d
+    t_b = t_b + b_p * b_d
+    m_qq, m_qt, m_qb, m_tt, m_tb, m_bb = lf_.forearm_inertia(cb, sb, c_a, s_a, la, mass, cx, cy, cz,
+                                                             *chain[EXX : EYZ + 1])  # fmt: skip
+    m_qq = m_qq + chain[ARM_AXIS]
+    p, ptx, pty, ptz, ptpsi, pbx, pby, pbpsi = lf_.chain_coefficients(cpsi, spsi, cq, sq, fr, fz, rho2, root_b,
+                                                                      ca, sa, s, la, half)  # fmt: skip
+    p_theta = np.stack([ptx, pty, ptz, ptpsi], axis=2)  # (B, 4 chains, 4 pose)
+    p_b = np.stack([pbx, pby, np.zeros_like(pbx), pbpsi], axis=2)
+    delta = m_qq + 2.0 * p * m_qt + p * p * m_tt
+    k_rows = (m_qt + p * m_tt)[:, :, None] * p_theta + (m_qb + p * m_tb)[:, :, None] * p_b
+    # Pose-space inertia: the plate's, then each forearm's through (P_θ, P_b).
+    m_pose = np.einsum("bi,bij,bik->bjk", m_tt, p_theta, p_theta) + np.einsum("bi,bij,bik->bjk", m_bb, p_b, p_b)
+    cross = np.einsum("bi,bij,bik->bjk", m_tb, p_theta, p_b)
+    m_pose += cross + cross.transpose(0, 2, 1)
+    plate_mass = lane[PLATE_MASS] + payload
+    hx_body = lane[PLATE_HX] + payload * lane[PAYLOAD_X]
+    hy_body = lane[PLATE_HY] + payload * lane[PAYLOAD_Y]
+    izz = lane[PLATE_IZZ] + payload * (lane[PAYLOAD_X] ** 2 + lane[PAYLOAD_Y] ** 2)
+    c0, s0 = cpsi[:, 0], spsi[:, 0]
+    hx, hy = c0 * hx_body - s0 * hy_body, s0 * hx_body + c0 * hy_body
+    for k in range(3):
+        m_pose[:, k, k] += plate_mass
+    m_pose[:, 0, 3] -= hy
+    m_pose[:, 3, 0] -= hy
+    m_pose[:, 1, 3] += hx
+    m_pose[:, 3, 1] += hx
+    m_pose[:, 3, 3] += izz
+    psid0, psidd0 = psid[:, 0], psidd[:, 0]
+    force = np.stack(
+        [
+            plate_mass * xdd[:, 0] - hy * psidd0 - psid0 * psid0 * hx,
+            plate_mass * ydd[:, 0] + hx * psidd0 - psid0 * psid0 * hy,
+            plate_mass * (zdd[:, 0] + lane[GRAVITY]),
+            -hy * xdd[:, 0] + hx * ydd[:, 0] + izz * psidd0,
+        ],
+        axis=1,
+    )
+    force += (t_t[:, :, None] * p_theta + t_b[:, :, None] * p_b).sum(axis=1) - wrench
+    inverse_matrix = np.stack(inverse[:16], axis=1).reshape(-1, 4, 4)
+    jac = inverse_matrix * bd[:, None, :]
+    k_j = k_rows @ jac
+    mass_matrix = jac.transpose(0, 2, 1) @ (m_pose @ jac) + k_j + k_j.transpose(0, 2, 1)
+    diagonal = np.arange(4)
+    mass_matrix[:, diagonal, diagonal] += delta
+    bias = t_q + p * t_t + bd * np.einsum("bkj,bk->bj", inverse_matrix, force)
+    friction = lf_.friction_torque(qd, tau, *(lane[k][:, None] for k in range(COULOMB, EFFICIENCY + 1)))
+    rhs_q = tau - friction - bias
+    m = mass_matrix
+    qdd = lf_.cholesky_solve4(m[:, 0, 0], m[:, 0, 1], m[:, 0, 2], m[:, 0, 3], m[:, 1, 1], m[:, 1, 2], m[:, 1, 3],
+                              m[:, 2, 2], m[:, 2, 3], m[:, 3, 3], *(rhs_q[:, k] for k in range(4)))  # fmt: skip
+    qdd = np.stack(qdd, axis=1)
+    status = np.where((status == OK) & ~np.isfinite(qdd).all(axis=1), NON_FINITE, status)
+    return qdd, pose, pose_rate, status
+
+
+def rk4_step(geo, chain, lane, payload, q, qd, pose, tau, wrench, h: float):
+    """One RK4 step of length h [s] of every lane, τ held (the scheme of `t3kr.engine.integration.rk4_step`).
+
+    Newton starts each stage from the pose at the step's start moved by Ẋ over the stage's
+    offset, and the step ends with the assembly at the new angles.
+
+    Returns:
+        (q, q̇, X) after the step, shapes (B, 4), and the status (B,): the first failure of
+        a lane's stages or of its final assembly (OK if none).
+    """
+    half_h = 0.5 * h
+    a1, pose1, rate1, status = evaluate(geo, chain, lane, payload, q, qd, tau, wrench, pose)
+    v2 = qd + half_h * a1
+    a2, pose2, _, status2 = evaluate(geo, chain, lane, payload, q + half_h * qd, v2, tau, wrench, pose1 + half_h * rate1)
+    v3 = qd + half_h * a2
+    a3, _, _, status3 = evaluate(geo, chain, lane, payload, q + half_h * v2, v3, tau, wrench, pose2)
+    v4 = qd + h * a3
+    guess4 = pose1 + h * rate1
+    a4, pose4, _, status4 = evaluate(geo, chain, lane, payload, q + h * v3, v4, tau, wrench, guess4)
+    sixth = h / 6.0
+    with np.errstate(all="ignore"):
+        q_next = q + sixth * (qd + 2.0 * (v2 + v3) + v4)
+        qd_next = qd + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+    finite = np.isfinite(q_next).all(axis=1) & np.isfinite(qd_next).all(axis=1)
+    guess = np.where(np.isfinite(pose4).all(axis=1)[:, None], pose4, guess4)
+    _, pose_next, _, status5 = evaluate(geo, chain, lane, payload, q_next, qd_next, tau, wrench, guess, dynamics=False)
+    for later in (status2, status3, status4, np.where(finite, status5, NON_FINITE)):
+        status = np.where(status == OK, later, status)
+    return q_next, qd_next, pose_next, status
