@@ -25,7 +25,7 @@ from t3kr.model.lanes_numpy import (
     SMOOTHING_VELOCITY, STRIBECK, STRIBECK_VELOCITY, VISCOUS, ChainGeometry,
 )  # fmt: skip
 
-_jit = numba.njit(cache=True, nogil=True)
+_jit = numba.njit(cache=True, nogil=True, inline='always', error_model='numpy', fastmath={'contract'})
 chain_closure = _jit(formulas.chain_closure)
 inverse4 = _jit(formulas.inverse4)
 chain_rates = _jit(formulas.chain_rates)
@@ -41,7 +41,7 @@ cholesky_solve4 = _jit(formulas.cholesky_solve4)
 # Rows of a lane's scratch table w, shape (_W, 4): per-chain values (one column per chain),
 # then 4-vectors; allocated once per call, not per lane.
 (_FX, _FY, _FZ, _FR, _FT, _RES, _APSI, _CQ, _SQ, _BD, _FR_D, _FT_D, _FZ_D, _THETA_D, _B_D, _RHO2, _ROOT_B,
- _FR_Q, _FT_Q, _FZ_Q, _RHS, _DRIFT, _FORCE, _DELTA, _BIAS, _P_T, _P_B, _RHS_Q, _STEP, _W) = range(30)  # fmt: skip
+ _FR_Q, _FT_Q, _FZ_Q, _RHS, _DRIFT, _XDD, _FORCE, _DELTA, _BIAS, _P_T, _P_B, _RHS_Q, _STEP, _W) = range(31)  # fmt: skip
 # Matrices of the scratch stack, shape (_MATS, 4, 4).
 _M_POSE, _K_ROWS, _JAC, _MASS, _M_J, _MATS = range(6)
 
@@ -92,7 +92,8 @@ def _inverse(w):
 def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, rate, w, mats, dynamics):
     """Lane b's pose, Ẋ and (if `dynamics`) q̈ at (q, q̇) under τ; returns its status (see `lanes_numpy`).
 
-    w, mats: scratch arrays of shapes (_W, 4) and (_MATS, 4, 4).
+    w, mats: scratch arrays of shapes (_W, 4) and (_MATS, 4, 4); with `dynamics`, w[_DRIFT]
+    and w[_XDD] hold Ẍ at q̈ = 0 and Ẍ on return.
     """
     ca, sa, sg, kx, ky, kz, la, lf, half = geo
     if not _newton(geo, q, guess, pose, w):
@@ -213,6 +214,10 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
         qdd[k] = x[k]
         if not math.isfinite(x[k]):
             status = NON_FINITE
+    # Ẍ = J q̈ + Ẍ₀, for the next stages' Newton guesses.
+    _apply(inv, w[_BD, 0] * x[0], w[_BD, 1] * x[1], w[_BD, 2] * x[2], w[_BD, 3] * x[3], w[_XDD])
+    for k in range(4):
+        w[_XDD, k] += drift[k]
     return status
 
 
@@ -233,30 +238,34 @@ def _advance(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, stat
     q_s, v2, v3, v4 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
     pose1, pose2, pose4, pose_s = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
     rate1, rate_s, guess = np.empty(4), np.empty(4), np.empty(4)
+    drift1, accel1 = np.empty(4), np.empty(4)
     q_next, qd_next, pose_next = np.empty(4), np.empty(4), np.empty(4)
-    half_h, sixth = 0.5 * h, h / 6.0
+    half_h, sixth, eighth_h2 = 0.5 * h, h / 6.0, h * h / 8.0
     for b in range(q.shape[0]):
         if status[b] != OK:
             continue
         for _ in range(steps):
             q0, v0, x0 = q[b], qd[b], pose[b]
             s = _lane(geo, chain, lane, b, payload[b], q0, v0, tau[b], wrench[b], x0, a1, pose1, rate1, w, mats, True)
+            # Newton's guesses: X along the stage's offset δ to second order, X₁ + J δ + ½ D(δ, δ).
             if s == OK:
                 for k in range(4):
+                    drift1[k], accel1[k] = w[_DRIFT, k], w[_XDD, k]
                     v2[k] = v0[k] + half_h * a1[k]
                     q_s[k] = q0[k] + half_h * v0[k]
-                    guess[k] = pose1[k] + half_h * rate1[k]
+                    guess[k] = pose1[k] + half_h * rate1[k] + eighth_h2 * drift1[k]
                 s = _lane(geo, chain, lane, b, payload[b], q_s, v2, tau[b], wrench[b], guess, a2, pose2, rate_s, w, mats, True)
             if s == OK:
                 for k in range(4):
                     v3[k] = v0[k] + half_h * a2[k]
                     q_s[k] = q0[k] + half_h * v2[k]
-                s = _lane(geo, chain, lane, b, payload[b], q_s, v3, tau[b], wrench[b], pose2, a3, pose_s, rate_s, w, mats, True)
+                    guess[k] = pose1[k] + half_h * rate1[k] + eighth_h2 * (2.0 * accel1[k] - drift1[k])
+                s = _lane(geo, chain, lane, b, payload[b], q_s, v3, tau[b], wrench[b], guess, a3, pose_s, rate_s, w, mats, True)
             if s == OK:
                 for k in range(4):
                     v4[k] = v0[k] + h * a3[k]
                     q_s[k] = q0[k] + h * v3[k]
-                    guess[k] = pose1[k] + h * rate1[k]
+                    guess[k] = pose1[k] + h * rate1[k] + 4.0 * eighth_h2 * accel1[k]
                 s = _lane(geo, chain, lane, b, payload[b], q_s, v4, tau[b], wrench[b], guess, a4, pose4, rate_s, w, mats, True)
             if s == OK:
                 finite = True
