@@ -25,18 +25,22 @@ from t3kr.model.lanes_numpy import (
     SMOOTHING_VELOCITY, STRIBECK, STRIBECK_VELOCITY, VISCOUS, ChainGeometry,
 )  # fmt: skip
 
-_jit = numba.njit(cache=True, nogil=True, inline='always', error_model='numpy', fastmath={'contract'})
-chain_closure = _jit(formulas.chain_closure)
-inverse4 = _jit(formulas.inverse4)
-chain_rates = _jit(formulas.chain_rates)
-chain_drift_rhs = _jit(formulas.chain_drift_rhs)
-chain_drift = _jit(formulas.chain_drift)
-forearm_orientation = _jit(formulas.forearm_orientation)
-forearm_wrench = _jit(formulas.forearm_wrench)
-forearm_inertia = _jit(formulas.forearm_inertia)
-chain_coefficients = _jit(formulas.chain_coefficients)
-friction_torque = _jit(formulas.friction_torque)
-cholesky_solve4 = _jit(formulas.cholesky_solve4)
+# error_model="numpy": a division by zero gives inf or NaN (which the status reports), not an
+# exception. The formulas are inlined into their callers (numba's IR inlining: ~30% faster);
+# the lane's evaluation itself is not (inlining its five calls in a step multiplies the compile time).
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+chain_closure = _inline(formulas.chain_closure)
+inverse4 = _inline(formulas.inverse4)
+chain_rates = _inline(formulas.chain_rates)
+chain_drift_rhs = _inline(formulas.chain_drift_rhs)
+chain_drift = _inline(formulas.chain_drift)
+forearm_orientation = _inline(formulas.forearm_orientation)
+forearm_wrench = _inline(formulas.forearm_wrench)
+forearm_inertia = _inline(formulas.forearm_inertia)
+chain_coefficients = _inline(formulas.chain_coefficients)
+friction_torque = _inline(formulas.friction_torque)
+cholesky_solve4 = _inline(formulas.cholesky_solve4)
 
 # Rows of a lane's scratch table w, shape (_W, 4): per-chain values (one column per chain),
 # then 4-vectors; allocated once per call, not per lane.
@@ -46,14 +50,14 @@ cholesky_solve4 = _jit(formulas.cholesky_solve4)
 _M_POSE, _K_ROWS, _JAC, _MASS, _M_J, _MATS = range(6)
 
 
-@_jit
+@_inline
 def _apply(inv, v0, v1, v2, v3, out):
     """out = A⁻¹ v for A⁻¹ entries `inv` (a 17-tuple from `inverse4`)."""
     for k in range(4):
         out[k] = inv[4 * k] * v0 + inv[4 * k + 1] * v1 + inv[4 * k + 2] * v2 + inv[4 * k + 3] * v3
 
 
-@_jit
+@_inline
 def _newton(geo, q, guess, pose, w):
     """Newton on lane's closures from `guess`; the converged pose in `pose`, its parts in w; True if met."""
     ca, sa, sg, kx, ky, kz, la, lf, half = geo
@@ -82,13 +86,13 @@ def _newton(geo, q, guess, pose, w):
     return met
 
 
-@_jit
+@_inline
 def _inverse(w):
     return inverse4(w[_FX, 0], w[_FY, 0], w[_FZ, 0], w[_APSI, 0], w[_FX, 1], w[_FY, 1], w[_FZ, 1], w[_APSI, 1],
                     w[_FX, 2], w[_FY, 2], w[_FZ, 2], w[_APSI, 2], w[_FX, 3], w[_FY, 3], w[_FZ, 3], w[_APSI, 3])  # fmt: skip
 
 
-@_jit
+@_inline
 def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, rate, w, mats, dynamics):
     """Lane b's pose, Ẋ and (if `dynamics`) q̈ at (q, q̇) under τ; returns its status (see `lanes_numpy`).
 
@@ -222,67 +226,70 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
 
 
 @_jit
-def _accelerations(geo, chain, lane, payload, q, qd, tau, wrench, pose, out):
-    w, mats = np.empty((_W, 4)), np.empty((_MATS, 4, 4))
-    pose_out, rate = np.empty(4), np.empty(4)
-    for b in range(q.shape[0]):
-        _lane(geo, chain, lane, b, payload[b], q[b], qd[b], tau[b], wrench[b], pose[b], out[b], pose_out, rate, w, mats,
-              True)  # fmt: skip
+def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, out):
+    """RK4 of every lane whose status is OK, `steps` steps of h [s], in place; a failure stops its lane.
 
-
-@_jit
-def _advance(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status):
-    """RK4 of every lane whose status is OK, `steps` steps of h [s]; in place; a failure stops its lane."""
+    With steps = 0, only q̈ at the current states, into `out` (B, 4). One call site of `_lane`
+    (the stages are a loop), so that inlining it costs one copy.
+    """
     w, mats = np.empty((_W, 4)), np.empty((_MATS, 4, 4))
-    a1, a2, a3, a4 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
-    q_s, v2, v3, v4 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
-    pose1, pose2, pose4, pose_s = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
-    rate1, rate_s, guess = np.empty(4), np.empty(4), np.empty(4)
-    drift1, accel1 = np.empty(4), np.empty(4)
+    accelerations = np.empty((4, 4))  # a₁ … a₄
+    rates = np.empty((4, 4))  # q̇ at the four stages: v, v₂, v₃, v₄
+    q_s, guess, pose_s, rate_s = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    pose1, rate1, drift1, accel1 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
     q_next, qd_next, pose_next = np.empty(4), np.empty(4), np.empty(4)
     half_h, sixth, eighth_h2 = 0.5 * h, h / 6.0, h * h / 8.0
+    stages = 1 if steps == 0 else 5
     for b in range(q.shape[0]):
         if status[b] != OK:
             continue
-        for _ in range(steps):
+        for _ in range(max(steps, 1)):
             q0, v0, x0 = q[b], qd[b], pose[b]
-            s = _lane(geo, chain, lane, b, payload[b], q0, v0, tau[b], wrench[b], x0, a1, pose1, rate1, w, mats, True)
-            # Newton's guesses: X along the stage's offset δ to second order, X₁ + J δ + ½ D(δ, δ).
-            if s == OK:
+            s = OK
+            for stage in range(stages):
+                # Newton's guesses: X along the stage's offset δ to second order, X₁ + J δ + ½ D(δ, δ).
                 for k in range(4):
-                    drift1[k], accel1[k] = w[_DRIFT, k], w[_XDD, k]
-                    v2[k] = v0[k] + half_h * a1[k]
-                    q_s[k] = q0[k] + half_h * v0[k]
-                    guess[k] = pose1[k] + half_h * rate1[k] + eighth_h2 * drift1[k]
-                s = _lane(geo, chain, lane, b, payload[b], q_s, v2, tau[b], wrench[b], guess, a2, pose2, rate_s, w, mats, True)
-            if s == OK:
+                    if stage == 0:
+                        q_s[k], rates[0, k], guess[k] = q0[k], v0[k], x0[k]
+                    elif stage == 1:
+                        q_s[k] = q0[k] + half_h * v0[k]
+                        rates[1, k] = v0[k] + half_h * accelerations[0, k]
+                        guess[k] = pose1[k] + half_h * rate1[k] + eighth_h2 * drift1[k]
+                    elif stage == 2:
+                        q_s[k] = q0[k] + half_h * rates[1, k]
+                        rates[2, k] = v0[k] + half_h * accelerations[1, k]
+                        guess[k] = pose1[k] + half_h * rate1[k] + eighth_h2 * (2.0 * accel1[k] - drift1[k])
+                    elif stage == 3:
+                        q_s[k] = q0[k] + h * rates[2, k]
+                        rates[3, k] = v0[k] + h * accelerations[2, k]
+                        guess[k] = pose1[k] + h * rate1[k] + 4.0 * eighth_h2 * accel1[k]
+                    else:  # the step's end: the assembly at the new angles
+                        q_next[k] = q0[k] + sixth * (v0[k] + 2.0 * (rates[1, k] + rates[2, k]) + rates[3, k])
+                        qd_next[k] = v0[k] + sixth * (
+                            accelerations[0, k] + 2.0 * (accelerations[1, k] + accelerations[2, k]) + accelerations[3, k]
+                        )
+                        q_s[k], guess[k] = q_next[k], pose_s[k]
+                        if not (math.isfinite(q_next[k]) and math.isfinite(qd_next[k])):
+                            s = NON_FINITE
+                if s != OK:
+                    break
+                velocity = qd_next if stage == 4 else rates[min(stage, 3)]
+                s = _lane(geo, chain, lane, b, payload[b], q_s, velocity, tau[b], wrench[b], guess,
+                          accelerations[min(stage, 3)], pose_s, rate_s, w, mats, stage < 4)  # fmt: skip
+                if s != OK:
+                    break
+                if stage == 0:
+                    for k in range(4):
+                        pose1[k], rate1[k], drift1[k], accel1[k] = pose_s[k], rate_s[k], w[_DRIFT, k], w[_XDD, k]
+            if steps == 0:
                 for k in range(4):
-                    v3[k] = v0[k] + half_h * a2[k]
-                    q_s[k] = q0[k] + half_h * v2[k]
-                    guess[k] = pose1[k] + half_h * rate1[k] + eighth_h2 * (2.0 * accel1[k] - drift1[k])
-                s = _lane(geo, chain, lane, b, payload[b], q_s, v3, tau[b], wrench[b], guess, a3, pose_s, rate_s, w, mats, True)
-            if s == OK:
-                for k in range(4):
-                    v4[k] = v0[k] + h * a3[k]
-                    q_s[k] = q0[k] + h * v3[k]
-                    guess[k] = pose1[k] + h * rate1[k] + 4.0 * eighth_h2 * accel1[k]
-                s = _lane(geo, chain, lane, b, payload[b], q_s, v4, tau[b], wrench[b], guess, a4, pose4, rate_s, w, mats, True)
-            if s == OK:
-                finite = True
-                for k in range(4):
-                    q_next[k] = q0[k] + sixth * (v0[k] + 2.0 * (v2[k] + v3[k]) + v4[k])
-                    qd_next[k] = v0[k] + sixth * (a1[k] + 2.0 * (a2[k] + a3[k]) + a4[k])
-                    finite = finite and math.isfinite(q_next[k]) and math.isfinite(qd_next[k])
-                if not finite:
-                    s = NON_FINITE
-                else:
-                    s = _lane(geo, chain, lane, b, payload[b], q_next, qd_next, tau[b], wrench[b], pose4, a1,
-                              pose_next, rate_s, w, mats, False)  # fmt: skip
+                    out[b, k] = accelerations[0, k]
+                break
             if s != OK:
                 status[b] = s
                 break
             for k in range(4):
-                q[b, k], qd[b, k], pose[b, k] = q_next[k], qd_next[k], pose_next[k]
+                q[b, k], qd[b, k], pose[b, k] = q_next[k], qd_next[k], pose_s[k]
 
 
 def _geometry(geo: ChainGeometry) -> tuple:
@@ -292,7 +299,8 @@ def _geometry(geo: ChainGeometry) -> tuple:
 def acceleration(geo, chain, lane, payload, q, qd, tau, wrench, pose) -> np.ndarray:
     """Q̈ [rad/s²] of every lane, shape (B, 4) (arguments as `lanes_numpy.evaluate`'s)."""
     out = np.empty_like(q)
-    _accelerations(_geometry(geo), chain, lane, payload, q, qd, tau, wrench, pose, out)
+    status = np.zeros(q.shape[0], dtype=np.int64)
+    _run(_geometry(geo), chain, lane, payload, q.copy(), qd.copy(), pose.copy(), tau, wrench, 0.0, 0, status, out)
     return out
 
 
@@ -303,5 +311,5 @@ def advance(geo, chain, lane, payload, q, qd, pose, tau, wrench, h: float, steps
         (q, q̇, X, status), new arrays: a failed lane keeps the state before its failing step.
     """
     q, qd, pose, status = q.copy(), qd.copy(), pose.copy(), status.astype(np.int64)
-    _advance(_geometry(geo), chain, lane, payload, q, qd, pose, tau, wrench, float(h), int(steps), status)
+    _run(_geometry(geo), chain, lane, payload, q, qd, pose, tau, wrench, float(h), int(steps), status, np.empty((0, 4)))
     return q, qd, pose, status
