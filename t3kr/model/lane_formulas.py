@@ -32,7 +32,7 @@ from numpy import exp, sqrt, tanh
 def chain_closure(x, y, z, cpsi, spsi, cq, sq, ca, sa, s, kx, ky, kz, la, lf, half):
     """Forearm vector and closure row of a chain.
 
-    Args:
+    Inputs (grouped by meaning):
         x, y, z: TCP position [m].
         cpsi, spsi: cos ψ, sin ψ.
         cq, sq: cos q_i, sin q_i.
@@ -166,7 +166,7 @@ def forearm_wrench(u, qdd, theta_d, b_d, theta_dd, b_dd, cb, sb, ct, st, c_a, s_
     The forearm moves with the arm rate u = q̇_i (its origin, the elbow, on the arm's
     circle), the pitch θ and elbow_b; everything is in the forearm's frame.
 
-    Args:
+    Inputs (grouped by meaning):
         u, qdd: arm rate [rad/s] and acceleration [rad/s²].
         theta_d, b_d: pitch and elbow_b rates [rad/s].
         theta_dd, b_dd: their accelerations [rad/s²].
@@ -211,7 +211,7 @@ def forearm_wrench(u, qdd, theta_d, b_d, theta_dd, b_dd, cb, sb, ct, st, c_a, s_
 def forearm_inertia(cb, sb, c_a, s_a, la, mass, cx, cy, cz, exx, eyy, ezz, exy, exz, eyz):
     """Entries of a forearm's 3×3 inertia in (q, θ, b) [kg·m²].
 
-    Args:
+    Inputs (grouped by meaning):
         cb, sb, c_a, s_a: see `forearm_orientation`.
         la: arm length [m].
         mass: forearm mass [kg].
@@ -246,7 +246,7 @@ def chain_coefficients(cpsi, spsi, cq, sq, fr, fz, rho2, root_b, ca, sa, s, la, 
 def friction_torque(qd, tau, coulomb, viscous, stribeck, stribeck_velocity, smoothing_velocity, efficiency):
     """Actuated joint friction [N·m], as `t3kr.engine.friction.JointFriction.actuated_torque`.
 
-    Args:
+    Inputs (grouped by meaning):
         qd: joint rate [rad/s].
         tau: drive torque [N·m] (the gear's mesh loss).
         coulomb, viscous, stribeck, stribeck_velocity, smoothing_velocity, efficiency: the
@@ -258,7 +258,7 @@ def friction_torque(qd, tau, coulomb, viscous, stribeck, stribeck_velocity, smoo
 
 
 def cholesky_solve4(m00, m01, m02, m03, m11, m12, m13, m22, m23, m33, b0, b1, b2, b3):
-    """x with M x = b for a symmetric positive definite 4×4 M (upper triangle given), by Cholesky."""
+    """X with M x = b for a symmetric positive definite 4×4 M (upper triangle given), by Cholesky."""
     l00 = sqrt(m00)
     l10 = m01 / l00
     l20 = m02 / l00

@@ -21,23 +21,15 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import pinocchio as pin
 
 from t3kr import checks
 from t3kr.engine.friction import JointFriction
-from t3kr.errors import ParameterError, T3KRError
+from t3kr.errors import ParameterError, SingularityError, T3KRError, WorkspaceError
 from t3kr.model import lanes_numpy
-from t3kr.model.build import PAYLOAD_JOINT, build_closed_loop_model
 from t3kr.model.kinematics import Kinematics
-from t3kr.model.lanes_numpy import (
-    ARM_AXIS, ARM_MX, ARM_MZ, CHAIN_FIELDS, COULOMB, EFFICIENCY, EXX, EXY, EXZ, EYY, EYZ, EZZ, FCX, FCY, FCZ,
-    FOREARM_MASS, GRAVITY, IXX, IXY, IXZ, IYY, IYZ, IZZ, LANE_FIELDS, NO_ASSEMBLY, NON_FINITE, OK, PARALLEL,
-    PASSIVE_VISCOUS, PAYLOAD_X, PAYLOAD_Y, PLATE_HX, PLATE_HY, PLATE_IZZ, PLATE_MASS, SERIAL, SMOOTHING_VELOCITY,
-    STRIBECK, STRIBECK_VELOCITY, VISCOUS, ChainGeometry,
-)  # fmt: skip
+from t3kr.model.lane_tables import OK, chain_geometry, failure_reason, lane_tables
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.plant import T3KRPlant
-from t3kr.model.urdf import TCP_FRAME
 
 try:  # the compiled driver is optional: numba is not a dependency of the toolkit
     from t3kr.model import lanes_numba
@@ -47,85 +39,10 @@ except ImportError:  # pragma: no cover - depends on the environment
 BACKENDS = ("numba", "numpy")
 """The drivers `T3KRLanes` can run on."""
 
-MASSIVE_JOINTS = ("actuator_", "elbow_", "subplate_", "psi")
-"""Joint-name prefixes whose bodies the lanes' dynamics handles (a body elsewhere must be massless)."""
-
 
 def default_backend() -> str:
     """The driver a `T3KRLanes` takes by default: "numba" if numba imports, else "numpy"."""
     return "numpy" if lanes_numba is None else "numba"
-
-
-def _chain_inertias(model: pin.Model, n: int) -> list[float]:
-    """One chain's row of the per-chain table (arm about its axis, forearm about its COM and its elbow)."""
-    arm_id = model.getJointId(f"actuator_{n}")
-    arm = model.inertias[arm_id]
-    lever = arm.lever
-    axis_inertia = arm.inertia[1, 1] + arm.mass * (lever[0] ** 2 + lever[2] ** 2)
-    armature = model.armature[model.joints[arm_id].idx_v]
-    forearm = model.inertias[model.getJointId(f"elbow_{n}_b")]
-    c, com_inertia = forearm.lever, forearm.inertia
-    elbow_inertia = com_inertia + forearm.mass * (c @ c * np.eye(3) - np.outer(c, c))
-    row = [0.0] * CHAIN_FIELDS
-    row[ARM_AXIS], row[ARM_MX], row[ARM_MZ] = axis_inertia + armature, arm.mass * lever[0], arm.mass * lever[2]
-    row[FOREARM_MASS], row[FCX], row[FCY], row[FCZ] = forearm.mass, c[0], c[1], c[2]
-    for rows, tensor in (((IXX, IYY, IZZ, IXY, IXZ, IYZ), com_inertia), ((EXX, EYY, EZZ, EXY, EXZ, EYZ), elbow_inertia)):
-        for field, (i, j) in zip(rows, ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)), strict=True):
-            row[field] = float(tensor[i, j])
-    return row
-
-
-def _lane_tables(label: str, params: RobotParameters, friction: JointFriction | None):
-    """(per-chain rows (4, CHAIN_FIELDS), per-lane row (LANE_FIELDS,)) of one lane, from its Pinocchio model."""
-    model = build_closed_loop_model(params.with_payload(0.0)).model
-    handled = {model.getJointId(f"actuator_{n}") for n in range(1, 5)}
-    handled |= {model.getJointId(f"elbow_{n}_b") for n in range(1, 5)}
-    handled |= {model.getJointId(name) for name in ("subplate_plus_z", "subplate_minus_z", PAYLOAD_JOINT)}
-    for joint_id in range(1, model.njoints):
-        mass = model.inertias[joint_id].mass
-        if joint_id not in handled and mass != 0.0:
-            raise ParameterError(
-                f"{label}: the body of joint {model.names[joint_id]!r} has mass {mass} kg; the lanes' dynamics "
-                "has the arms, forearms, sub-plates and the TCP body only"
-            )
-    gravity = model.gravity.linear
-    if gravity[0] != 0.0 or gravity[1] != 0.0:
-        raise ParameterError(f"{label}: gravity must point along −z, got {gravity}")
-    chains = [_chain_inertias(model, n) for n in range(1, 5)]
-    lane = [0.0] * LANE_FIELDS
-    tcp = model.inertias[model.getJointId(PAYLOAD_JOINT)]
-    half = 0.5 * params.geometry.subplate_distance
-    plus = model.inertias[model.getJointId("subplate_plus_z")].mass
-    minus = model.inertias[model.getJointId("subplate_minus_z")].mass
-    lane[PLATE_MASS] = tcp.mass + plus + minus
-    # First moment of the plate about the TCP in the ψ body's frame: the TCP body's and the sub-plates'.
-    lane[PLATE_HX] = tcp.mass * tcp.lever[0] + half * (plus - minus)
-    lane[PLATE_HY] = tcp.mass * tcp.lever[1]
-    lane[PLATE_IZZ] = tcp.inertia[2, 2] + tcp.mass * (tcp.lever[0] ** 2 + tcp.lever[1] ** 2) + (plus + minus) * half**2
-    point = model.frames[model.getFrameId(TCP_FRAME)].placement.translation
-    lane[PAYLOAD_X], lane[PAYLOAD_Y] = point[0], point[1]
-    lane[GRAVITY] = -gravity[2]
-    f = friction or JointFriction()
-    lane[COULOMB], lane[VISCOUS], lane[STRIBECK] = f.coulomb, f.viscous, f.stribeck
-    lane[STRIBECK_VELOCITY], lane[SMOOTHING_VELOCITY] = f.stribeck_velocity, f.smoothing_velocity
-    lane[EFFICIENCY], lane[PASSIVE_VISCOUS] = f.efficiency, f.passive_viscous
-    return chains, lane
-
-
-def _reason(status: int, q: np.ndarray, pose: np.ndarray) -> str:
-    """The message of a failed lane, in the words of the plant's errors."""
-    if status == NO_ASSEMBLY:
-        return (
-            f"the closures cannot be met at q = {np.array2string(q, precision=6)} rad "
-            f"(no assembly near X = {np.array2string(pose, precision=6)})"
-        )
-    if status == PARALLEL:
-        return f"parallel singularity near X = {np.array2string(pose, precision=6)} (Hadamard ratio of A too small)"
-    if status == SERIAL:
-        return f"serial singularity (a chain's arm and forearm aligned) near q = {np.array2string(q, precision=6)} rad"
-    if status == NON_FINITE:
-        return "non-finite state"
-    return "non-finite torque command"
 
 
 class T3KRLanes:
@@ -182,19 +99,14 @@ class T3KRLanes:
                 raise ParameterError(f"lane {k}: friction must be a JointFriction or None")
             key = (lane_params.with_payload(0.0), lane_friction)
             if key not in cache:  # a campaign's lanes often share parameters: one model each
-                cache[key] = _lane_tables(f"lane {k}", lane_params, lane_friction)
+                cache[key] = lane_tables(f"lane {k}", lane_params, lane_friction)
             chain_rows, lane_row = cache[key]
             chains.append(chain_rows)
             lanes.append(lane_row)
         self._chain = np.ascontiguousarray(np.transpose(np.array(chains), (2, 0, 1)))  # (fields, B, 4)
         self._lane = np.ascontiguousarray(np.array(lanes).T)  # (fields, B)
         self.kinematics = Kinematics(geometry)
-        kin = self.kinematics
-        self._geometry = ChainGeometry(
-            ca=kin._cos_alpha.copy(), sa=kin._sin_alpha.copy(), signs=kin.signs.copy(), kx=kin._constant_x.copy(),
-            ky=kin._constant_y.copy(), kz=kin._constant_z.copy(), la=geometry.arm_length,
-            lf=geometry.forearm_length, half=0.5 * geometry.subplate_distance,
-        )  # fmt: skip
+        self._geometry = chain_geometry(self.kinematics)
         self._initial_payload = np.array([p.inertias.payload_mass for p in params], dtype=float)
         self._payload = self._initial_payload.copy()
         self._wrench = np.zeros((len(params), 4))
@@ -229,7 +141,9 @@ class T3KRLanes:
         try:
             array = np.array(value, dtype=float)
         except (TypeError, ValueError):
-            raise ParameterError(name=name, value=value, expected=f"numbers [{unit}], shape ({self.n_lanes}, 4)") from None
+            raise ParameterError(
+                name=name, value=value, expected=f"numbers [{unit}], shape ({self.n_lanes}, 4)"
+            ) from None
         if array.shape != (self.n_lanes, 4):
             raise ParameterError(
                 f"{name} must have shape ({self.n_lanes}, 4) [{unit}], got {array.shape}",
@@ -267,8 +181,10 @@ class T3KRLanes:
             try:
                 pose[k] = self.kinematics.forward(q[k])
                 self.kinematics.check_regular(pose[k], q[k])
-            except T3KRError as error:
-                raise type(error)(f"lane {k}: {error}") from error
+            except WorkspaceError as error:
+                raise WorkspaceError(f"lane {k}: {error}", pose=error.pose, q=error.q, chain=error.chain) from error
+            except SingularityError as error:
+                raise SingularityError(f"lane {k}: {error}") from error
         self._q, self._qd, self._pose = q, qd, pose
         self._payload = self._initial_payload.copy()
         self._wrench = np.zeros((self.n_lanes, 4))
@@ -295,7 +211,7 @@ class T3KRLanes:
         """Ẋ = [ẋ, ẏ, ż, ω_z] = J q̇ [m/s, rad/s] of each lane, shape (B, 4)."""
         q = self._require_state()
         zeros = np.zeros_like(q)
-        _, _, rate, _ = lanes_numpy.evaluate(
+        _, _, rate, _, _ = lanes_numpy.evaluate(
             self._geometry, self._chain, self._lane, self._payload, q, self._qd, zeros, zeros, self._pose,
             dynamics=False,
         )  # fmt: skip
@@ -405,18 +321,21 @@ class T3KRLanes:
         h = duration / steps
         status = np.where(np.isfinite(tau).all(axis=1), OK, -1)
         if self.backend == "numba":
-            q, qd, pose, status = lanes_numba.advance(self._geometry, self._chain, self._lane, self._payload, q,
-                                                      self._qd, self._pose, tau, self._wrench, h, steps, status)  # fmt: skip
+            tables = (self._geometry, self._chain, self._lane, self._payload)
+            q, qd, pose, status = lanes_numba.advance(
+                *tables, q, self._qd, self._pose, tau, self._wrench, h, steps, status
+            )
         else:
             qd, pose = self._qd, self._pose
             for _ in range(steps):
                 active = status == OK
                 if not active.any():
                     break
+                held = np.where(active[:, None], tau, 0.0)  # a lane stopped by a NaN torque computes on zeros
+                tables = (self._geometry, self._chain, self._lane, self._payload)
                 q_next, qd_next, pose_next, step_status = lanes_numpy.rk4_step(
-                    self._geometry, self._chain, self._lane, self._payload, q, qd, pose, np.where(active[:, None], tau, 0.0),
-                    self._wrench, h,
-                )  # fmt: skip
+                    *tables, q, qd, pose, held, self._wrench, h
+                )
                 moved = active & (step_status == OK)
                 q = np.where(moved[:, None], q_next, q)
                 qd = np.where(moved[:, None], qd_next, qd)
@@ -424,4 +343,4 @@ class T3KRLanes:
                 status = np.where(active, step_status, status)
         self._q, self._qd, self._pose = q, qd, pose
         failed = np.flatnonzero(status != OK)
-        return {int(k): _reason(int(status[k]), q[k], pose[k]) for k in failed}
+        return {int(k): failure_reason(int(status[k]), q[k], pose[k]) for k in failed}

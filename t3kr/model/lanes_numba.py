@@ -12,22 +12,59 @@ from __future__ import annotations
 
 import math
 
-import numba
+import numba  # type: ignore[import-not-found, unused-ignore]
 import numpy as np
 
 from t3kr.model import lane_formulas as formulas
 from t3kr.model.assembly import MIN_REGULARITY
 from t3kr.model.kinematics import SERIAL_MARGIN
-from t3kr.model.lanes_numpy import (
-    ARM_AXIS, ARM_MX, ARM_MZ, COULOMB, EFFICIENCY, EXX, EXY, EXZ, EYY, EYZ, EZZ, FCX, FCY, FCZ, FOREARM_MASS,
-    GRAVITY, IXX, IXY, IXZ, IYY, IYZ, IZZ, NEWTON_ITERATIONS, NEWTON_TOLERANCE, NO_ASSEMBLY, NON_FINITE, OK,
-    PARALLEL, PASSIVE_VISCOUS, PAYLOAD_X, PAYLOAD_Y, PLATE_HX, PLATE_HY, PLATE_IZZ, PLATE_MASS, SERIAL,
-    SMOOTHING_VELOCITY, STRIBECK, STRIBECK_VELOCITY, VISCOUS, ChainGeometry,
-)  # fmt: skip
+from t3kr.model.lane_tables import (
+    ARM_AXIS,
+    ARM_MX,
+    ARM_MZ,
+    COULOMB,
+    EFFICIENCY,
+    EXX,
+    EXY,
+    EXZ,
+    EYY,
+    EYZ,
+    EZZ,
+    FCX,
+    FCY,
+    FCZ,
+    FOREARM_MASS,
+    GRAVITY,
+    IXX,
+    IXY,
+    IXZ,
+    IYY,
+    IYZ,
+    IZZ,
+    NO_ASSEMBLY,
+    NON_FINITE,
+    OK,
+    PARALLEL,
+    PASSIVE_VISCOUS,
+    PAYLOAD_X,
+    PAYLOAD_Y,
+    PLATE_HX,
+    PLATE_HY,
+    PLATE_IZZ,
+    PLATE_MASS,
+    SERIAL,
+    SMOOTHING_VELOCITY,
+    STRIBECK,
+    STRIBECK_VELOCITY,
+    VISCOUS,
+    ChainGeometry,
+)
+from t3kr.model.lanes_numpy import NEWTON_ITERATIONS, NEWTON_TOLERANCE
 
 # error_model="numpy": a division by zero gives inf or NaN (which the status reports), not an
-# exception. The formulas are inlined into their callers (numba's IR inlining: ~30% faster);
-# the lane's evaluation itself is not (inlining its five calls in a step multiplies the compile time).
+# exception. Everything is inlined (numba's IR inlining) into the one kernel `_run`: ~25% faster
+# than calls; `_run` calls the lane's evaluation from one place, since each inlined call site
+# is one more copy to compile (five call sites took 86 s to compile against 10 s for one).
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 _inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 chain_closure = _inline(formulas.chain_closure)
@@ -52,7 +89,7 @@ _M_POSE, _K_ROWS, _JAC, _MASS, _M_J, _MATS = range(6)
 
 @_inline
 def _apply(inv, v0, v1, v2, v3, out):
-    """out = A⁻¹ v for A⁻¹ entries `inv` (a 17-tuple from `inverse4`)."""
+    """Out = A⁻¹ v for A⁻¹ entries `inv` (a 17-tuple from `inverse4`)."""
     for k in range(4):
         out[k] = inv[4 * k] * v0 + inv[4 * k + 1] * v1 + inv[4 * k + 2] * v2 + inv[4 * k + 3] * v3
 
@@ -88,8 +125,10 @@ def _newton(geo, q, guess, pose, w):
 
 @_inline
 def _inverse(w):
-    return inverse4(w[_FX, 0], w[_FY, 0], w[_FZ, 0], w[_APSI, 0], w[_FX, 1], w[_FY, 1], w[_FZ, 1], w[_APSI, 1],
-                    w[_FX, 2], w[_FY, 2], w[_FZ, 2], w[_APSI, 2], w[_FX, 3], w[_FY, 3], w[_FZ, 3], w[_APSI, 3])  # fmt: skip
+    return inverse4(
+        w[_FX, 0], w[_FY, 0], w[_FZ, 0], w[_APSI, 0], w[_FX, 1], w[_FY, 1], w[_FZ, 1], w[_APSI, 1],
+        w[_FX, 2], w[_FY, 2], w[_FZ, 2], w[_APSI, 2], w[_FX, 3], w[_FY, 3], w[_FZ, 3], w[_APSI, 3],
+    )  # fmt: skip
 
 
 @_inline
@@ -150,16 +189,18 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
                                      ca[i], sa[i], sg[i], half)  # fmt: skip
         cb, sb, ct, st, c_a, s_a = forearm_orientation(cq, sq, fr, ft, fz, rho2, root_b, lf)
         mass, cx, cy, cz = chain[FOREARM_MASS, b, i], chain[FCX, b, i], chain[FCY, b, i], chain[FCZ, b, i]
-        t_q, t_t, t_b = forearm_wrench(qd[i], 0.0, theta_d, b_d, theta_dd, b_dd, cb, sb, ct, st, c_a, s_a, la,
-                                       gravity, mass, cx, cy, cz, chain[IXX, b, i], chain[IYY, b, i],
-                                       chain[IZZ, b, i], chain[IXY, b, i], chain[IXZ, b, i], chain[IYZ, b, i])  # fmt: skip
+        t_q, t_t, t_b = forearm_wrench(
+            qd[i], 0.0, theta_d, b_d, theta_dd, b_dd, cb, sb, ct, st, c_a, s_a, la, gravity, mass, cx, cy, cz,
+            chain[IXX, b, i], chain[IYY, b, i], chain[IZZ, b, i], chain[IXY, b, i], chain[IXZ, b, i], chain[IYZ, b, i],
+        )  # fmt: skip
         a_d = theta_d - qd[i]
         t_q = t_q - b_p * a_d + gravity * (-cq * chain[ARM_MX, b, i] - sq * chain[ARM_MZ, b, i])
         t_t = t_t + b_p * a_d
         t_b = t_b + b_p * b_d
-        m_qq, m_qt, m_qb, m_tt, m_tb, m_bb = forearm_inertia(cb, sb, c_a, s_a, la, mass, cx, cy, cz,
-                                                             chain[EXX, b, i], chain[EYY, b, i], chain[EZZ, b, i],
-                                                             chain[EXY, b, i], chain[EXZ, b, i], chain[EYZ, b, i])  # fmt: skip
+        m_qq, m_qt, m_qb, m_tt, m_tb, m_bb = forearm_inertia(
+            cb, sb, c_a, s_a, la, mass, cx, cy, cz,
+            chain[EXX, b, i], chain[EYY, b, i], chain[EZZ, b, i], chain[EXY, b, i], chain[EXZ, b, i], chain[EYZ, b, i],
+        )  # fmt: skip
         m_qq = m_qq + chain[ARM_AXIS, b, i]
         p, ptx, pty, ptz, ptpsi, pbx, pby, pbpsi = chain_coefficients(cpsi, spsi, cq, sq, fr, fz, rho2, root_b,
                                                                       ca[i], sa[i], sg[i], la, half)  # fmt: skip
@@ -171,7 +212,9 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
             k_rows[i, j] = k_t * p_t[j] + k_b * p_b[j]
             force[j] += t_t * p_t[j] + t_b * p_b[j]
             for k in range(4):
-                m_pose[j, k] += m_tt * p_t[j] * p_t[k] + m_tb * (p_t[j] * p_b[k] + p_b[j] * p_t[k]) + m_bb * p_b[j] * p_b[k]
+                m_pose[j, k] += (
+                    m_tt * p_t[j] * p_t[k] + m_tb * (p_t[j] * p_b[k] + p_b[j] * p_t[k]) + m_bb * p_b[j] * p_b[k]
+                )
         bias[i] = t_q + p * t_t
     plate_mass = lane[PLATE_MASS, b] + payload
     hx_body = lane[PLATE_HX, b] + payload * lane[PAYLOAD_X, b]
@@ -208,8 +251,10 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
             mass_matrix[i, j] = total
         mass_matrix[i, i] += delta[i]
         projected = inv[i] * force[0] + inv[4 + i] * force[1] + inv[8 + i] * force[2] + inv[12 + i] * force[3]
-        friction = friction_torque(qd[i], tau[i], lane[COULOMB, b], lane[VISCOUS, b], lane[STRIBECK, b],
-                                   lane[STRIBECK_VELOCITY, b], lane[SMOOTHING_VELOCITY, b], lane[EFFICIENCY, b])  # fmt: skip
+        friction = friction_torque(
+            qd[i], tau[i], lane[COULOMB, b], lane[VISCOUS, b], lane[STRIBECK, b], lane[STRIBECK_VELOCITY, b],
+            lane[SMOOTHING_VELOCITY, b], lane[EFFICIENCY, b],
+        )  # fmt: skip
         rhs_q[i] = tau[i] - friction - (bias[i] + w[_BD, i] * projected)
     m = mass_matrix
     x = cholesky_solve4(m[0, 0], m[0, 1], m[0, 2], m[0, 3], m[1, 1], m[1, 2], m[1, 3], m[2, 2], m[2, 3], m[3, 3],
@@ -237,7 +282,7 @@ def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, 
     rates = np.empty((4, 4))  # q̇ at the four stages: v, v₂, v₃, v₄
     q_s, guess, pose_s, rate_s = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
     pose1, rate1, drift1, accel1 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
-    q_next, qd_next, pose_next = np.empty(4), np.empty(4), np.empty(4)
+    q_next, qd_next = np.empty(4), np.empty(4)
     half_h, sixth, eighth_h2 = 0.5 * h, h / 6.0, h * h / 8.0
     stages = 1 if steps == 0 else 5
     for b in range(q.shape[0]):
@@ -266,7 +311,9 @@ def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, 
                     else:  # the step's end: the assembly at the new angles
                         q_next[k] = q0[k] + sixth * (v0[k] + 2.0 * (rates[1, k] + rates[2, k]) + rates[3, k])
                         qd_next[k] = v0[k] + sixth * (
-                            accelerations[0, k] + 2.0 * (accelerations[1, k] + accelerations[2, k]) + accelerations[3, k]
+                            accelerations[0, k]
+                            + 2.0 * (accelerations[1, k] + accelerations[2, k])
+                            + accelerations[3, k]
                         )
                         q_s[k], guess[k] = q_next[k], pose_s[k]
                         if not (math.isfinite(q_next[k]) and math.isfinite(qd_next[k])):
@@ -274,8 +321,14 @@ def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, 
                 if s != OK:
                     break
                 velocity = qd_next if stage == 4 else rates[min(stage, 3)]
-                s = _lane(geo, chain, lane, b, payload[b], q_s, velocity, tau[b], wrench[b], guess,
-                          accelerations[min(stage, 3)], pose_s, rate_s, w, mats, stage < 4)  # fmt: skip
+                for attempt in range(1 if stage == 0 else 2):
+                    if attempt == 1:  # Newton lost from the guess (a violent stage): from the step's start
+                        for k in range(4):
+                            guess[k] = x0[k]
+                    s = _lane(geo, chain, lane, b, payload[b], q_s, velocity, tau[b], wrench[b], guess,
+                              accelerations[min(stage, 3)], pose_s, rate_s, w, mats, stage < 4)  # fmt: skip
+                    if s != NO_ASSEMBLY:
+                        break
                 if s != OK:
                     break
                 if stage == 0:

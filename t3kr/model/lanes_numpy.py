@@ -8,43 +8,45 @@ numba driver (`t3kr.model.lanes_numba`) runs the same formulas compiled, lane by
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from t3kr.model import lane_formulas as lf_
 from t3kr.model.assembly import MIN_REGULARITY
 from t3kr.model.kinematics import SERIAL_MARGIN
+from t3kr.model.lane_tables import (
+    ARM_AXIS,
+    ARM_MX,
+    ARM_MZ,
+    COULOMB,
+    EFFICIENCY,
+    EXX,
+    EYZ,
+    FCX,
+    FCY,
+    FCZ,
+    FOREARM_MASS,
+    GRAVITY,
+    IXX,
+    IYZ,
+    NO_ASSEMBLY,
+    NON_FINITE,
+    OK,
+    PARALLEL,
+    PASSIVE_VISCOUS,
+    PAYLOAD_X,
+    PAYLOAD_Y,
+    PLATE_HX,
+    PLATE_HY,
+    PLATE_IZZ,
+    PLATE_MASS,
+    SERIAL,
+    ChainGeometry,
+)  # fmt: skip
 
 NEWTON_TOLERANCE = 1e-14
 """Newton stops when every |½(|f_i|² − L_f²)| / L_f is below this [m] (as the plant's projection)."""
 NEWTON_ITERATIONS = 20
 """Newton iterations before a lane's closures count as not met."""
-
-OK, NO_ASSEMBLY, PARALLEL, SERIAL, NON_FINITE = 0, 1, 2, 3, 4
-"""Status of a lane after an evaluation or a step."""
-
-# Rows of the per-chain table, shape (CHAIN_FIELDS, B, 4).
-(ARM_AXIS, ARM_MX, ARM_MZ, FOREARM_MASS, FCX, FCY, FCZ,
- IXX, IYY, IZZ, IXY, IXZ, IYZ, EXX, EYY, EZZ, EXY, EXZ, EYZ, CHAIN_FIELDS) = range(20)  # fmt: skip
-# Rows of the per-lane table, shape (LANE_FIELDS, B).
-(PLATE_MASS, PLATE_HX, PLATE_HY, PLATE_IZZ, PAYLOAD_X, PAYLOAD_Y, GRAVITY, COULOMB, VISCOUS, STRIBECK,
- STRIBECK_VELOCITY, SMOOTHING_VELOCITY, EFFICIENCY, PASSIVE_VISCOUS, LANE_FIELDS) = range(15)  # fmt: skip
-
-
-@dataclass(frozen=True)
-class ChainGeometry:
-    """The geometry every lane shares, per chain (arrays of shape (4,)) and scalars [m]."""
-
-    ca: np.ndarray
-    sa: np.ndarray
-    signs: np.ndarray
-    kx: np.ndarray
-    ky: np.ndarray
-    kz: np.ndarray
-    la: float
-    lf: float
-    half: float
 
 
 def _closure(geo: ChainGeometry, pose: np.ndarray, cq: np.ndarray, sq: np.ndarray):
@@ -70,12 +72,23 @@ def _apply(inverse, vector: np.ndarray) -> np.ndarray:
     return np.stack(rows, axis=1)
 
 
-def assemble(geo: ChainGeometry, q: np.ndarray, guess: np.ndarray):
-    """Newton on the closures from `guess`, all lanes together.
+def assemble(geo: ChainGeometry, q: np.ndarray, guess: np.ndarray, fallback: np.ndarray | None = None):
+    """Newton on the closures from `guess`, all lanes together, then from `fallback` where it failed.
 
     Returns:
-        (pose (B, 4), closure parts at it, converged (B,) bool).
+        (pose (B, 4), closure parts at it, cos q, sin q, converged (B,) bool).
     """
+    pose, parts, cq, sq, converged = _newton(geo, q, guess)
+    if fallback is None or converged.all():
+        return pose, parts, cq, sq, converged
+    again = _newton(geo, q, fallback)
+    use = ~converged & again[4]
+    pose = np.where(use[:, None], again[0], pose)
+    parts = tuple(np.where(use[:, None], new, old) for new, old in zip(again[1], parts, strict=True))
+    return pose, parts, cq, sq, converged | use
+
+
+def _newton(geo: ChainGeometry, q: np.ndarray, guess: np.ndarray):
     cq, sq = np.cos(q), np.sin(q)
     pose = guess.copy()
     tolerance = NEWTON_TOLERANCE * geo.lf
@@ -90,7 +103,7 @@ def assemble(geo: ChainGeometry, q: np.ndarray, guess: np.ndarray):
     return pose, parts, cq, sq, converged
 
 
-def evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, *, dynamics: bool = True):
+def evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, *, dynamics: bool = True, fallback=None):
     """The closed mechanism and q̈ at B states.
 
     Args:
@@ -98,23 +111,25 @@ def evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, *, dynamics: 
         chain: per-chain table, shape (CHAIN_FIELDS, B, 4).
         lane: per-lane table, shape (LANE_FIELDS, B).
         payload: payload masses [kg], shape (B,).
-        q, qd: actuated angles [rad] and rates [rad/s], shape (B, 4).
+        q: actuated angles [rad], shape (B, 4).
+        qd: actuated rates [rad/s], shape (B, 4).
         tau: drive torques [N·m], shape (B, 4).
         wrench: plate wrench (F_x, F_y, F_z [N], M_z [N·m]), shape (B, 4).
         guess: poses to start Newton from, shape (B, 4).
         dynamics: False to stop after the kinematics (q̈ is then None).
+        fallback: poses to start Newton again from where it fails from `guess`, or None.
 
     Returns:
         (q̈ (B, 4) or None, X (B, 4), Ẋ (B, 4), status (B,) int: OK, NO_ASSEMBLY, PARALLEL,
-        SERIAL or NON_FINITE).
+        SERIAL or NON_FINITE, (Ẍ at q̈ = 0, Ẍ) (each (B, 4)) or None without `dynamics`).
     """
     with np.errstate(all="ignore"):  # a failed lane's NaN is reported by its status
-        return _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics)
+        return _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics, fallback)
 
 
-def _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics):
+def _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics, fallback):
     la, lf, half, ca, sa, s = geo.la, geo.lf, geo.half, geo.ca, geo.sa, geo.signs
-    pose, parts, cq, sq, converged = assemble(geo, q, guess)
+    pose, parts, cq, sq, converged = assemble(geo, q, guess, fallback)
     fx, fy, fz, fr, ft, _, a_psi, cpsi, spsi = parts
     inverse = _inverse(fx, fy, fz, a_psi)
     det = inverse[16]
@@ -128,7 +143,7 @@ def _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics):
     pose_rate = _apply(inverse, bd * qd)
     status = np.where((status == OK) & ~np.isfinite(pose_rate).all(axis=1), NON_FINITE, status)
     if not dynamics:
-        return None, pose, pose_rate, status
+        return None, pose, pose_rate, status, None
     xd, yd, zd, psid = (pose_rate[:, k : k + 1] for k in range(4))
     fr_d, ft_d, fz_d, theta_d, b_d, rho2, root_b = lf_.chain_rates(
         xd, yd, zd, psid, qd, cpsi, spsi, cq, sq, fr, ft, fz, ca, sa, s, la, lf, half
@@ -201,35 +216,38 @@ def _evaluate(geo, chain, lane, payload, q, qd, tau, wrench, guess, dynamics):
                               m[:, 2, 2], m[:, 2, 3], m[:, 3, 3], *(rhs_q[:, k] for k in range(4)))  # fmt: skip
     qdd = np.stack(qdd, axis=1)
     status = np.where((status == OK) & ~np.isfinite(qdd).all(axis=1), NON_FINITE, status)
-    return qdd, pose, pose_rate, status
+    return qdd, pose, pose_rate, status, (drift, _apply(inverse, bd * qdd) + drift)
 
 
 def rk4_step(geo, chain, lane, payload, q, qd, pose, tau, wrench, h: float):
     """One RK4 step of length h [s] of every lane, τ held (the scheme of `t3kr.engine.integration.rk4_step`).
 
-    Newton starts each stage from the pose at the step's start moved by Ẋ over the stage's
-    offset, and the step ends with the assembly at the new angles.
+    Newton starts each stage from the pose along the stage's offset δ of q to second order,
+    X₁ + J δ + ½ D(δ, δ) from the first stage's Ẋ and Ẍ (again from the step's start pose
+    where that fails), and the step ends with the assembly at the new angles.
 
     Returns:
         (q, q̇, X) after the step, shapes (B, 4), and the status (B,): the first failure of
         a lane's stages or of its final assembly (OK if none).
     """
-    half_h = 0.5 * h
-    a1, pose1, rate1, status = evaluate(geo, chain, lane, payload, q, qd, tau, wrench, pose)
+    half_h, eighth_h2 = 0.5 * h, h * h / 8.0
+    args = (geo, chain, lane, payload)
+    a1, pose1, rate1, status, (drift1, accel1) = evaluate(*args, q, qd, tau, wrench, pose)
     v2 = qd + half_h * a1
-    a2, pose2, _, status2 = evaluate(geo, chain, lane, payload, q + half_h * qd, v2, tau, wrench, pose1 + half_h * rate1)
+    guess = pose1 + half_h * rate1 + eighth_h2 * drift1
+    a2, _, _, status2, _ = evaluate(*args, q + half_h * qd, v2, tau, wrench, guess, fallback=pose)
     v3 = qd + half_h * a2
-    a3, _, _, status3 = evaluate(geo, chain, lane, payload, q + half_h * v2, v3, tau, wrench, pose2)
+    guess = pose1 + half_h * rate1 + eighth_h2 * (2.0 * accel1 - drift1)
+    a3, _, _, status3, _ = evaluate(*args, q + half_h * v2, v3, tau, wrench, guess, fallback=pose)
     v4 = qd + h * a3
-    guess4 = pose1 + h * rate1
-    a4, pose4, _, status4 = evaluate(geo, chain, lane, payload, q + h * v3, v4, tau, wrench, guess4)
+    guess = pose1 + h * rate1 + 4.0 * eighth_h2 * accel1
+    a4, pose4, _, status4, _ = evaluate(*args, q + h * v3, v4, tau, wrench, guess, fallback=pose)
     sixth = h / 6.0
     with np.errstate(all="ignore"):
         q_next = q + sixth * (qd + 2.0 * (v2 + v3) + v4)
         qd_next = qd + sixth * (a1 + 2.0 * (a2 + a3) + a4)
     finite = np.isfinite(q_next).all(axis=1) & np.isfinite(qd_next).all(axis=1)
-    guess = np.where(np.isfinite(pose4).all(axis=1)[:, None], pose4, guess4)
-    _, pose_next, _, status5 = evaluate(geo, chain, lane, payload, q_next, qd_next, tau, wrench, guess, dynamics=False)
+    _, pose_next, _, status5, _ = evaluate(*args, q_next, qd_next, tau, wrench, pose4, dynamics=False, fallback=pose)
     for later in (status2, status3, status4, np.where(finite, status5, NON_FINITE)):
         status = np.where(status == OK, later, status)
     return q_next, qd_next, pose_next, status
