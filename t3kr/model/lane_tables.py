@@ -21,8 +21,8 @@ from t3kr.model.kinematics import Kinematics
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.urdf import TCP_FRAME
 
-OK, NO_ASSEMBLY, PARALLEL, SERIAL, NON_FINITE = 0, 1, 2, 3, 4
-"""Status of a lane after an evaluation or a step."""
+OK, NO_ASSEMBLY, PARALLEL, SERIAL, NON_FINITE, NON_FINITE_TORQUE = 0, 1, 2, 3, 4, 5
+"""Status of a lane after an evaluation or a step (OK is 0: a nonzero status is a failure)."""
 
 # Rows of the per-chain table, shape (CHAIN_FIELDS, B, 4).
 (ARM_AXIS, ARM_MX, ARM_MZ, FOREARM_MASS, FCX, FCY, FCZ,
@@ -135,4 +135,6 @@ def failure_reason(status: int, q: np.ndarray, pose: np.ndarray) -> str:
         return f"serial singularity (a chain's arm and forearm aligned) near q = {np.array2string(q, precision=6)} rad"
     if status == NON_FINITE:
         return "non-finite state"
-    return "non-finite torque command"
+    if status == NON_FINITE_TORQUE:
+        return "non-finite torque command"
+    raise ValueError(f"no failure has status {status}")

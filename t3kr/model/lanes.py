@@ -27,7 +27,7 @@ from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError, SingularityError, T3KRError, WorkspaceError
 from t3kr.model import lanes_numpy
 from t3kr.model.kinematics import Kinematics
-from t3kr.model.lane_tables import OK, chain_geometry, failure_reason, lane_tables
+from t3kr.model.lane_tables import NON_FINITE_TORQUE, OK, chain_geometry, failure_reason, lane_tables
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.plant import T3KRPlant
 
@@ -314,18 +314,21 @@ class T3KRLanes:
             ParameterError: τ is not of shape (B, 4), or `duration` is not a finite time > 0.
         """
         q = self._require_state()
-        tau = self._lanes_array("torque tau", tau, "N·m", finite=False)
+        tau = np.asarray(tau, dtype=float)  # the per-step path: no copy, a NaN is its lane's failure
+        if tau.shape != (self.n_lanes, 4):
+            tau = self._lanes_array("torque tau", tau, "N·m", finite=False)
         if not (type(duration) is float and 0.0 < duration < math.inf):
             duration = checks.positive("advance: duration", duration, "s")
         steps = max(1, math.ceil(duration / self.step_size - 1e-9))
         h = duration / steps
-        status = np.where(np.isfinite(tau).all(axis=1), OK, -1)
         if self.backend == "numba":
-            tables = (self._geometry, self._chain, self._lane, self._payload)
-            q, qd, pose, status = lanes_numba.advance(
-                *tables, q, self._qd, self._pose, tau, self._wrench, h, steps, status
-            )
+            # In place: a lane's state changes only when its step succeeds.
+            status = np.zeros(self.n_lanes, dtype=np.int64)
+            lanes_numba.advance(self._geometry, self._chain, self._lane, self._payload, q, self._qd, self._pose,
+                                tau, self._wrench, h, steps, status)  # fmt: skip
+            qd, pose = self._qd, self._pose
         else:
+            status = np.where(np.isfinite(tau).all(axis=1), OK, NON_FINITE_TORQUE)
             qd, pose = self._qd, self._pose
             for _ in range(steps):
                 active = status == OK
@@ -342,5 +345,6 @@ class T3KRLanes:
                 pose = np.where(moved[:, None], pose_next, pose)
                 status = np.where(active, step_status, status)
         self._q, self._qd, self._pose = q, qd, pose
-        failed = np.flatnonzero(status != OK)
-        return {int(k): failure_reason(int(status[k]), q[k], pose[k]) for k in failed}
+        if not status.any():  # OK is 0
+            return {}
+        return {int(k): failure_reason(int(status[k]), q[k], pose[k]) for k in np.flatnonzero(status)}

@@ -43,6 +43,7 @@ from t3kr.model.lane_tables import (
     IZZ,
     NO_ASSEMBLY,
     NON_FINITE,
+    NON_FINITE_TORQUE,
     OK,
     PARALLEL,
     PASSIVE_VISCOUS,
@@ -274,6 +275,8 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
 def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, out):
     """RK4 of every lane whose status is OK, `steps` steps of h [s], in place; a failure stops its lane.
 
+    A lane whose τ is not finite gets the status NON_FINITE_TORQUE and does not move.
+
     With steps = 0, only q̈ at the current states, into `out` (B, 4). One call site of `_lane`
     (the stages are a loop), so that inlining it costs one copy.
     """
@@ -286,6 +289,9 @@ def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, 
     half_h, sixth, eighth_h2 = 0.5 * h, h / 6.0, h * h / 8.0
     stages = 1 if steps == 0 else 5
     for b in range(q.shape[0]):
+        for k in range(4):
+            if not math.isfinite(tau[b, k]):
+                status[b] = NON_FINITE_TORQUE
         if status[b] != OK:
             continue
         for _ in range(max(steps, 1)):
@@ -346,6 +352,7 @@ def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, 
 
 
 def _geometry(geo: ChainGeometry) -> tuple:
+    """The geometry as the kernel's tuple (its arrays and three floats)."""
     return (geo.ca, geo.sa, geo.signs, geo.kx, geo.ky, geo.kz, float(geo.la), float(geo.lf), float(geo.half))
 
 
@@ -357,12 +364,13 @@ def acceleration(geo, chain, lane, payload, q, qd, tau, wrench, pose) -> np.ndar
     return out
 
 
-def advance(geo, chain, lane, payload, q, qd, pose, tau, wrench, h: float, steps: int, status: np.ndarray):
-    """`steps` RK4 steps of h [s] for the lanes whose status is OK.
+_NO_OUTPUT = np.empty((0, 4))
 
-    Returns:
-        (q, q̇, X, status), new arrays: a failed lane keeps the state before its failing step.
+
+def advance(geo, chain, lane, payload, q, qd, pose, tau, wrench, h: float, steps: int, status: np.ndarray) -> None:
+    """`steps` RK4 steps of h [s] for the lanes whose status is OK, in place.
+
+    q, q̇, X (shapes (B, 4)) and status (B,), int64, are updated; a failed lane keeps the
+    state before its failing step and gets its status.
     """
-    q, qd, pose, status = q.copy(), qd.copy(), pose.copy(), status.astype(np.int64)
-    _run(_geometry(geo), chain, lane, payload, q, qd, pose, tau, wrench, float(h), int(steps), status, np.empty((0, 4)))
-    return q, qd, pose, status
+    _run(_geometry(geo), chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, _NO_OUTPUT)
