@@ -85,9 +85,28 @@ def chain_inertias(model: pin.Model, n: int) -> list[float]:
     return row
 
 
-def lane_tables(label: str, params: RobotParameters, friction: JointFriction | None):
-    """(per-chain rows (4, CHAIN_FIELDS), per-lane row (LANE_FIELDS,)) of one lane, from its Pinocchio model."""
-    model = build_closed_loop_model(params.with_payload(0.0)).model
+def lane_tables(
+    label: str,
+    params: RobotParameters,
+    friction: JointFriction | None,
+    model: pin.Model | None = None,
+    payload_on_model: float = 0.0,
+) -> tuple[list[list[float]], list[float]]:
+    """(per-chain rows (4, CHAIN_FIELDS), per-lane row (LANE_FIELDS,)) of one lane, from its Pinocchio model.
+
+    Args:
+        label: how messages name the lane ("lane 3").
+        params: its parameters (exact inertias; its payload is not read here).
+        friction: its friction, or None.
+        model: its tree, e.g. a `T3KRPlant`'s (built from `params` if None, ~13 ms).
+        payload_on_model: the payload [kg] `model` carries at the TCP (taken off its TCP body).
+
+    Raises:
+        ParameterError: a body with mass that the lanes' dynamics has no place for, or
+            gravity not along −z.
+    """
+    if model is None:
+        model = build_closed_loop_model(params.with_payload(0.0)).model
     handled = {model.getJointId(f"actuator_{n}") for n in range(1, 5)}
     handled |= {model.getJointId(f"elbow_{n}_b") for n in range(1, 5)}
     handled |= {model.getJointId(name) for name in ("subplate_plus_z", "subplate_minus_z", PAYLOAD_JOINT)}
@@ -103,16 +122,18 @@ def lane_tables(label: str, params: RobotParameters, friction: JointFriction | N
         raise ParameterError(f"{label}: gravity must point along −z, got {gravity}")
     chains = [chain_inertias(model, n) for n in range(1, 5)]
     lane = [0.0] * LANE_FIELDS
-    tcp = model.inertias[model.getJointId(PAYLOAD_JOINT)]
+    point = model.frames[model.getFrameId(TCP_FRAME)].placement.translation
+    # The TCP body's mass, first moment and inertia about its origin (additive: the payload comes off).
+    tcp = model.inertias[model.getJointId(PAYLOAD_JOINT)].toDynamicParameters()
+    tcp -= pin.Inertia(payload_on_model, point, np.zeros((3, 3))).toDynamicParameters()
     half = 0.5 * params.geometry.subplate_distance
     plus = model.inertias[model.getJointId("subplate_plus_z")].mass
     minus = model.inertias[model.getJointId("subplate_minus_z")].mass
-    lane[PLATE_MASS] = tcp.mass + plus + minus
+    lane[PLATE_MASS] = tcp[0] + plus + minus
     # First moment of the plate about the TCP in the ψ body's frame: the TCP body's and the sub-plates'.
-    lane[PLATE_HX] = tcp.mass * tcp.lever[0] + half * (plus - minus)
-    lane[PLATE_HY] = tcp.mass * tcp.lever[1]
-    lane[PLATE_IZZ] = tcp.inertia[2, 2] + tcp.mass * (tcp.lever[0] ** 2 + tcp.lever[1] ** 2) + (plus + minus) * half**2
-    point = model.frames[model.getFrameId(TCP_FRAME)].placement.translation
+    lane[PLATE_HX] = tcp[1] + half * (plus - minus)
+    lane[PLATE_HY] = tcp[2]
+    lane[PLATE_IZZ] = tcp[9] + (plus + minus) * half**2
     lane[PAYLOAD_X], lane[PAYLOAD_Y] = point[0], point[1]
     lane[GRAVITY] = -gravity[2]
     f = friction or JointFriction()

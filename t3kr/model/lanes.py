@@ -76,7 +76,10 @@ class T3KRLanes:
         *,
         backend: str | None = None,
     ) -> None:
-        params = list(params)
+        self._setup(list(params), step, friction, backend, None)
+
+    def _setup(self, params, step, friction, backend, models) -> None:
+        """The constructor's work; `models`: each lane's (pin.Model, payload on it) to read, or None to build them."""
         if not params:
             raise ParameterError("T3KRLanes needs at least one lane's parameters, got none")
         frictions = [None] * len(params) if friction is None else list(friction)
@@ -97,10 +100,13 @@ class T3KRLanes:
                 raise ParameterError(f"lane {k}: a plant's inertia_scale must be 1 and its group errors 0")
             if lane_friction is not None and not isinstance(lane_friction, JointFriction):
                 raise ParameterError(f"lane {k}: friction must be a JointFriction or None")
-            key = (lane_params.with_payload(0.0), lane_friction)
-            if key not in cache:  # a campaign's lanes often share parameters: one model each
-                cache[key] = lane_tables(f"lane {k}", lane_params, lane_friction)
-            chain_rows, lane_row = cache[key]
+            if models is not None:  # the plant's own model: nothing to build
+                chain_rows, lane_row = lane_tables(f"lane {k}", lane_params, lane_friction, *models[k])
+            else:
+                key = (lane_params.with_payload(0.0), lane_friction)
+                if key not in cache:  # a campaign's lanes often share parameters: one model each (~13 ms)
+                    cache[key] = lane_tables(f"lane {k}", lane_params, lane_friction)
+                chain_rows, lane_row = cache[key]
             chains.append(chain_rows)
             lanes.append(lane_row)
         self._chain = np.ascontiguousarray(np.transpose(np.array(chains), (2, 0, 1)))  # (fields, B, 4)
@@ -118,6 +124,9 @@ class T3KRLanes:
     def from_plants(cls, plants: Sequence[T3KRPlant], *, backend: str | None = None) -> T3KRLanes:
         """Lanes of the same robots as `plants` (their params, friction and step; one step for all).
 
+        The inertial numbers are read from the plants' own models (nothing is built); each
+        lane's payload at reset is its plant's parameters' one, as the plant's.
+
         Raises:
             ParameterError: no plant, or plants with different steps.
         """
@@ -127,7 +136,13 @@ class T3KRLanes:
         steps = {plant.step_size for plant in plants}
         if len(steps) != 1:
             raise ParameterError(f"the plants' steps differ ({sorted(steps)} s): lanes advance with one step")
-        return cls([p.params for p in plants], plants[0].step_size, [p.friction for p in plants], backend=backend)
+        for k, plant in enumerate(plants):
+            if not isinstance(plant, T3KRPlant):
+                raise ParameterError(f"plant {k}: a T3KRPlant is needed, got {type(plant).__name__}")
+        lanes = cls.__new__(cls)
+        models = [(plant.model, plant.payload_mass) for plant in plants]
+        lanes._setup([p.params for p in plants], plants[0].step_size, [p.friction for p in plants], backend, models)
+        return lanes
 
     @property
     def n_lanes(self) -> int:

@@ -278,3 +278,20 @@ def test_an_unreachable_reset_names_the_lane():
     with pytest.raises(WorkspaceError, match="lane 1") as raised:
         lanes.reset(q)
     np.testing.assert_array_equal(raised.value.q, q[1])
+
+
+def test_lanes_from_plants_read_the_plants_models_whatever_payload_they_carry():
+    params = [RobotParameters().with_body_mass_scales(1.1, 0.9, 1.2, 0.8).with_payload(0.05), RobotParameters()]
+    plants = [T3KRPlant(p, friction=JointFriction(viscous=0.5) if k else None) for k, p in enumerate(params)]
+    q = np.tile(T3KR().inverse_kinematics([0.03, -0.02, -0.95, 0.1]), (2, 1))
+    for plant, row in zip(plants, q, strict=True):
+        plant.reset(row)
+        plant.set_payload(0.3)  # on the plant's model now; the lanes take it off
+    from_plants = T3KRLanes.from_plants(plants, backend="numpy")
+    built = T3KRLanes(params, friction=[None, JointFriction(viscous=0.5)], backend="numpy")
+    qd = np.array([[0.5, -0.2, 0.1, 0.3], [0.0, 0.4, -0.3, 0.2]])
+    tau = _hover_torques(params, q) + 3.0
+    for lanes in (from_plants, built):
+        lanes.reset(q, qd)
+    np.testing.assert_array_equal(from_plants.payload_mass, [0.05, 0.0])
+    np.testing.assert_allclose(from_plants.acceleration(tau), built.acceleration(tau), rtol=1e-13, atol=1e-12)
