@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lanes", type=int, nargs="+", default=[1, 10, 100, 1000], help="lane counts B")
     parser.add_argument("--compile", action="store_true", help="also time numba's compilation (fresh processes)")
     args = parser.parse_args(argv)
-    backends = ["numpy"] + (["numba"] if lanes_module.lanes_numba is not None else [])
+    backends = ["numpy"] + (["numba"] if lanes_module.lanes_numba.COMPILED else [])
     floor = floor_s()
     print(f"floor: one pin.constraintDynamics call = {floor * 1e6:.2f} µs (a plant's RK4 step: 4 calls)")
     print("per lane: acceleration [µs] (× floor) | one RK4 step, advance(tau, 1e-3) [µs] (× 4 floors)")

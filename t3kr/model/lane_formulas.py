@@ -32,15 +32,16 @@ from numpy import exp, sqrt, tanh
 def chain_closure(x, y, z, cpsi, spsi, cq, sq, ca, sa, s, kx, ky, kz, la, lf, half):
     """Forearm vector and closure row of a chain.
 
-    Inputs (grouped by meaning):
-        x, y, z: TCP position [m].
-        cpsi, spsi: cos ψ, sin ψ.
-        cq, sq: cos q_i, sin q_i.
-        ca, sa: cos α_i, sin α_i.
-        s: sub-plate sign s_i (±1).
-        kx, ky, kz: constant part of B_i − A_i [m] (world axes).
-        la, lf: arm and forearm lengths [m].
-        half: half the sub-plate distance d/2 [m].
+    Inputs, grouped by meaning:
+
+    - x, y, z: TCP position [m].
+    - cpsi, spsi: cos ψ, sin ψ.
+    - cq, sq: cos q_i, sin q_i.
+    - ca, sa: cos α_i, sin α_i.
+    - s: sub-plate sign s_i (±1).
+    - kx, ky, kz: constant part of B_i − A_i [m] (world axes).
+    - la, lf: arm and forearm lengths [m].
+    - half: half the sub-plate distance d/2 [m].
 
     Returns:
         (f_x, f_y, f_z, f_r, f_t, r, a_ψ): f_i in world and chain axes [m], the closure
@@ -166,16 +167,17 @@ def forearm_wrench(u, qdd, theta_d, b_d, theta_dd, b_dd, cb, sb, ct, st, c_a, s_
     The forearm moves with the arm rate u = q̇_i (its origin, the elbow, on the arm's
     circle), the pitch θ and elbow_b; everything is in the forearm's frame.
 
-    Inputs (grouped by meaning):
-        u, qdd: arm rate [rad/s] and acceleration [rad/s²].
-        theta_d, b_d: pitch and elbow_b rates [rad/s].
-        theta_dd, b_dd: their accelerations [rad/s²].
-        cb, sb, ct, st, c_a, s_a: see `forearm_orientation`.
-        la: arm length [m].
-        gravity: g [m/s²] along −z.
-        mass: forearm mass [kg].
-        cx, cy, cz: its centre of mass in its frame [m].
-        ixx, iyy, izz, ixy, ixz, iyz: its inertia about the centre of mass, its frame [kg·m²].
+    Inputs, grouped by meaning:
+
+    - u, qdd: arm rate [rad/s] and acceleration [rad/s²].
+    - theta_d, b_d: pitch and elbow_b rates [rad/s].
+    - theta_dd, b_dd: their accelerations [rad/s²].
+    - cb, sb, ct, st, c_a, s_a: see `forearm_orientation`.
+    - la: arm length [m].
+    - gravity: g [m/s²] along −z.
+    - mass: forearm mass [kg].
+    - cx, cy, cz: its centre of mass in its frame [m].
+    - ixx, iyy, izz, ixy, ixz, iyz: its inertia about the centre of mass, its frame [kg·m²].
 
     Returns:
         (τ_q, τ_θ, τ_b) [N·m]: τ_q the part of the arm joint's effort beyond τ_θ (the
@@ -211,12 +213,13 @@ def forearm_wrench(u, qdd, theta_d, b_d, theta_dd, b_dd, cb, sb, ct, st, c_a, s_
 def forearm_inertia(cb, sb, c_a, s_a, la, mass, cx, cy, cz, exx, eyy, ezz, exy, exz, eyz):
     """Entries of a forearm's 3×3 inertia in (q, θ, b) [kg·m²].
 
-    Inputs (grouped by meaning):
-        cb, sb, c_a, s_a: see `forearm_orientation`.
-        la: arm length [m].
-        mass: forearm mass [kg].
-        cx, cy, cz: its centre of mass in its frame [m].
-        exx, eyy, ezz, exy, exz, eyz: its inertia about the elbow (its frame's origin) [kg·m²].
+    Inputs, grouped by meaning:
+
+    - cb, sb, c_a, s_a: see `forearm_orientation`.
+    - la: arm length [m].
+    - mass: forearm mass [kg].
+    - cx, cy, cz: its centre of mass in its frame [m].
+    - exx, eyy, ezz, exy, exz, eyz: its inertia about the elbow (its frame's origin) [kg·m²].
 
     Returns:
         (M_qq, M_qθ, M_qb, M_θθ, M_θb, M_bb); M_qq is the forearm's share only (m L_a²).
@@ -246,11 +249,12 @@ def chain_coefficients(cpsi, spsi, cq, sq, fr, fz, rho2, root_b, ca, sa, s, la, 
 def friction_torque(qd, tau, coulomb, viscous, stribeck, stribeck_velocity, smoothing_velocity, efficiency):
     """Actuated joint friction [N·m], as `t3kr.engine.friction.JointFriction.actuated_torque`.
 
-    Inputs (grouped by meaning):
-        qd: joint rate [rad/s].
-        tau: drive torque [N·m] (the gear's mesh loss).
-        coulomb, viscous, stribeck, stribeck_velocity, smoothing_velocity, efficiency: the
-            `JointFriction` fields (all zero but the velocities and η = 1: no friction).
+    Inputs, grouped by meaning:
+
+    - qd: joint rate [rad/s].
+    - tau: drive torque [N·m] (the gear's mesh loss).
+    - coulomb, viscous, stribeck, stribeck_velocity, smoothing_velocity, efficiency: the
+      `JointFriction` fields (all zero but the velocities and η = 1: no friction).
     """
     ratio = qd / stribeck_velocity
     level = coulomb + (1.0 - efficiency) * abs(tau) + stribeck * exp(-(ratio * ratio))

@@ -25,16 +25,11 @@ import numpy as np
 from t3kr import checks
 from t3kr.engine.friction import JointFriction
 from t3kr.errors import ParameterError, SingularityError, T3KRError, WorkspaceError
-from t3kr.model import lanes_numpy
+from t3kr.model import lanes_numba, lanes_numpy  # numba's compiled if numba is installed
 from t3kr.model.kinematics import Kinematics
 from t3kr.model.lane_tables import NON_FINITE_TORQUE, OK, chain_geometry, failure_reason, lane_tables
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.plant import T3KRPlant
-
-try:  # the compiled driver is optional: numba is not a dependency of the toolkit
-    from t3kr.model import lanes_numba
-except ImportError:  # pragma: no cover - depends on the environment
-    lanes_numba = None  # type: ignore[assignment]
 
 BACKENDS = ("numba", "numpy")
 """The drivers `T3KRLanes` can run on."""
@@ -42,7 +37,7 @@ BACKENDS = ("numba", "numpy")
 
 def default_backend() -> str:
     """The driver a `T3KRLanes` takes by default: "numba" if numba imports, else "numpy"."""
-    return "numpy" if lanes_numba is None else "numba"
+    return "numba" if lanes_numba.COMPILED else "numpy"
 
 
 class T3KRLanes:
@@ -86,7 +81,7 @@ class T3KRLanes:
         if len(frictions) != len(params):
             raise ParameterError(f"friction: one per lane ({len(params)}) or None, got {len(frictions)}")
         self.backend = checks.choice("backend", backend or default_backend(), BACKENDS)
-        if self.backend == "numba" and lanes_numba is None:
+        if self.backend == "numba" and not lanes_numba.COMPILED:
             raise ParameterError("backend 'numba' needs the numba package (pip install numba)")
         self.step_size = checks.positive("integration step", step, "s")
         geometry = params[0].geometry

@@ -3,16 +3,17 @@
 The formulas are `t3kr.model.lane_formulas`' (compiled here on floats), the order of the
 operations that of the numpy driver (`t3kr.model.lanes_numpy`), so the two agree to
 round-off. A whole `advance` (every lane, every RK4 step) is one compiled call: Python's
-cost is paid once per call, not per lane or per operation. Importing this module needs
-numba; the functions compile on first use (cached on disk next to this file when it can
-be written).
+cost is paid once per call, not per lane or per operation. The functions compile on first
+use (~10 s, then cached on disk next to this file when it can be written). Without numba
+the module still imports, its functions plain Python (`COMPILED` is False): far too slow
+to run lanes on, `T3KRLanes` then takes the numpy driver.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
-import numba  # type: ignore[import-not-found, unused-ignore]
 import numpy as np
 
 from t3kr.model import lane_formulas as formulas
@@ -66,8 +67,21 @@ from t3kr.model.lanes_numpy import NEWTON_ITERATIONS, NEWTON_TOLERANCE
 # exception. Everything is inlined (numba's IR inlining) into the one kernel `_run`: ~25% faster
 # than calls; `_run` calls the lane's evaluation from one place, since each inlined call site
 # is one more copy to compile (five call sites took 86 s to compile against 10 s for one).
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
-_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+try:
+    import numba  # type: ignore[import-not-found, unused-ignore]
+except ImportError:  # not a dependency of the toolkit
+    COMPILED = False
+else:
+    COMPILED = True
+"""Whether numba compiles this driver (False: numba is not installed)."""
+
+
+def _plain(function: Any) -> Any:
+    return function
+
+
+_jit: Any = numba.njit(cache=True, nogil=True, error_model="numpy") if COMPILED else _plain
+_inline: Any = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always") if COMPILED else _plain
 chain_closure = _inline(formulas.chain_closure)
 inverse4 = _inline(formulas.inverse4)
 chain_rates = _inline(formulas.chain_rates)

@@ -12,7 +12,7 @@ from t3kr.model import lanes as lanes_module
 from t3kr.model.lanes import T3KRLanes, default_backend
 from t3kr.model.robot import T3KR
 
-BACKENDS = ["numpy"] + (["numba"] if lanes_module.lanes_numba is not None else [])
+BACKENDS = ["numpy"] + (["numba"] if lanes_module.lanes_numba.COMPILED else [])
 backends = pytest.mark.parametrize("backend", BACKENDS)
 
 ACCELERATION_RTOL = 1e-10
@@ -217,7 +217,7 @@ def test_the_two_drivers_agree():
 
 
 def test_default_backend_is_numba_when_it_imports():
-    assert default_backend() == ("numpy" if lanes_module.lanes_numba is None else "numba")
+    assert default_backend() == ("numba" if lanes_module.lanes_numba.COMPILED else "numpy")
     assert T3KRLanes([RobotParameters()], backend="numpy").backend == "numpy"
 
 
