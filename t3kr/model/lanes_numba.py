@@ -226,10 +226,10 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
         for j in range(4):
             k_rows[i, j] = k_t * p_t[j] + k_b * p_b[j]
             force[j] += t_t * p_t[j] + t_b * p_b[j]
-            for k in range(4):
-                m_pose[j, k] += (
-                    m_tt * p_t[j] * p_t[k] + m_tb * (p_t[j] * p_b[k] + p_b[j] * p_t[k]) + m_bb * p_b[j] * p_b[k]
-                )
+            # M̃ += [P_θ P_b] [[M_θθ, M_θb], [M_θb, M_bb]] [P_θ P_b]ᵀ, upper triangle (mirrored below).
+            u_j, v_j = m_tt * p_t[j] + m_tb * p_b[j], m_tb * p_t[j] + m_bb * p_b[j]
+            for k in range(j, 4):
+                m_pose[j, k] += u_j * p_t[k] + v_j * p_b[k]
         bias[i] = t_q + p * t_t
     plate_mass = lane[PLATE_MASS, b] + payload
     hx_body = lane[PLATE_HX, b] + payload * lane[PAYLOAD_X, b]
@@ -239,10 +239,11 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
     for k in range(3):
         m_pose[k, k] += plate_mass
     m_pose[0, 3] -= hy
-    m_pose[3, 0] -= hy
     m_pose[1, 3] += hx
-    m_pose[3, 1] += hx
     m_pose[3, 3] += izz
+    for j in range(1, 4):
+        for k in range(j):
+            m_pose[j, k] = m_pose[k, j]
     force[0] += plate_mass * xdd - hy * psidd - psid * psid * hx - wrench[0]
     force[1] += plate_mass * ydd + hx * psidd - psid * psid * hy - wrench[1]
     force[2] += plate_mass * (zdd + gravity) - wrench[2]
@@ -356,7 +357,7 @@ def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, 
                         pose1[k], rate1[k], drift1[k], accel1[k] = pose_s[k], rate_s[k], w[_DRIFT, k], w[_XDD, k]
             if steps == 0:
                 for k in range(4):
-                    out[b, k] = accelerations[0, k]
+                    out[b, k] = accelerations[0, k] if s == OK else math.nan
                 break
             if s != OK:
                 status[b] = s
@@ -371,8 +372,8 @@ def _geometry(geo: ChainGeometry) -> tuple:
 
 
 def acceleration(geo, chain, lane, payload, q, qd, tau, wrench, pose) -> np.ndarray:
-    """Q̈ [rad/s²] of every lane, shape (B, 4) (arguments as `lanes_numpy.evaluate`'s)."""
-    out = np.empty_like(q)
+    """Q̈ [rad/s²] of every lane, shape (B, 4) (arguments as `lanes_numpy.evaluate`'s); NaN where it fails."""
+    out = np.full_like(q, np.nan)
     status = np.zeros(q.shape[0], dtype=np.int64)
     _run(_geometry(geo), chain, lane, payload, q.copy(), qd.copy(), pose.copy(), tau, wrench, 0.0, 0, status, out)
     return out
