@@ -195,6 +195,14 @@ class T3KRLanes:
                 raise WorkspaceError(f"lane {k}: {error}", pose=error.pose, q=error.q, chain=error.chain) from error
             except SingularityError as error:
                 raise SingularityError(f"lane {k}: {error}") from error
+        # The pose to the lanes' own Newton tolerance (the plant's projection's), and their checks.
+        zeros = np.zeros_like(q)
+        _, pose, _, status, _ = lanes_numpy.evaluate(
+            self._geometry, self._chain, self._lane, self._payload, q, qd, zeros, zeros, pose, dynamics=False
+        )
+        if status.any():
+            k = int(np.flatnonzero(status)[0])
+            raise SingularityError(f"lane {k}: {failure_reason(int(status[k]), q[k], pose[k])}")
         self._q, self._qd, self._pose = q, qd, pose
         self._payload = self._initial_payload.copy()
         self._wrench = np.zeros((self.n_lanes, 4))

@@ -10,6 +10,7 @@ from t3kr.engine.friction import JointFriction
 from t3kr.errors import WorkspaceError
 from t3kr.model import lanes as lanes_module
 from t3kr.model.lanes import T3KRLanes, default_backend
+from t3kr.model.parameters import Drive
 from t3kr.model.robot import T3KR
 
 BACKENDS = ["numpy"] + (["numba"] if lanes_module.lanes_numba.COMPILED else [])
@@ -27,7 +28,14 @@ def _random_lanes(rng: np.random.Generator, count: int):
     kinematics = T3KR().kinematics
     for k in range(count):
         scales = rng.uniform(0.7, 1.3, 4)
-        params.append(RobotParameters().with_body_mass_scales(*scales).with_payload(rng.uniform(0.0, 0.3)))
+        lane = RobotParameters().with_body_mass_scales(*scales).with_payload(rng.uniform(0.0, 0.3))
+        if k % 4 == 1:  # a reducer: the rotor's inertia reflected on the joint
+            lane = dataclasses.replace(lane, drive=Drive(gear_ratio=rng.uniform(2.0, 10.0)))
+        elif k % 4 == 2:  # forearms as two point masses: another centre of mass and inertia
+            lane = lane.with_lumped_forearms()
+        elif k % 4 == 3:
+            lane = dataclasses.replace(lane, gravity=rng.uniform(0.0, 12.0))
+        params.append(lane)
         frictions.append(
             None
             if k % 3 == 0
