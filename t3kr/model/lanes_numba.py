@@ -4,7 +4,8 @@ The formulas are `t3kr.model.lane_formulas`' (compiled here on floats), the orde
 operations that of the numpy driver (`t3kr.model.lanes_numpy`), so the two agree to
 round-off. A whole `advance` (every lane, every RK4 step) is one compiled call: Python's
 cost is paid once per call, not per lane or per operation. The functions compile on first
-use (~10 s, then cached on disk next to this file when it can be written). Without numba
+use (~10 s, then cached on disk next to this file when it can be written, else in numba's
+user-wide cache; an edit of any file the kernel is made of invalidates it). Without numba
 the module still imports, its functions plain Python (`COMPILED` is False): far too slow
 to run lanes on, `T3KRLanes` then takes the numpy driver.
 """
@@ -12,10 +13,13 @@ to run lanes on, `T3KRLanes` then takes the numpy driver.
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from t3kr.model import assembly, kinematics, lane_tables, lanes_numpy
 from t3kr.model import lane_formulas as formulas
 from t3kr.model.assembly import MIN_REGULARITY
 from t3kr.model.kinematics import SERIAL_MARGIN
@@ -76,12 +80,58 @@ else:
 """Whether numba compiles this driver (False: numba is not installed)."""
 
 
+_SOURCES = tuple(
+    Path(module.__file__)  # type: ignore[arg-type]
+    for module in (sys.modules[__name__], formulas, lane_tables, lanes_numpy, assembly, kinematics)
+)
+"""The files whose code or constants are compiled into the kernel (all inlined into `_run`)."""
+
+
 def _plain(function: Any) -> Any:
     return function
 
 
-_jit: Any = numba.njit(cache=True, nogil=True, error_model="numpy") if COMPILED else _plain
-_inline: Any = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always") if COMPILED else _plain
+def _disk_cached(dispatcher: Any) -> Any:
+    """`dispatcher` with its machine code cached on disk (as numba's), stale when any file of `_SOURCES` changes.
+
+    numba's own cache (`cache=True`) checks the stamp of the kernel's file alone, so an edit of
+    the formulas would leave the old machine code in use. Without numba's cache classes (another
+    numba version), no disk cache: the kernel compiles in each process.
+    """
+    try:
+        from numba.core import caching
+
+        class Stamped:
+            def get_source_stamp(self) -> tuple:
+                return tuple((path.stat().st_mtime, path.stat().st_size) for path in _SOURCES)
+
+        class UserProvided(Stamped, caching.UserProvidedCacheLocator):  # NUMBA_CACHE_DIR, if set
+            pass
+
+        class InTree(Stamped, caching.InTreeCacheLocator):
+            pass
+
+        class UserWide(Stamped, caching.UserWideCacheLocator):
+            pass
+
+        class Implementation(caching.CompileResultCacheImpl):
+            _locator_classes = [UserProvided, InTree, UserWide]
+
+        class Cache(caching.FunctionCache):
+            _impl_class = Implementation
+
+        dispatcher._cache = Cache(dispatcher.py_func)
+    except (ImportError, AttributeError, RuntimeError, TypeError):  # pragma: no cover - numba's internals
+        pass
+    return dispatcher
+
+
+def _kernel(function: Any) -> Any:
+    return _disk_cached(numba.njit(nogil=True, error_model="numpy")(function))
+
+
+_jit: Any = _kernel if COMPILED else _plain
+_inline: Any = numba.njit(nogil=True, error_model="numpy", inline="always") if COMPILED else _plain
 chain_closure = _inline(formulas.chain_closure)
 inverse4 = _inline(formulas.inverse4)
 chain_rates = _inline(formulas.chain_rates)
