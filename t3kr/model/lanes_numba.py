@@ -14,15 +14,14 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from t3kr.model import assembly, kinematics, lane_tables, lanes_numpy
+from t3kr.model import assembly, kinematics, lane_jit, lane_tables, lanes_numpy
 from t3kr.model import lane_formulas as formulas
 from t3kr.model.assembly import MIN_REGULARITY
 from t3kr.model.kinematics import SERIAL_MARGIN
+from t3kr.model.lane_jit import inline, kernel
 from t3kr.model.lane_tables import (
     ARM_AXIS,
     ARM_MX,
@@ -67,82 +66,23 @@ from t3kr.model.lane_tables import (
 )
 from t3kr.model.lanes_numpy import NEWTON_ITERATIONS, NEWTON_TOLERANCE
 
-# error_model="numpy": a division by zero gives inf or NaN (which the status reports), not an
-# exception. Everything is inlined (numba's IR inlining) into the one kernel `_run`: ~25% faster
-# than calls; `_run` calls the lane's evaluation from one place, since each inlined call site
-# is one more copy to compile (five call sites took 86 s to compile against 10 s for one).
-try:
-    import numba  # type: ignore[import-not-found, unused-ignore]
-except ImportError:  # not a dependency of the toolkit
-    COMPILED = False
-else:
-    COMPILED = True
-"""Whether numba compiles this driver (False: numba is not installed)."""
+COMPILED = lane_jit.COMPILED
+"""Whether this driver is compiled (numba is installed)."""
 
-
-_SOURCES = tuple(
-    Path(module.__file__)  # type: ignore[arg-type]
-    for module in (sys.modules[__name__], formulas, lane_tables, lanes_numpy, assembly, kinematics)
-)
-"""The files whose code or constants are compiled into the kernel (all inlined into `_run`)."""
-
-
-def _plain(function: Any) -> Any:
-    return function
-
-
-def _disk_cached(dispatcher: Any) -> Any:
-    """`dispatcher` with its machine code cached on disk (as numba's), stale when any file of `_SOURCES` changes.
-
-    numba's own cache (`cache=True`) checks the stamp of the kernel's file alone, so an edit of
-    the formulas would leave the old machine code in use. Without numba's cache classes (another
-    numba version), no disk cache: the kernel compiles in each process.
-    """
-    try:
-        from numba.core import caching
-
-        class Stamped:
-            def get_source_stamp(self) -> tuple:
-                return tuple((path.stat().st_mtime, path.stat().st_size) for path in _SOURCES)
-
-        class UserProvided(Stamped, caching.UserProvidedCacheLocator):  # NUMBA_CACHE_DIR, if set
-            pass
-
-        class InTree(Stamped, caching.InTreeCacheLocator):
-            pass
-
-        class UserWide(Stamped, caching.UserWideCacheLocator):
-            pass
-
-        class Implementation(caching.CompileResultCacheImpl):
-            _locator_classes = [UserProvided, InTree, UserWide]
-
-        class Cache(caching.FunctionCache):
-            _impl_class = Implementation
-
-        dispatcher._cache = Cache(dispatcher.py_func)
-    except (ImportError, AttributeError, RuntimeError, TypeError):  # pragma: no cover - numba's internals
-        pass
-    return dispatcher
-
-
-def _kernel(function: Any) -> Any:
-    return _disk_cached(numba.njit(nogil=True, error_model="numpy")(function))
-
-
-_jit: Any = _kernel if COMPILED else _plain
-_inline: Any = numba.njit(nogil=True, error_model="numpy", inline="always") if COMPILED else _plain
-chain_closure = _inline(formulas.chain_closure)
-inverse4 = _inline(formulas.inverse4)
-chain_rates = _inline(formulas.chain_rates)
-chain_drift_rhs = _inline(formulas.chain_drift_rhs)
-chain_drift = _inline(formulas.chain_drift)
-forearm_orientation = _inline(formulas.forearm_orientation)
-forearm_wrench = _inline(formulas.forearm_wrench)
-forearm_inertia = _inline(formulas.forearm_inertia)
-chain_coefficients = _inline(formulas.chain_coefficients)
-friction_torque = _inline(formulas.friction_torque)
-cholesky_solve4 = _inline(formulas.cholesky_solve4)
+# Everything is inlined into the one kernel `_run` (~25% faster than calls); `_run` calls the
+# lane's evaluation from one place, since each inlined call site is one more copy to compile
+# (five call sites took 86 s to compile against 10 s for one).
+chain_closure = inline(formulas.chain_closure)
+inverse4 = inline(formulas.inverse4)
+chain_rates = inline(formulas.chain_rates)
+chain_drift_rhs = inline(formulas.chain_drift_rhs)
+chain_drift = inline(formulas.chain_drift)
+forearm_orientation = inline(formulas.forearm_orientation)
+forearm_wrench = inline(formulas.forearm_wrench)
+forearm_inertia = inline(formulas.forearm_inertia)
+chain_coefficients = inline(formulas.chain_coefficients)
+friction_torque = inline(formulas.friction_torque)
+cholesky_solve4 = inline(formulas.cholesky_solve4)
 
 # Rows of a lane's scratch table w, shape (_W, 4): per-chain values (one column per chain),
 # then 4-vectors; allocated once per call, not per lane.
@@ -152,14 +92,14 @@ cholesky_solve4 = _inline(formulas.cholesky_solve4)
 _M_POSE, _K_ROWS, _JAC, _MASS, _M_J, _MATS = range(6)
 
 
-@_inline
+@inline
 def _apply(inv, v0, v1, v2, v3, out):
     """Out = A⁻¹ v for A⁻¹ entries `inv` (a 17-tuple from `inverse4`)."""
     for k in range(4):
         out[k] = inv[4 * k] * v0 + inv[4 * k + 1] * v1 + inv[4 * k + 2] * v2 + inv[4 * k + 3] * v3
 
 
-@_inline
+@inline
 def _newton(geo, q, guess, pose, w):
     """Newton on lane's closures from `guess`; the converged pose in `pose`, its parts in w; True if met."""
     ca, sa, sg, kx, ky, kz, la, lf, half = geo
@@ -188,7 +128,7 @@ def _newton(geo, q, guess, pose, w):
     return met
 
 
-@_inline
+@inline
 def _inverse(w):
     return inverse4(
         w[_FX, 0], w[_FY, 0], w[_FZ, 0], w[_APSI, 0], w[_FX, 1], w[_FY, 1], w[_FZ, 1], w[_APSI, 1],
@@ -196,7 +136,7 @@ def _inverse(w):
     )  # fmt: skip
 
 
-@_inline
+@inline
 def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, rate, w, mats, dynamics):
     """Lane b's pose, Ẋ and (if `dynamics`) q̈ at (q, q̇) under τ; returns its status (see `lanes_numpy`).
 
@@ -336,7 +276,7 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
     return status
 
 
-@_jit
+@kernel([sys.modules[__name__], formulas, lane_tables, lanes_numpy, lane_jit, assembly, kinematics])
 def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, out):
     """RK4 of every lane whose status is OK, `steps` steps of h [s], in place; a failure stops its lane.
 
