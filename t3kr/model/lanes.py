@@ -332,7 +332,7 @@ class T3KRLanes:
             ParameterError: τ is not of shape (B, 4), or `duration` is not a finite time > 0.
         """
         q = self._require_state()
-        tau = np.asarray(tau, dtype=float)  # the per-step path: no copy, a NaN is its lane's failure
+        tau = np.ascontiguousarray(tau, dtype=float)  # no copy if it is one; a NaN is its lane's failure
         if tau.shape != (self.n_lanes, 4):
             tau = self._lanes_array("torque tau", tau, "N·m", finite=False)
         if not (type(duration) is float and 0.0 < duration < math.inf):
