@@ -22,8 +22,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from floor import best_of, floor_function
+
 from t3kr.experiments.lockstep import run_lanes
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Scenario
 
@@ -49,6 +49,7 @@ def single_cost(task, controller: str, runs: int, repeat: int) -> float:
 def campaign(out: Path, engine: str) -> tuple[float, object]:
     """Wall time [s] of the 999-run campaign on 2 workers, and its table."""
     from bench_campaign import SPEC
+
     from t3kr.experiments.campaign import CampaignSpec, run_campaign
 
     spec = CampaignSpec.from_dict(SPEC)
@@ -59,6 +60,7 @@ def campaign(out: Path, engine: str) -> tuple[float, object]:
 
 def largest_difference(first, second) -> float:
     """Largest relative difference of the index columns of two campaign tables, row by row."""
+
     def rows(table):
         data = table.to_pydict()
         keys = list(zip(data["sample"], data["controller"], strict=True))
@@ -112,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
             if not args.skip_single:
                 single_s, single_table = campaign(base / "single", "single")
                 print(f"999-run campaign, 2 workers, single engine: {single_s:.1f} s wall")
-                print(f"largest relative difference of the indices: {largest_difference(lockstep_table, single_table):.2e}")
+                difference = largest_difference(lockstep_table, single_table)
+                print(f"largest relative difference of the indices: {difference:.2e}")
     return 0
 
 

@@ -26,14 +26,17 @@ class PlantLanes(Protocol):
     """B plants of one robot advanced together (the lane axis first in every array).
 
     Attributes:
-        n_lanes: B, the number of lanes.
         n_actuators: n, actuated joints per lane.
         step_size: the integration step [s] of every lane.
     """
 
-    n_lanes: int
     n_actuators: int
     step_size: float
+
+    @property
+    def n_lanes(self) -> int:
+        """B, the number of lanes (`keep` changes it)."""
+        ...
 
     def reset(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Place lane b at actuated positions q[b] with rates qd[b] (zero if None), shapes (B, n)."""

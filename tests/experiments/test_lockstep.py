@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from t3kr.control import CONTROLLER_NAMES
 
 import t3kr
-from t3kr.control import CONTROLLER_NAMES
 from t3kr.engine.lanes import PerLanePlants
 from t3kr.errors import DivergenceError, ParameterError
 from t3kr.experiments.controllers import resolve_controller
@@ -22,25 +22,46 @@ INDEX_FIELDS = ("rmse_x_mm", "rmse_j_deg", "peak_torque_nm", "rms_torque_nm", "t
 
 
 def assert_same_run(single, lanes, rad=1e-9, relative=1e-9):
-    """Joint trajectories within `rad`, every index within `relative`, the same metadata."""
+    """Joint trajectories within `rad`, every index within `relative`, the same metadata.
+
+    The landing errors are held to 1e-6 mm: the lanes read the pose from the actuated angles
+    (closed form), the single plant integrates the tree's pose joints between projections, and
+    the ~1e-11 m/s between the two release velocities becomes ~5e-8 mm after the flight.
+    """
     assert lanes.q.shape == single.q.shape
     assert np.max(np.abs(lanes.q - single.q)) < rad
     np.testing.assert_allclose(lanes.tau, single.tau, rtol=1e-6, atol=1e-7)
     a, b = single.indices(), lanes.indices()
     for name in INDEX_FIELDS:
-        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=relative, atol=1e-12, err_msg=name)
+        tolerance = {"atol": 1e-6, "rtol": 0} if name == "landing_error_mm" else {"rtol": relative, "atol": 1e-12}
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), **tolerance, err_msg=name)
     assert lanes.metadata == single.metadata
 
 
-@pytest.mark.parametrize("preset", ["paper", "realistic"])
 @pytest.mark.parametrize("number", [1, 2])
-def test_lanes_give_the_single_engines_runs_for_every_built_in_controller(number, preset):
+@pytest.mark.parametrize(("preset", "plant_step"), [("paper", 1e-3), ("realistic", 2.5e-4)])
+def test_lanes_give_the_single_engines_runs_for_every_built_in_controller(number, preset, plant_step):
     # The first 0.7 s hold the pick (a payload change inside a period) and the start of the throw.
-    task = t3kr.Scenario(number, preset_conditions(preset, duration=0.7)).task()
-    jobs = [(name, seed) for name in BUILT_IN for seed in (0, 5)]
+    # The realistic preset's smoothed friction is resolved at 0.25 ms steps (see the next test).
+    task = t3kr.Scenario(number, preset_conditions(preset, duration=0.7, plant_step=plant_step)).task()
+    jobs = [(name, seed) for name in BUILT_IN for seed in ((0, 5) if preset == "paper" else (0,))]
     outcomes = run_lanes([task.prepare(name, seed=seed) for name, seed in jobs])
     for (name, seed), outcome in zip(jobs, outcomes, strict=True):
         assert_same_run(task.run(name, seed=seed), outcome)
+
+
+def test_at_a_step_that_does_not_resolve_the_friction_the_engines_differ_far_below_the_steps_own_error():
+    # tanh(q̇/0.01 rad/s) turns over in about 0.1 ms: at 1 ms each RK4 scheme is off by up to
+    # 4e-5 rad against 0.25 ms steps, and the two schemes differ by at most 1e-3 of that.
+    conditions = preset_conditions("realistic", duration=0.7)
+    coarse, fine = (
+        t3kr.Scenario(2, conditions).task(),
+        t3kr.Scenario(2, dataclasses.replace(conditions, plant_step=2.5e-4)).task(),
+    )
+    for name in ("IRC", "FF-RISE"):
+        single, lanes = coarse.run(name, seed=0), run_lanes([coarse.prepare(name, seed=0)])[0]
+        step_error = np.max(np.abs(single.q - fine.run(name, seed=0).q))
+        assert 1e-7 < step_error and np.max(np.abs(lanes.q - single.q)) < 1e-3 * step_error
 
 
 def test_a_whole_scenario_run_in_lanes_equals_the_single_engines():

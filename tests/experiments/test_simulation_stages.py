@@ -13,7 +13,7 @@ from t3kr.errors import DivergenceError, ParameterError
 from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.simulation import Sensor, simulate
-from t3kr.experiments.simulation.schedule import TIME_TOLERANCE, period_segments, _split_points
+from t3kr.experiments.simulation.schedule import TIME_TOLERANCE, _split_points, period_segments
 
 DT = 1e-3
 

@@ -32,7 +32,7 @@ def plant_lanes(plants: Sequence[Plant]) -> PlantLanes:
     from t3kr.model.plant import T3KRPlant
 
     if all(type(plant) is T3KRPlant for plant in plants):
-        return T3KRLanes.from_plants(plants)  # type: ignore[arg-type]
+        return T3KRLanes.from_plants(plants)  # type: ignore[arg-type]  # all T3KRPlant, checked above
     return PerLanePlants(plants)
 
 
