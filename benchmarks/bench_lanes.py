@@ -91,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     scenario = Scenario(1)
     task = scenario.task()
     floor = floor_function(scenario)
+    run_lanes([task.prepare("IRC")])  # loads the compiled lanes once (numba's cache), as any first call does
     floor_time = best_of(floor, 3)
     rows = []
     for controller in PAPER_CONTROLLERS:

@@ -27,7 +27,7 @@ import dataclasses
 import time
 
 import numpy as np
-import pinocchio as pin
+from floor import floor_function
 from t3kr.control import feedforward_torque
 
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Scenario
@@ -103,24 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     scenario = Scenario(1)
     reference = scenario.reference.joints
     n_samples = reference.q.shape[0]
-    robot = scenario.robot
-    closed = robot.closed_loop
-    states = [robot.assemble(q, qd) for q, qd in zip(reference.q[::50], reference.qd[::50], strict=True)]
-    configurations = [states[k // 50].configuration for k in range(n_samples)]
-    velocities = [states[k // 50].velocity for k in range(n_samples)]
-    tau_full = closed.actuated_torque(np.array([30.0, -10.0, 5.0, 12.0]))
-    constraints = closed.constraints
-    model, data, cmodels, cdatas, prox = (
-        closed.model, constraints.data, constraints.constraint_models, constraints.constraint_datas,
-        constraints.proximal,
-    )  # fmt: skip
-    dynamics = pin.constraintDynamics
-
-    def floor():
-        for q, v in zip(configurations, velocities, strict=True):
-            for _ in range(4):
-                dynamics(model, data, q, v, tau_full, cmodels, cdatas, prox)
-
+    floor = floor_function(scenario)
     timer = Timer(floor)
     best_of = timer.best
 
@@ -130,6 +113,12 @@ def main(argv: list[str] | None = None) -> int:
         clear_shared_builds()
         cold_rows.append((name, best_of(lambda fresh=fresh, name=name: next(fresh).run(name, seed=0), 1)))
         rows.append((name, best_of(lambda fresh=fresh, name=name: next(fresh).run(name, seed=0), args.repeat)))
+    Scenario(1).run("IRC", engine="lockstep")  # loads the compiled lanes once (numba's cache)
+    lane_rows = []
+    for name in PAPER_CONTROLLERS:
+        fresh = iter([Scenario(1) for _ in range(args.repeat)])
+        run = lambda fresh=fresh, name=name: next(fresh).run(name, seed=0, engine="lockstep")  # noqa: E731
+        lane_rows.append((name, best_of(run, args.repeat)))
 
     sample_rows = []
     for ff_model in ("pinocchio", "codourey"):
@@ -165,6 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     for (name, value), (_, cold) in zip(rows, cold_rows, strict=True):
         print(f"| {name} full run, fresh Scenario | {value * 1e3:.1f} | {value / floor_time:.2f} |")
         print(f"| {name} full run, fresh Scenario, cold process caches | {cold * 1e3:.1f} | {cold / floor_time:.2f} |")
+    for name, value in lane_rows:
+        what = f"{name} full run, fresh Scenario, lockstep (a lane of one)"
+        print(f"| {what} | {value * 1e3:.1f} | {value / floor_time:.2f} |")
     for ff_model, cold, warm in sample_rows:
         what = f"campaign sample: {ff_model} model + {len(FEEDFORWARD_CONTROLLERS)} feedforward tables"
         print(f"| {what} | {warm * 1e3:.2f} | {warm / floor_time:.3f} |")

@@ -38,8 +38,10 @@ def floor_function(scenario: Scenario | None = None) -> Callable[[], None]:
     configurations = [states[k // 50].configuration for k in range(n_samples)]
     velocities = [states[k // 50].velocity for k in range(n_samples)]
     tau_full = closed.actuated_torque(np.array([30.0, -10.0, 5.0, 12.0]))
+    constraints = closed.constraints
     model, data, cmodels, cdatas, prox = (
-        closed.model, closed.data, closed.constraint_models, closed.constraint_datas, closed.proximal,
+        closed.model, constraints.data, constraints.constraint_models, constraints.constraint_datas,
+        constraints.proximal,
     )  # fmt: skip
     dynamics = pin.constraintDynamics
 

@@ -34,8 +34,8 @@ from t3kr.experiments.controllers import PAPER_CONTROLLERS as PAPER_CONTROLLERS
 from t3kr.experiments.controllers import label_of, resolve_controller
 from t3kr.experiments.gain_sets import recorded_gains
 from t3kr.experiments.run import Run
-from t3kr.experiments.simulation import Saturation, simulate
-from t3kr.experiments.task import INDEX_NAMES, Task
+from t3kr.experiments.simulation import Saturation
+from t3kr.experiments.task import INDEX_NAMES, PreparedRun, Task
 from t3kr.model.codourey import CodoureyModel
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.plant import T3KRPlant
@@ -211,6 +211,7 @@ class Scenario:
         seed: int = 0,
         controller: Controller | None = None,
         plant: T3KRPlant | None = None,
+        engine: str = "single",
         **options: Any,
     ) -> Run:
         """Simulate one controller on this scenario with noise seed `seed`.
@@ -222,6 +223,7 @@ class Scenario:
                 ``name`` (the built-in label for a built-in short name), or by `name`'s
                 label when `name` names a controller of that same ``name`` (an "IRC-alg").
             plant: replaces the scenario's plant (`make_plant()`: the conditions' engine).
+            engine: "single" (`simulate`, the reference) or "lockstep" (a lane of one).
             **options: gains and options of the controller built from `name`.
 
         Raises:
@@ -252,18 +254,15 @@ class Scenario:
             "masses": list(self.plan.task.masses),
             "acceleration_g": self.plan.task.acceleration_g,
         }
-        return simulate(
-            plant,
-            controller,
-            self.reference.joints,
+        prepared = PreparedRun(
+            task=self.task(),
+            plant=plant,
+            controller=controller,
             sensor=conditions.sensor(),
             rng=np.random.default_rng(seed),
-            payload_schedule=self.payload_schedule,
             saturation=Saturation(self.torque_limit) if conditions.saturation else None,
-            cartesian_reference=self.reference.pose,
-            release_times=self.release_times,
-            metadata=metadata,
             actuator=conditions.actuator(),
             disturbances=conditions.disturbances(),
-            estimator_input=conditions.estimator_input,
+            metadata=metadata,
         )
+        return prepared.run(engine)

@@ -29,7 +29,7 @@ import numpy as np
 from t3kr import checks
 from t3kr.control import Controller, DynamicsModel, JointReference
 from t3kr.engine.protocol import Plant
-from t3kr.errors import ParameterError
+from t3kr.errors import DivergenceError, ParameterError
 from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.conditions import Conditions
 from t3kr.experiments.controllers import label_of, resolve_controller
@@ -145,6 +145,7 @@ class Task:
         seed: int = 0,
         *,
         plant: Plant | None = None,
+        engine: str = "single",
         **options: Any,
     ) -> Run:
         """Simulate one controller on this task with measurement-noise seed `seed`.
@@ -154,14 +155,15 @@ class Task:
                 a controller instance (then `options` must be empty).
             seed: seed of the measurement noise (`numpy.random.default_rng(seed)`).
             plant: a plant to use instead of a fresh one from `self.plant()`.
+            engine: "single" (`simulate`, the reference) or "lockstep" (a lane of one).
             **options: the controller's gains or gain fields, when `controller` is a name.
 
         Raises:
-            DivergenceError: the run diverged (`simulate`).
-            ParameterError: options given with a controller instance, bad options, or a `seed`
-                that is not an integer >= 0.
+            DivergenceError: the run diverged.
+            ParameterError: options given with a controller instance, bad options, a `seed`
+                that is not an integer >= 0, or an unknown engine.
         """
-        return self.prepare(controller, seed, plant=plant, **options).simulate()
+        return self.prepare(controller, seed, plant=plant, **options).run(engine)
 
     def prepare(
         self,
@@ -237,6 +239,27 @@ class PreparedRun:
     actuator: Actuator
     disturbances: tuple[Disturbance, ...]
     metadata: dict[str, Any]
+
+    def run(self, engine: str = "single") -> Run:
+        """Run it on an engine: "single" (`simulate`) or "lockstep" (a lane of one, `run_lanes`).
+
+        The two agree to integration round-off (1e-9 rad where the plant's step resolves
+        its dynamics).
+
+        Raises:
+            DivergenceError: the run diverged.
+            ParameterError: an unknown engine.
+        """
+        if engine == "single":
+            return self.simulate()
+        if engine != "lockstep":
+            raise ParameterError(name="engine", value=engine, expected="'single' or 'lockstep'")
+        from t3kr.experiments.lockstep import run_lanes  # the lockstep engine builds on this module
+
+        outcome = run_lanes([self])[0]
+        if isinstance(outcome, DivergenceError):
+            raise outcome
+        return outcome
 
     def simulate(self) -> Run:
         """Run it (`t3kr.experiments.simulation.simulate`).

@@ -114,6 +114,7 @@ class T3KRLanes:
         self._q: np.ndarray | None = None
         self._qd = np.zeros((len(params), 4))
         self._pose = np.zeros((len(params), 4))
+        self._rate: np.ndarray | None = None
 
     @classmethod
     def from_plants(cls, plants: Sequence[T3KRPlant], *, backend: str | None = None) -> T3KRLanes:
@@ -204,6 +205,7 @@ class T3KRLanes:
             k = int(np.flatnonzero(status)[0])
             raise SingularityError(f"lane {k}: {failure_reason(int(status[k]), q[k], pose[k])}")
         self._q, self._qd, self._pose = q, qd, pose
+        self._rate = None  # Ẋ, computed on first read (the compiled steps keep it up to date)
         self._payload = self._initial_payload.copy()
         self._wrench = np.zeros((self.n_lanes, 4))
 
@@ -227,13 +229,18 @@ class T3KRLanes:
     @property
     def pose_rate(self) -> np.ndarray:
         """Ẋ = [ẋ, ẏ, ż, ω_z] = J q̇ [m/s, rad/s] of each lane, shape (B, 4)."""
+        return self._current_rate().copy()
+
+    def _current_rate(self) -> np.ndarray:
+        """Ẋ of the current states, computed once per state (the compiled steps keep it up to date)."""
         q = self._require_state()
-        zeros = np.zeros_like(q)
-        _, _, rate, _, _ = lanes_numpy.evaluate(
-            self._geometry, self._chain, self._lane, self._payload, q, self._qd, zeros, zeros, self._pose,
-            dynamics=False,
-        )  # fmt: skip
-        return rate
+        if self._rate is None:
+            zeros = np.zeros_like(q)
+            _, _, self._rate, _, _ = lanes_numpy.evaluate(
+                self._geometry, self._chain, self._lane, self._payload, q, self._qd, zeros, zeros, self._pose,
+                dynamics=False,
+            )  # fmt: skip
+        return self._rate
 
     @property
     def payload_mass(self) -> np.ndarray:
@@ -295,6 +302,7 @@ class T3KRLanes:
         self._payload = self._payload[index]
         self._wrench = self._wrench[index]
         self._qd, self._pose = self._qd[index], self._pose[index]
+        self._rate = None if self._rate is None else self._rate[index]
         if self._q is not None:
             self._q = self._q[index]
 
@@ -342,8 +350,9 @@ class T3KRLanes:
         if self.backend == "numba":
             # In place: a lane's state changes only when its step succeeds.
             status = np.zeros(self.n_lanes, dtype=np.int64)
+            rate = self._current_rate()  # a lane whose step fails keeps its own
             lanes_numba.advance(self._geometry, self._chain, self._lane, self._payload, q, self._qd, self._pose,
-                                tau, self._wrench, h, steps, status)  # fmt: skip
+                                rate, tau, self._wrench, h, steps, status)  # fmt: skip
             qd, pose = self._qd, self._pose
         else:
             status = np.where(np.isfinite(tau).all(axis=1), OK, NON_FINITE_TORQUE)
@@ -362,6 +371,7 @@ class T3KRLanes:
                 qd = np.where(moved[:, None], qd_next, qd)
                 pose = np.where(moved[:, None], pose_next, pose)
                 status = np.where(active, step_status, status)
+            self._rate = None
         self._q, self._qd, self._pose = q, qd, pose
         if not status.any():  # OK is 0
             return {}

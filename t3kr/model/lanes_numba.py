@@ -277,8 +277,10 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
 
 
 @kernel([sys.modules[__name__], formulas, lane_tables, lanes_numpy, lane_jit, assembly, kinematics])
-def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, out):
+def _run(geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, status, out):
     """RK4 of every lane whose status is OK, `steps` steps of h [s], in place; a failure stops its lane.
+
+    `rate` gets Ẋ = J q̇ at each lane's new state (the step's end computes it anyway).
 
     A lane whose τ is not finite gets the status NON_FINITE_TORQUE and does not move.
 
@@ -353,7 +355,7 @@ def _run(geo, chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, 
                 status[b] = s
                 break
             for k in range(4):
-                q[b, k], qd[b, k], pose[b, k] = q_next[k], qd_next[k], pose_s[k]
+                q[b, k], qd[b, k], pose[b, k], rate[b, k] = q_next[k], qd_next[k], pose_s[k], rate_s[k]
 
 
 def _geometry(geo: ChainGeometry) -> tuple:
@@ -365,17 +367,21 @@ def acceleration(geo, chain, lane, payload, q, qd, tau, wrench, pose) -> np.ndar
     """Q̈ [rad/s²] of every lane, shape (B, 4) (arguments as `lanes_numpy.evaluate`'s); NaN where it fails."""
     out = np.full_like(q, np.nan)
     status = np.zeros(q.shape[0], dtype=np.int64)
-    _run(_geometry(geo), chain, lane, payload, q.copy(), qd.copy(), pose.copy(), tau, wrench, 0.0, 0, status, out)
+    scratch = np.empty_like(q)
+    _run(_geometry(geo), chain, lane, payload, q.copy(), qd.copy(), pose.copy(), scratch, tau, wrench, 0.0, 0, status,
+         out)  # fmt: skip
     return out
 
 
 _NO_OUTPUT = np.empty((0, 4))
 
 
-def advance(geo, chain, lane, payload, q, qd, pose, tau, wrench, h: float, steps: int, status: np.ndarray) -> None:
+def advance(
+    geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h: float, steps: int, status: np.ndarray
+) -> None:
     """`steps` RK4 steps of h [s] for the lanes whose status is OK, in place.
 
-    q, q̇, X (shapes (B, 4)) and status (B,), int64, are updated; a failed lane keeps the
-    state before its failing step and gets its status.
+    q, q̇, X, Ẋ (shapes (B, 4)) and status (B,), int64, are updated; a failed lane keeps
+    the state before its failing step and gets its status.
     """
-    _run(_geometry(geo), chain, lane, payload, q, qd, pose, tau, wrench, h, steps, status, _NO_OUTPUT)
+    _run(_geometry(geo), chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, status, _NO_OUTPUT)

@@ -334,31 +334,43 @@ class _Batch:
 
     # --- the records -------------------------------------------------------------------
 
-    def _run(self, lane: int, count: int, diverged: dict[str, Any] | None = None) -> Run:
+    def _run(self, lane: int, count: int, diverged: dict[str, Any] | None = None, records=None) -> Run:
+        """Lane `lane`'s run of its first `count` samples, from the records (lane-major ones if given)."""
         cut = slice(0, count)
         reference = self.reference
         metadata = dict(self.metadata[lane])
         if diverged is not None:
             metadata["diverged"] = diverged
+        q, qd, q_meas, tau, pose, pose_rate, payload = (
+            [array[lane, cut] for array in records]
+            if records is not None
+            else [array[cut, lane] for array in self._records()]
+        )
         return Run(
             t=reference.t[cut].copy(),
             q_d=np.asarray(reference.q)[cut].copy(),
             qd_d=np.asarray(reference.qd)[cut].copy(),
             qdd_d=np.asarray(reference.qdd)[cut].copy(),
-            q=self.q[cut, lane].copy(),
-            qd=self.qd[cut, lane].copy(),
-            q_meas=self.q_meas[cut, lane].copy(),
-            tau=self.tau[cut, lane].copy(),
+            q=q.copy(),
+            qd=qd.copy(),
+            q_meas=q_meas.copy(),
+            tau=tau.copy(),
             X_d=np.full((count, 4), np.nan) if self.cartesian is None else self.cartesian[cut].copy(),
-            X=self.pose[cut, lane].copy(),
-            Xd=self.pose_rate[cut, lane].copy(),
-            payload=self.payload[cut, lane].copy(),
+            X=pose.copy(),
+            Xd=pose_rate.copy(),
+            payload=payload.copy(),
             release_times=np.asarray(self.releases),
             release_states=self.release_states[lane].copy(),
             metadata=metadata,
         )
 
+    def _records(self) -> tuple[np.ndarray, ...]:
+        """The time-major records (N, B, ·): q, q̇, the readings, τ, X, Ẋ, the payload."""
+        return self.q, self.qd, self.q_meas, self.tau, self.pose, self.pose_rate, self.payload
+
     def _outcomes(self, n_samples: int) -> list[Outcome]:
+        # One transpose per record makes each finished lane's arrays contiguous to copy.
+        lane_major = [np.ascontiguousarray(np.swapaxes(array, 0, 1)) for array in self._records()]
         for lane in self.live:
-            self.outcomes[int(lane)] = self._run(int(lane), n_samples)
+            self.outcomes[int(lane)] = self._run(int(lane), n_samples, records=lane_major)
         return [outcome for outcome in self.outcomes if outcome is not None]
