@@ -312,3 +312,30 @@ def test_tune_command_on_the_simulator(tmp_path, capsys):
     assert main([*args]) == 2  # a non-empty folder without --resume
     assert main([*args[:4], "4", *args[5:], "--resume", "--heldout-samples", "0"]) == 0
     assert json.loads((out / "tuning.json").read_text())["controllers"]["FF-RISE"]["trials"] == 4
+
+
+def test_both_engines_give_the_same_trials_for_the_same_generation(tmp_path):
+    from t3kr.experiments.scenarios import Conditions
+
+    short = [
+        type(sample)(**{**sample.__dict__, "conditions": Conditions(**{**sample.conditions.__dict__, "duration": 0.2})})
+        for sample in SAMPLES[:1]
+    ]
+    found = {}
+    for engine in ("lockstep", "single"):
+        settings = TuneSettings(controllers=("IRC",), trials=6, sampler="cmaes", engine=engine, generation=3)
+        results = tune(tmp_path / engine, settings, short, storage=journal(tmp_path / engine))
+        assert results["engine"] == engine and results["batch_size"] == {"IRC": 3}
+        found[engine] = [
+            (trial.params, trial.user_attrs[EVALUATED].get("rmse_x_mm"))
+            for trial in evaluated(studies(tmp_path / engine)["IRC"])
+        ]
+    # The engines differ by integration round-off, which a badly tuned closed loop amplifies: a
+    # trial that tracks to 1 mm agrees to 1e-9, one that wanders to 20 mm to about 1e-7; the
+    # sampler, continuous in the scores, then proposes the same gains to within that.
+    assert len(found["lockstep"]) == 6
+    for (params, rmse), (params_single, rmse_single) in zip(found["lockstep"], found["single"], strict=True):
+        assert params == pytest.approx(params_single, rel=1e-6)
+        assert (rmse is None) == (rmse_single is None)
+        if rmse is not None:
+            assert rmse == pytest.approx(rmse_single, rel=1e-9 if rmse < 1.0 else 1e-5)
