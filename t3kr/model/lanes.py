@@ -115,6 +115,8 @@ class T3KRLanes:
         self._qd = np.zeros((len(params), 4))
         self._pose = np.zeros((len(params), 4))
         self._rate: np.ndarray | None = None
+        # The compiled driver's kinematics at each lane's q (valid flags 0 until a step computes them).
+        self._kinematics, self._fresh = lanes_numba.kinematics_cache(len(params))
 
     @classmethod
     def from_plants(cls, plants: Sequence[T3KRPlant], *, backend: str | None = None) -> T3KRLanes:
@@ -206,6 +208,7 @@ class T3KRLanes:
             raise SingularityError(f"lane {k}: {failure_reason(int(status[k]), q[k], pose[k])}")
         self._q, self._qd, self._pose = q, qd, pose
         self._rate = None  # Ẋ, computed on first read (the compiled steps keep it up to date)
+        self._fresh[:] = 0
         self._payload = self._initial_payload.copy()
         self._wrench = np.zeros((self.n_lanes, 4))
 
@@ -303,6 +306,7 @@ class T3KRLanes:
         self._wrench = self._wrench[index]
         self._qd, self._pose = self._qd[index], self._pose[index]
         self._rate = None if self._rate is None else self._rate[index]
+        self._kinematics, self._fresh = self._kinematics[index], self._fresh[index]
         if self._q is not None:
             self._q = self._q[index]
 
@@ -320,7 +324,7 @@ class T3KRLanes:
         tau = self._lanes_array("torque tau", tau, "N·m")
         if self.backend == "numba":
             return lanes_numba.acceleration(self._geometry, self._chain, self._lane, self._payload, q, self._qd,
-                                            tau, self._wrench, self._pose)  # fmt: skip
+                                            tau, self._wrench, self._pose, self._kinematics, self._fresh)  # fmt: skip
         qdd, *_ = lanes_numpy.evaluate(self._geometry, self._chain, self._lane, self._payload, q, self._qd, tau,
                                        self._wrench, self._pose)  # fmt: skip
         return qdd
@@ -352,7 +356,7 @@ class T3KRLanes:
             status = np.zeros(self.n_lanes, dtype=np.int64)
             rate = self._current_rate()  # a lane whose step fails keeps its own
             lanes_numba.advance(self._geometry, self._chain, self._lane, self._payload, q, self._qd, self._pose,
-                                rate, tau, self._wrench, h, steps, status)  # fmt: skip
+                                rate, tau, self._wrench, h, steps, status, self._kinematics, self._fresh)  # fmt: skip
             qd, pose = self._qd, self._pose
         else:
             status = np.where(np.isfinite(tau).all(axis=1), OK, NON_FINITE_TORQUE)
@@ -372,6 +376,7 @@ class T3KRLanes:
                 pose = np.where(moved[:, None], pose_next, pose)
                 status = np.where(active, step_status, status)
             self._rate = None
+            self._fresh[:] = 0  # the compiled driver's cache does not follow the numpy driver's steps
         self._q, self._qd, self._pose = q, qd, pose
         if not status.any():  # OK is 0
             return {}

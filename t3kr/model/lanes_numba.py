@@ -85,9 +85,14 @@ friction_torque = inline(formulas.friction_torque)
 cholesky_solve4 = inline(formulas.cholesky_solve4)
 
 # Rows of a lane's scratch table w, shape (_W, 4): per-chain values (one column per chain),
-# then 4-vectors; allocated once per call, not per lane.
-(_FX, _FY, _FZ, _FR, _FT, _RES, _APSI, _CQ, _SQ, _BD, _FR_D, _FT_D, _FZ_D, _THETA_D, _B_D, _RHO2, _ROOT_B,
- _FR_Q, _FT_Q, _FZ_Q, _RHS, _DRIFT, _XDD, _FORCE, _DELTA, _BIAS, _P_T, _P_B, _RHS_Q, _STEP, _W) = range(31)  # fmt: skip
+# then 4-vectors; allocated once per call, not per lane. Rows _FX … _TRIG are the kinematics
+# at q alone (_TRIG: cos ψ, sin ψ, unused, unused), the part a lane's cache keeps.
+(_FX, _FY, _FZ, _FR, _FT, _RES, _APSI, _CQ, _SQ, _BD, _TRIG, _FR_D, _FT_D, _FZ_D, _THETA_D, _B_D, _RHO2, _ROOT_B,
+ _FR_Q, _FT_Q, _FZ_Q, _RHS, _DRIFT, _XDD, _FORCE, _DELTA, _BIAS, _P_T, _P_B, _RHS_Q, _STEP, _W) = range(32)  # fmt: skip
+# A lane's kinematics cache, shape (KINEMATICS_SIZE,): w's rows _FX … _TRIG, then A⁻¹'s 16 entries and det A.
+_INV = 4 * (_TRIG + 1)
+KINEMATICS_SIZE = _INV + 17
+"""Length of a lane's row in the kinematics cache (`advance`'s `kinematics`)."""
 # Matrices of the scratch stack, shape (_MATS, 4, 4).
 _M_POSE, _K_ROWS, _JAC, _MASS, _M_J, _MATS = range(6)
 
@@ -112,6 +117,7 @@ def _newton(geo, q, guess, pose, w):
     step = w[_STEP]
     for iteration in range(NEWTON_ITERATIONS + 1):
         cpsi, spsi = math.cos(psi), math.sin(psi)
+        w[_TRIG, 0], w[_TRIG, 1] = cpsi, spsi
         met = True
         for i in range(4):
             parts = chain_closure(x, y, z, cpsi, spsi, w[_CQ, i], w[_SQ, i], ca[i], sa[i], sg[i], kx[i], ky[i], kz[i],
@@ -137,29 +143,49 @@ def _inverse(w):
 
 
 @inline
-def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, rate, w, mats, dynamics):
+def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, rate, w, mats, dynamics, cache, cached):
     """Lane b's pose, Ẋ and (if `dynamics`) q̈ at (q, q̇) under τ; returns its status (see `lanes_numpy`).
 
     w, mats: scratch arrays of shapes (_W, 4) and (_MATS, 4, 4); with `dynamics`, w[_DRIFT]
     and w[_XDD] hold Ẍ at q̈ = 0 and Ẍ on return.
+
+    cache: shape (KINEMATICS_SIZE,). If `cached`, it holds the kinematics at this q (an OK
+    assembly at the pose `guess`), taken instead of Newton's; without `dynamics`, the
+    kinematics are written to it (the caller keeps them if the status is OK).
     """
     ca, sa, sg, kx, ky, kz, la, lf, half = geo
-    if not _newton(geo, q, guess, pose, w):
-        return NO_ASSEMBLY
-    inv = _inverse(w)
-    norms = 1.0
-    for row in (_FX, _FY, _FZ, _APSI):
-        total = 0.0
-        for i in range(4):
-            total += w[row, i] * w[row, i]
-        norms *= total
     status = OK
-    if not abs(inv[16]) / math.sqrt(norms) > MIN_REGULARITY:
-        status = PARALLEL
-    for i in range(4):
-        w[_BD, i] = -la * (w[_SQ, i] * w[_FR, i] + w[_CQ, i] * w[_FZ, i])
-        if abs(w[_BD, i]) / (la * lf) < SERIAL_MARGIN:
-            status = SERIAL
+    if cached:  # the same numbers Newton would find again from the converged pose
+        for row in range(_TRIG + 1):
+            for i in range(4):
+                w[row, i] = cache[4 * row + i]
+        for k in range(4):
+            pose[k] = guess[k]
+        c = cache[_INV:]
+        inv = (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14],
+               c[15], c[16])  # fmt: skip
+    else:
+        if not _newton(geo, q, guess, pose, w):
+            return NO_ASSEMBLY
+        inv = _inverse(w)
+        norms = 1.0
+        for row in (_FX, _FY, _FZ, _APSI):
+            total = 0.0
+            for i in range(4):
+                total += w[row, i] * w[row, i]
+            norms *= total
+        if not abs(inv[16]) / math.sqrt(norms) > MIN_REGULARITY:
+            status = PARALLEL
+        for i in range(4):
+            w[_BD, i] = -la * (w[_SQ, i] * w[_FR, i] + w[_CQ, i] * w[_FZ, i])
+            if abs(w[_BD, i]) / (la * lf) < SERIAL_MARGIN:
+                status = SERIAL
+        if not dynamics:
+            for row in range(_TRIG + 1):
+                for i in range(4):
+                    cache[4 * row + i] = w[row, i]
+            for k in range(17):
+                cache[_INV + k] = inv[k]
     _apply(inv, w[_BD, 0] * qd[0], w[_BD, 1] * qd[1], w[_BD, 2] * qd[2], w[_BD, 3] * qd[3], rate)
     for k in range(4):
         if not math.isfinite(rate[k]):
@@ -167,7 +193,7 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
     if status != OK or not dynamics:
         return status
     xd, yd, zd, psid = rate[0], rate[1], rate[2], rate[3]
-    cpsi, spsi = math.cos(pose[3]), math.sin(pose[3])
+    cpsi, spsi = w[_TRIG, 0], w[_TRIG, 1]  # Newton's last evaluation was at ψ = pose[3]
     for i in range(4):
         fr_d, ft_d, fz_d, theta_d, b_d, rho2, root_b = chain_rates(
             xd, yd, zd, psid, qd[i], cpsi, spsi, w[_CQ, i], w[_SQ, i], w[_FR, i], w[_FT, i], w[_FZ, i],
@@ -277,10 +303,15 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
 
 
 @kernel([sys.modules[__name__], formulas, lane_tables, lanes_numpy, lane_jit, assembly, kinematics])
-def _run(geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, status, out):
+def _run(geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, status, out, kinematics, fresh):
     """RK4 of every lane whose status is OK, `steps` steps of h [s], in place; a failure stops its lane.
 
     `rate` gets Ẋ = J q̇ at each lane's new state (the step's end computes it anyway).
+
+    kinematics (B, KINEMATICS_SIZE), fresh (B,): lane b's kinematics at q[b] and whether they
+    are valid (1) or not (0). The step's end computes them at the new angles, so the next
+    step's first stage reads them instead of computing them again; a failed step leaves its
+    lane's invalid. They do not depend on masses, payload, wrench or τ.
 
     A lane whose τ is not finite gets the status NON_FINITE_TORQUE and does not move.
 
@@ -339,7 +370,8 @@ def _run(geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, st
                         for k in range(4):
                             guess[k] = x0[k]
                     s = _lane(geo, chain, lane, b, payload[b], q_s, velocity, tau[b], wrench[b], guess,
-                              accelerations[min(stage, 3)], pose_s, rate_s, w, mats, stage < 4)  # fmt: skip
+                              accelerations[min(stage, 3)], pose_s, rate_s, w, mats, stage < 4, kinematics[b],
+                              stage == 0 and fresh[b] == 1)  # fmt: skip
                     if s != NO_ASSEMBLY:
                         break
                 if s != OK:
@@ -353,9 +385,11 @@ def _run(geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, st
                 break
             if s != OK:
                 status[b] = s
+                fresh[b] = 0
                 break
             for k in range(4):
                 q[b, k], qd[b, k], pose[b, k], rate[b, k] = q_next[k], qd_next[k], pose_s[k], rate_s[k]
+            fresh[b] = 1
 
 
 def _geometry(geo: ChainGeometry) -> tuple:
@@ -363,13 +397,21 @@ def _geometry(geo: ChainGeometry) -> tuple:
     return (geo.ca, geo.sa, geo.signs, geo.kx, geo.ky, geo.kz, float(geo.la), float(geo.lf), float(geo.half))
 
 
-def acceleration(geo, chain, lane, payload, q, qd, tau, wrench, pose) -> np.ndarray:
-    """Q̈ [rad/s²] of every lane, shape (B, 4) (arguments as `lanes_numpy.evaluate`'s); NaN where it fails."""
+def kinematics_cache(n_lanes: int) -> tuple[np.ndarray, np.ndarray]:
+    """An empty cache of `n_lanes` lanes' kinematics for `advance`: (rows, validity), every lane invalid."""
+    return np.empty((n_lanes, KINEMATICS_SIZE)), np.zeros(n_lanes, dtype=np.int64)
+
+
+def acceleration(geo, chain, lane, payload, q, qd, tau, wrench, pose, kinematics, fresh) -> np.ndarray:
+    """Q̈ [rad/s²] of every lane, shape (B, 4) (arguments as `advance`'s); NaN where it fails.
+
+    The kinematics cache is read, not written.
+    """
     out = np.full_like(q, np.nan)
     status = np.zeros(q.shape[0], dtype=np.int64)
     scratch = np.empty_like(q)
     _run(_geometry(geo), chain, lane, payload, q.copy(), qd.copy(), pose.copy(), scratch, tau, wrench, 0.0, 0, status,
-         out)  # fmt: skip
+         out, kinematics, fresh)  # fmt: skip
     return out
 
 
@@ -377,11 +419,15 @@ _NO_OUTPUT = np.empty((0, 4))
 
 
 def advance(
-    geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h: float, steps: int, status: np.ndarray
-) -> None:
+    geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h: float, steps: int, status: np.ndarray,
+    kinematics: np.ndarray, fresh: np.ndarray,
+) -> None:  # fmt: skip
     """`steps` RK4 steps of h [s] for the lanes whose status is OK, in place.
 
     q, q̇, X, Ẋ (shapes (B, 4)) and status (B,), int64, are updated; a failed lane keeps
-    the state before its failing step and gets its status.
+    the state before its failing step and gets its status. kinematics, fresh: the lanes'
+    kinematics cache (`kinematics_cache`), valid for the current states or marked invalid;
+    updated with the new states.
     """
-    _run(_geometry(geo), chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, status, _NO_OUTPUT)
+    _run(_geometry(geo), chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, status, _NO_OUTPUT,
+         kinematics, fresh)  # fmt: skip
