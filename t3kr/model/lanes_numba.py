@@ -81,7 +81,6 @@ forearm_orientation = inline(formulas.forearm_orientation)
 forearm_wrench = inline(formulas.forearm_wrench)
 forearm_inertia = inline(formulas.forearm_inertia)
 chain_coefficients = inline(formulas.chain_coefficients)
-friction_torque = inline(formulas.friction_torque)
 cholesky_solve4 = inline(formulas.cholesky_solve4)
 
 # Rows of a lane's scratch table w, shape (_W, 4): per-chain values (one column per chain),
@@ -132,6 +131,19 @@ def _newton(geo, q, guess, pose, w):
         x, y, z, psi = x - step[0], y - step[1], z - step[2], psi - step[3]
     pose[0], pose[1], pose[2], pose[3] = x, y, z, psi
     return met
+
+
+@inline
+def _friction(qd, tau, coulomb, viscous, stribeck, stribeck_velocity, smoothing_velocity, efficiency):
+    """`lane_formulas.friction_torque`, the same operations, without exp or tanh where their term is 0."""
+    level = coulomb + (1.0 - efficiency) * abs(tau)
+    if stribeck != 0.0:
+        ratio = qd / stribeck_velocity
+        level = level + stribeck * math.exp(-(ratio * ratio))
+    friction = viscous * qd
+    if level != 0.0:  # 0 · tanh adds nothing (but a zero's sign)
+        friction = level * math.tanh(qd / smoothing_velocity) + friction
+    return friction
 
 
 @inline
@@ -283,7 +295,7 @@ def _lane(geo, chain, lane, b, payload, q, qd, tau, wrench, guess, qdd, pose, ra
             mass_matrix[i, j] = total
         mass_matrix[i, i] += delta[i]
         projected = inv[i] * force[0] + inv[4 + i] * force[1] + inv[8 + i] * force[2] + inv[12 + i] * force[3]
-        friction = friction_torque(
+        friction = _friction(
             qd[i], tau[i], lane[COULOMB, b], lane[VISCOUS, b], lane[STRIBECK, b], lane[STRIBECK_VELOCITY, b],
             lane[SMOOTHING_VELOCITY, b], lane[EFFICIENCY, b],
         )  # fmt: skip
