@@ -22,6 +22,14 @@ else:
 """Whether numba is installed (the decorators compile)."""
 
 
+FAST_MATH = {"contract", "arcp"}
+"""LLVM's fast-math flags of the compiled code: fused multiply-adds and x / y as x · (1 / y).
+
+Both change results by round-off only; none of the flags that assume finite values, so a NaN
+or an inf still reaches the lanes' status checks.
+"""
+
+
 def _disk_cached(dispatcher: Any, sources: Sequence[Path]) -> Any:
     """`dispatcher` with its machine code cached on disk (as numba's), stale when a file of `sources` changes.
 
@@ -69,7 +77,7 @@ def kernel(sources: Sequence[ModuleType]) -> Any:
     def decorate(function: Any) -> Any:
         if not COMPILED:
             return function
-        return _disk_cached(numba.njit(nogil=True, error_model="numpy")(function), paths)
+        return _disk_cached(numba.njit(nogil=True, error_model="numpy", fastmath=FAST_MATH)(function), paths)
 
     return decorate
 
@@ -78,4 +86,4 @@ def inline(function: Any) -> Any:
     """Decorator: a function compiled into each of its callers (plain Python without numba)."""
     if not COMPILED:
         return function
-    return numba.njit(nogil=True, error_model="numpy", inline="always")(function)
+    return numba.njit(nogil=True, error_model="numpy", fastmath=FAST_MATH, inline="always")(function)
