@@ -207,6 +207,41 @@ def test_keep_drops_lanes_and_keeps_the_others_state(backend):
     )
 
 
+CACHE_ATOL = 1e-12
+"""Gap of q [rad] between lanes that reuse their step-end kinematics and fresh ones (round-off)."""
+
+
+def test_the_kept_kinematics_follow_each_lane_through_keep_and_reset():
+    if "numba" not in BACKENDS:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(11)
+    params, frictions, q = _random_lanes(rng, 3)
+    qd = rng.uniform(-1.0, 1.0, (3, 4))
+    tau = _hover_torques(params, q)
+
+    def fresh(order, q_start, qd_start):
+        lanes = T3KRLanes([params[k] for k in order], friction=[frictions[k] for k in order], backend="numba")
+        lanes.reset(q_start, qd_start)
+        return lanes
+
+    lanes = fresh([0, 1, 2], q, qd)
+    for _ in range(3):  # one step per call: each call's first stage reads the previous step's end
+        assert lanes.advance(tau, 1e-3) == {}
+    whole = fresh([0, 1, 2], q, qd)
+    assert whole.advance(tau, 3e-3) == {}
+    np.testing.assert_allclose(lanes.q, whole.q, rtol=0, atol=CACHE_ATOL)
+    lanes.keep(np.array([2, 0]))  # the lanes' kinematics move with them
+    alone = fresh([2, 0], lanes.q, lanes.qd)
+    for lanes_object in (lanes, alone):
+        assert lanes_object.advance(tau[[2, 0]], 2e-3) == {}
+    np.testing.assert_allclose(lanes.q, alone.q, rtol=0, atol=CACHE_ATOL)
+    lanes.reset(q[[0, 1]], qd[[0, 1]])  # another state: the kept kinematics are dropped
+    again = fresh([2, 0], q[[0, 1]], qd[[0, 1]])
+    for lanes_object in (lanes, again):
+        assert lanes_object.advance(tau[[0, 1]], 2e-3) == {}
+    np.testing.assert_allclose(lanes.q, again.q, rtol=0, atol=CACHE_ATOL)
+
+
 def test_the_two_drivers_agree():
     if "numba" not in BACKENDS:
         pytest.skip("numba is not installed")
