@@ -371,11 +371,23 @@ def _run(geo, chain, lane, payload, q, qd, pose, rate, tau, wrench, h, steps, st
                             + 2.0 * (accelerations[1, k] + accelerations[2, k])
                             + accelerations[3, k]
                         )
-                        q_s[k], guess[k] = q_next[k], pose_s[k]
                         if not (math.isfinite(q_next[k]) and math.isfinite(qd_next[k])):
                             s = NON_FINITE
                 if s != OK:
                     break
+                if stage == 4:
+                    # From stage 3's pose along its J (in mats): the angles differ by O(h³), so the
+                    # guess is off by O(h⁶) and Newton has usually nothing left to do.
+                    jac = mats[_JAC]
+                    for k in range(4):
+                        guess[k] = pose_s[k] + (
+                            jac[k, 0] * (q_next[0] - q_s[0])
+                            + jac[k, 1] * (q_next[1] - q_s[1])
+                            + jac[k, 2] * (q_next[2] - q_s[2])
+                            + jac[k, 3] * (q_next[3] - q_s[3])
+                        )
+                    for k in range(4):
+                        q_s[k] = q_next[k]
                 velocity = qd_next if stage == 4 else rates[min(stage, 3)]
                 for attempt in range(1 if stage == 0 else 2):
                     if attempt == 1:  # Newton lost from the guess (a violent stage): from the step's start
