@@ -1,13 +1,16 @@
 """The numba driver of `t3kr.model.lanes`: the closed-form dynamics compiled, one lane at a time.
 
 The formulas are `t3kr.model.lane_formulas`' (compiled here on floats), the order of the
-operations that of the numpy driver (`t3kr.model.lanes_numpy`), so the two agree to
-round-off. A whole `advance` (every lane, every RK4 step) is one compiled call: Python's
-cost is paid once per call, not per lane or per operation. The functions compile on first
-use (~10 s, then cached on disk next to this file when it can be written, else in numba's
-user-wide cache; an edit of any file the kernel is made of invalidates it). Without numba
-the module still imports, its functions plain Python (`COMPILED` is False): far too slow
-to run lanes on, `T3KRLanes` then takes the numpy driver.
+operations that of the numpy driver (`t3kr.model.lanes_numpy`; fused multiply-adds aside,
+see `lane_jit.FAST_MATH`), so the two agree to round-off. A whole `advance` (every lane,
+every RK4 step) is one compiled call: Python's cost is paid once per call, not per lane or
+per operation. A step's end solves the assembly at the new angles; what of it depends on q
+alone (the closures' rows, A⁻¹, B) is kept per lane (`kinematics_cache`), so the next
+step's first stage, in this call or the next, does not solve it again. The functions
+compile on first use (~10 s, then cached on disk next to this file when it can be written,
+else in numba's user-wide cache; an edit of any file the kernel is made of invalidates it).
+Without numba the module still imports, its functions plain Python (`COMPILED` is False):
+far too slow to run lanes on, `T3KRLanes` then takes the numpy driver.
 """
 
 from __future__ import annotations
