@@ -35,6 +35,7 @@ from t3kr.experiments.conditions import Conditions
 from t3kr.experiments.controllers import label_of, resolve_controller
 from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.gain_sets import recorded_gains
+from t3kr.experiments.lockstep import run_lanes
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 
@@ -254,8 +255,6 @@ class PreparedRun:
             return self.simulate()
         if engine != "lockstep":
             raise ParameterError(name="engine", value=engine, expected="'single' or 'lockstep'")
-        from t3kr.experiments.lockstep import run_lanes  # the lockstep engine builds on this module
-
         outcome = run_lanes([self])[0]
         if isinstance(outcome, DivergenceError):
             raise outcome

@@ -12,18 +12,72 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Hashable, Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
-from t3kr.control import stack_controllers
+from t3kr.control import Controller, stack_controllers
 from t3kr.engine import DescribedRobot, Plant, ShowsItsRobot
 from t3kr.engine.lanes import PerLanePlants, PlantLanes
+from t3kr.experiments.actuator import Actuator
+from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.lockstep.simulate import Outcome, simulate_lanes
-from t3kr.experiments.task import PreparedRun
+from t3kr.experiments.simulation import Saturation, Sensor
 
 MAX_LANES = 256
 """Lanes per batch by default: past a few hundred the lane cost no longer falls, and memory grows."""
+
+
+class PreparedRun(Protocol):
+    """What the lanes read of a prepared run (`t3kr.experiments.task.PreparedRun` is one).
+
+    Its `task` gives the reference, the Cartesian reference, the events and the conditions.
+    """
+
+    @property
+    def task(self) -> Any:
+        """The task: reference, Cartesian reference, events, conditions."""
+        ...
+
+    @property
+    def plant(self) -> Plant:
+        """A fresh plant."""
+        ...
+
+    @property
+    def controller(self) -> Controller:
+        """A fresh controller."""
+        ...
+
+    @property
+    def sensor(self) -> Sensor:
+        """The encoders."""
+        ...
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The noise's generator, seeded."""
+        ...
+
+    @property
+    def saturation(self) -> Saturation | None:
+        """The torque limit, or None."""
+        ...
+
+    @property
+    def actuator(self) -> Actuator:
+        """The drive."""
+        ...
+
+    @property
+    def disturbances(self) -> tuple[Disturbance, ...]:
+        """The wrenches on the end frame."""
+        ...
+
+    @property
+    def metadata(self) -> dict[str, Any]:
+        """Stored with the run."""
+        ...
 
 
 def plant_lanes(plants: Sequence[Plant]) -> PlantLanes:
