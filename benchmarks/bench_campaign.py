@@ -1,4 +1,6 @@
-"""Campaign throughput: 1 against 2 workers, and the issue's 1,000-run campaign.
+"""Campaign throughput on the single engine: 1 against 2 workers, and the 1,000-run campaign.
+
+(The lockstep engine's campaign, against this one, is `bench_lanes.py`'s.)
 
 Usage: python benchmarks/bench_campaign.py [--samples 333] [--speedup-samples 40] [--out DIR]
        [--skip-full] [--skip-speedup] [--floor-samples 6]
@@ -63,9 +65,9 @@ def _worker_cpu(client) -> float:
 
 def floor_cpu_per_run(spec: CampaignSpec, samples: int) -> float:
     """CPU time [s] per run of `samples` samples run in this process, after one warm sample."""
-    run_batch(spec, [(spec.samples - 1, spec.controllers)])
+    run_batch(spec, [(spec.samples - 1, spec.controllers)], "single")
     start = time.process_time()
-    rows = run_batch(spec, [(index, spec.controllers) for index in range(samples)])
+    rows = run_batch(spec, [(index, spec.controllers) for index in range(samples)], "single")
     return (time.process_time() - start) / len(rows)
 
 
@@ -89,10 +91,10 @@ def measured_campaign(spec: CampaignSpec, out: Path, workers: int, warm: bool) -
     with dask_client(workers=workers) as client:
         if warm:
             warmup = dataclasses.replace(spec, samples=2 * workers, seed=spec.seed + 1)
-            run_campaign(warmup, out / "warm", client=client, write_report=False)
+            run_campaign(warmup, out / "warm", client=client, write_report=False, engine="single")
             start = time.perf_counter()
         cpu = _worker_cpu(client)
-        result = run_campaign(spec, out / "timed", client=client)
+        result = run_campaign(spec, out / "timed", client=client, engine="single")
         wall = time.perf_counter() - start
         cpu = _worker_cpu(client) - cpu
     runs = result.table.num_rows
