@@ -186,15 +186,18 @@ def _report(results: dict, heldout: dict | None) -> str:
             )
         lines += [
             "",
-            "| candidate | reference | median ratio [95% CI] | win rate | Wilcoxon p |",
-            "|---|---|---|---|---|",
+            "| candidate | reference | median ratio [95% CI] | win rate | Wilcoxon p (log ratios) | sign test p |",
+            "|---|---|---|---|---|---|",
         ]
         for row in heldout["paired"]:
+            if row.get("undefined"):
+                lines.append(f"| {row['candidate']} | {row['reference']} | undefined ({row['undefined']}) | — | — | — |")
+                continue
             lines.append(
                 f"| {row['candidate']} | {row['reference']} | {_number(row['median_ratio'])} "
                 f"[{_number(row['ratio_ci_low'])}, {_number(row['ratio_ci_high'])}] | "
                 f"{_number(None if row['win_rate'] is None else 100 * row['win_rate'], '.0f')} % "
-                f"| {_number(row['wilcoxon_p'], '.2g')} |"
+                f"| {_number(row['wilcoxon_p'], '.2g')} | {_number(row.get('sign_p'), '.2g')} |"
             )
     return "\n".join(lines) + "\n"
 

@@ -61,29 +61,34 @@ def markdown(summary: dict) -> str:
             f"## {unit}",
             "",
             "| controller | runs | median | IQR | 90th pct | diverged | failed | median ratio to "
-            f"{reference} [95% CI] | win rate vs {reference} | Wilcoxon p |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            f"{reference} [95% CI] | win rate vs {reference} | Wilcoxon p (log ratios) | sign test p |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         paired = summary["paired"][metric]
         for controller, row in summary["per_controller"][metric].items():
             pair = paired.get(controller)
-            ratio = (
-                f"{_number(pair['median_ratio'], 3)} [{_number(pair['ratio_ci_low'], 3)}, "
-                f"{_number(pair['ratio_ci_high'], 3)}]"
-                if pair
-                else "(reference)"
-            )
+            if pair and pair.get("undefined"):
+                compared = f"undefined ({pair['undefined']}) | — | — | —"
+            elif pair:
+                compared = (
+                    f"{_number(pair['median_ratio'], 3)} [{_number(pair['ratio_ci_low'], 3)}, "
+                    f"{_number(pair['ratio_ci_high'], 3)}] | {_percent(pair['win_rate'])} | "
+                    f"{_number(pair['wilcoxon_p'], 3)} | {_number(pair.get('sign_p'), 3)}"
+                )
+            else:
+                compared = "(reference) | — | — | —"
             lines.append(
                 f"| {controller} | {row['runs']} | {_number(row['median'])} | {_number(row['iqr'])} | "
                 f"{_number(row['p90'])} | {_percent(row['divergence_rate'])} | {_percent(row['failure_rate'])} | "
-                f"{ratio} | {_percent(pair['win_rate']) if pair else '—'} | "
-                f"{_number(pair['wilcoxon_p'], 3) if pair else '—'} |"
+                f"{compared} |"
             )
         lines.append("")
     lines += [
         "Median, IQR and 90th percentile over the runs that finished; ratio = controller / reference on the same "
-        "sample (below 1: better), median with a percentile-bootstrap 95% interval; a run that did not finish "
-        "counts as a loss; Wilcoxon signed-rank test of the paired differences, two-sided.",
+        "sample (below 1: better), median with a 95% interval (exact order statistics below 50 pairs, a "
+        "percentile bootstrap above); a run that did not finish counts as a loss; Wilcoxon signed-rank test of "
+        "the paired log ratios and the sign test of the wins, two-sided; a reference that finished no run makes "
+        "the comparison undefined.",
         "",
     ]
     if summary["main_factors"]:

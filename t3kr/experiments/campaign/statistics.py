@@ -4,12 +4,18 @@ Per controller, over its runs that finished ("ok"): median, IQR (75th − 25th p
 90th percentile of a metric, plus the divergence and failure rates over all its runs.
 
 Paired against a reference, over the samples where both have a row: the per-sample ratio
-candidate/reference of the metric, its median with a percentile-bootstrap 95% interval
-(`scipy.stats.bootstrap`), the win rate (the candidate strictly better; a tie counts half) and
-the Wilcoxon signed-rank p-value of the differences (`scipy.stats.wilcoxon`, two-sided). A run
-that did not finish (diverged or failed) counts as a loss: its metric is taken as worse than
-any finished run's (ratio +inf, or 0 when only the reference did not finish); samples where
-neither finished are ties for the win rate and are left out of the ratio and the test.
+candidate/reference of the metric and its median, with a 95% interval that is exact and
+distribution-free below `ORDER_STATISTICS_BELOW` pairs (the order statistics [X_(j), X_(n−j+1)],
+j the largest with P(Binomial(n, ½) < j) <= 2.5%; its actual coverage is reported) and a
+percentile bootstrap above (`scipy.stats.bootstrap`); the win rate (the candidate strictly
+better; a tie counts half); the Wilcoxon signed-rank p-value of the log ratios (the effect is a
+ratio of errors that spans decades, `scipy.stats.wilcoxon`, two-sided) and, beside it, the sign
+test's (`scipy.stats.binomtest` of the wins among the pairs that are not ties). A run that did
+not finish (diverged or failed) counts as a loss: its metric is taken as worse than any finished
+run's (ratio +inf, or 0 when only the reference did not finish; its log ratio ranks beyond every
+finished pair's); samples where neither finished are ties for the win rate and are left out of
+the ratio and the tests. A reference that finished no run makes the comparison undefined: no
+number at all, and the reason.
 """
 
 from __future__ import annotations
@@ -21,6 +27,10 @@ import numpy as np
 
 NOT_FINISHED = 1e300
 """Stand-in for the metric of a run that did not finish, worse than any real value."""
+
+ORDER_STATISTICS_BELOW = 50
+"""Pairs below which the median ratio's interval comes from order statistics, not the bootstrap
+(a percentile bootstrap is too narrow for small n)."""
 
 RATIO_NOT_FINISHED = 1e12
 """Stand-in for the ratio of a candidate that did not finish (shown as inf): large enough to
@@ -116,6 +126,35 @@ def _bootstrap_median(ratios: np.ndarray, resamples: int, seed: int, confidence:
     return float(interval.low), float(interval.high)
 
 
+def median_interval(ratios: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
+    """The exact distribution-free interval of the median: order statistics X_(j) and X_(n−j+1).
+
+    j is the largest with P(Binomial(n, ½) < j) <= (1 − confidence)/2 (n = 20: the 6th and the
+    15th, coverage 95.9%); below 6 pairs no j reaches 95% and the interval is [min, max].
+
+    Returns:
+        (low, high, coverage), the coverage 1 − 2 P(Binomial(n, ½) < j).
+    """
+    from scipy import stats
+
+    ordered = np.sort(np.asarray(ratios, dtype=float))
+    n = ordered.size
+    tail = (1.0 - confidence) / 2.0
+    j = max([1, *(k for k in range(1, n // 2 + 1) if stats.binom.cdf(k - 1, n, 0.5) <= tail)])
+    return float(ordered[j - 1]), float(ordered[n - j]), float(1.0 - 2.0 * stats.binom.cdf(j - 1, n, 0.5))
+
+
+def _log_ratios(ours: np.ndarray, theirs: np.ndarray) -> np.ndarray:
+    """log(candidate/reference) per pair; a run that did not finish ranks beyond every finished pair."""
+    finished = (ours < NOT_FINISHED) & (theirs < NOT_FINISHED)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logs = np.where(finished, np.log(ours / np.where(finished, theirs, 1.0)), 0.0)
+    real = np.abs(logs[finished & np.isfinite(logs)])
+    big = 10.0 * (real.max() if real.size else 1.0) + 1.0
+    logs = np.where(ours >= NOT_FINISHED, big, np.where(theirs >= NOT_FINISHED, -big, logs))
+    return np.clip(np.nan_to_num(logs, nan=0.0, posinf=big, neginf=-big), -big, big)
+
+
 def paired_statistics(
     table,
     reference: str,
@@ -130,15 +169,17 @@ def paired_statistics(
         table: the campaign's rows (columns `sample`, `controller`, `status`, `metric`).
         reference: the controller the others are compared with.
         metric: the column compared (lower is better).
-        resamples: bootstrap resamples.
+        resamples: bootstrap resamples (from `ORDER_STATISTICS_BELOW` pairs on).
         seed: seed of the bootstrap's generator (the interval is repeatable).
         confidence: level of the interval.
 
     Returns:
-        {candidate: {"pairs", "median_ratio", "ratio_ci_low", "ratio_ci_high", "win_rate",
-        "wilcoxon_p", "both_unfinished"}}; a ratio below 1 means the candidate is better;
-        +inf for a ratio set by a candidate that did not finish; None where undefined (no
-        pair, or a test with no non-zero difference).
+        {candidate: {"pairs", "median_ratio", "ratio_ci_low", "ratio_ci_high", "ratio_ci_method"
+        ("order statistics" or "bootstrap"), "ratio_ci_coverage", "win_rate", "wilcoxon_p" (of
+        the log ratios), "sign_p", "both_unfinished", "undefined"}}; a ratio below 1 means the
+        candidate is better; +inf for a ratio set by a candidate that did not finish; None where
+        undefined (no pair, a test with no non-zero difference); "undefined" is None, or why the
+        comparison has no number (the reference finished no run), every statistic then None.
     """
     from scipy import stats
 
@@ -149,29 +190,40 @@ def paired_statistics(
             continue
         ours, theirs = paired_values(table, reference, candidate, metric)
         unfinished = (ours >= NOT_FINISHED) & (theirs >= NOT_FINISHED)
+        row: dict = {"pairs": int(ours.size), "both_unfinished": int(unfinished.sum()), "undefined": None}
+        if not np.any(theirs < NOT_FINISHED):
+            why = f"{reference} finished none of the {ours.size} paired runs" if ours.size else "no paired run"
+            keys = ("median_ratio", "ratio_ci_low", "ratio_ci_high", "ratio_ci_method", "ratio_ci_coverage",
+                    "win_rate", "wilcoxon_p", "sign_p")  # fmt: skip
+            result[candidate] = {**row, **dict.fromkeys(keys), "undefined": why}
+            continue
         wins = np.where(ours < theirs, 1.0, np.where(ours > theirs, 0.0, 0.5))
         ours, theirs = ours[~unfinished], theirs[~unfinished]
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             ratios = np.where(
                 ours >= NOT_FINISHED, RATIO_NOT_FINISHED, np.where(theirs >= NOT_FINISHED, 0.0, ours / theirs)
             )
-        low, high = _bootstrap_median(ratios, resamples, seed, confidence)
-        differences = ours - theirs
+        if ratios.size < ORDER_STATISTICS_BELOW:
+            low, high, coverage = median_interval(ratios, confidence)
+            method = "order statistics"
+        else:
+            (low, high), coverage, method = _bootstrap_median(ratios, resamples, seed, confidence), None, "bootstrap"
+        logs = _log_ratios(ours, theirs)
         p_value = None
-        if np.any(differences != 0):
-            finite = np.abs(np.where(np.abs(differences) < NOT_FINISHED / 10, differences, 0.0)).max()
-            big = 10.0 * finite + 1.0  # an unfinished run: a difference larger than any real one
-            differences = np.where(differences >= NOT_FINISHED / 10, big, differences)
-            differences = np.where(differences <= -NOT_FINISHED / 10, -big, differences)
-            p_value = float(stats.wilcoxon(differences, zero_method="wilcox", alternative="two-sided").pvalue)
+        if np.any(logs != 0):
+            p_value = float(stats.wilcoxon(logs, zero_method="wilcox", alternative="two-sided").pvalue)
+        decided = int(np.sum(wins != 0.5))
+        sign_p = float(stats.binomtest(int(np.sum(wins == 1.0)), decided, 0.5).pvalue) if decided else None
         result[candidate] = {
-            "pairs": int(wins.size),
+            **row,
             "median_ratio": _ratio(float(np.median(ratios))) if ratios.size else None,
             "ratio_ci_low": _ratio(low),
             "ratio_ci_high": _ratio(high),
+            "ratio_ci_method": method,
+            "ratio_ci_coverage": coverage,
             "win_rate": float(wins.mean()) if wins.size else None,
             "wilcoxon_p": p_value,
-            "both_unfinished": int(unfinished.sum()),
+            "sign_p": sign_p,
         }
     return result
 

@@ -3,8 +3,8 @@
 The held-out samples are the training spec drawn with another seed. Every gain set runs on
 every sample with the same noise (a paired design), and the report gives, per gain set, the
 median, IQR and 90th percentile of RMSE_x, and, paired against a reference, the median of the
-per-sample ratio with a bootstrap 95% interval, the win rate and the Wilcoxon signed-rank
-p-value: the campaign's statistics (`t3kr.experiments.campaign.statistics`, DESIGN §6.2),
+per-sample ratio with a 95% interval, the win rate, the Wilcoxon signed-rank p-value of the log
+ratios and the sign test's: the campaign's statistics (`t3kr.experiments.campaign.statistics`, DESIGN §6.2),
 a gain set in the role of a campaign's controller. A diverged run counts as a loss.
 """
 
@@ -91,8 +91,9 @@ def paired(rows: list[dict], candidate: str, reference: str, resamples: int = 20
     """The campaign's paired statistics of `candidate` against `reference` (ratio < 1: better).
 
     Returns:
-        candidate, reference, pairs, median_ratio, ratio_ci_low, ratio_ci_high (bootstrap 95%),
-        win_rate, wilcoxon_p, both_unfinished.
+        candidate, reference, and `paired_statistics`' fields: pairs, median_ratio, ratio_ci_low,
+        ratio_ci_high (95%), ratio_ci_method, ratio_ci_coverage, win_rate, wilcoxon_p (of the log
+        ratios), sign_p, both_unfinished, undefined.
     """
     from t3kr.experiments.campaign.statistics import paired_statistics
 

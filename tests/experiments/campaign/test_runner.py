@@ -72,7 +72,8 @@ def test_a_non_empty_folder_is_refused_and_resume_checks_the_spec(comparable, re
 
 
 def _cli(*args: str) -> list[str]:
-    return [sys.executable, "-m", "t3kr.cli", "campaign", *args]
+    # One task per sample (the single engine's batches): many small tasks to kill the campaign between.
+    return [sys.executable, "-m", "t3kr.cli", "campaign", *args, "--engine", "single"]
 
 
 def test_resume_after_sigkill_keeps_the_rows_and_completes_the_table(comparable, reference_tables, tmp_path):
@@ -107,7 +108,15 @@ def test_resume_after_sigkill_keeps_the_rows_and_completes_the_table(comparable,
     pairs = [(row["sample"], row["controller"]) for row in after]
     assert len(pairs) == len(set(pairs)) == spec.runs  # no duplicate, nothing missing
     assert all(row in after for row in before)  # the rows from before the kill, unchanged
-    assert after == comparable(tables[1].table)  # equal to an uninterrupted run's table
+    # Equal to an uninterrupted run's table (that one ran in lanes: the same to integration round-off,
+    # 1e-9 mm on these 80 ms runs).
+    uninterrupted = comparable(tables[1].table)
+    assert [(row["sample"], row["controller"], row["status"]) for row in after] == [
+        (row["sample"], row["controller"], row["status"]) for row in uninterrupted
+    ]
+    for row, expected in zip(after, uninterrupted, strict=True):
+        assert row == {key: pytest.approx(value, rel=1e-8, abs=1e-9) if isinstance(value, float) else value
+                       for key, value in expected.items()}  # fmt: skip
 
 
 def test_a_campaign_on_a_dask_scheduler_and_worker_started_here(comparable, reference_tables, tmp_path):
