@@ -191,7 +191,8 @@ def _report(results: dict, heldout: dict | None) -> str:
         ]
         for row in heldout["paired"]:
             if row.get("undefined"):
-                lines.append(f"| {row['candidate']} | {row['reference']} | undefined ({row['undefined']}) | — | — | — |")
+                why = f"undefined ({row['undefined']})"
+                lines.append(f"| {row['candidate']} | {row['reference']} | {why} | — | — | — |")
                 continue
             lines.append(
                 f"| {row['candidate']} | {row['reference']} | {_number(row['median_ratio'])} "
