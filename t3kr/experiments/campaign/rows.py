@@ -108,7 +108,10 @@ def lockstep_rows(spec: CampaignSpec, batch: list[tuple[int, tuple[str, ...]]]) 
         return [row for sample, (_, controllers) in zip(samples, batch, strict=True)
                 for row in run_sample(spec, sample, controllers)]  # fmt: skip
     for (position, sample, controller, task, _), outcome in zip(pending, outcomes, strict=True):
-        rows[position] = outcome_row(sample, controller, outcome, task)
+        try:
+            rows[position] = outcome_row(sample, controller, outcome, task)
+        except Exception as error:  # noqa: BLE001 - indices that cannot be computed: this run's row, as run_sample
+            rows[position] = outcome_row(sample, controller, error, task)
     return [row for row in rows if row is not None]
 
 
