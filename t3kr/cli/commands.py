@@ -277,12 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument("--scheduler", help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
     campaign.add_argument("--resume", action="store_true", help="continue the campaign in --out (same spec)")
     campaign.add_argument("--verbose", action="store_true", help="show Dask's own log records (default: critical only)")
-    campaign.add_argument(
-        "--engine",
-        choices=("lockstep", "single"),
-        default="lockstep",
-        help="lockstep: each task's runs advance together in lanes (default); single: one run at a time",
-    )
+    types.add_engine_option(campaign, "each task's runs")
     campaign.set_defaults(handler=_campaign)
     add_tune_command(commands)
     return parser

@@ -118,3 +118,13 @@ def progress_bar(**kwargs: Any) -> Any:
     from tqdm import tqdm
 
     return tqdm(file=sys.stderr, disable=None, **kwargs)
+
+
+def add_engine_option(parser: argparse.ArgumentParser, together: str) -> None:
+    """`--engine lockstep|single` (default lockstep); `together` says which runs share lanes."""
+    parser.add_argument(
+        "--engine",
+        choices=("lockstep", "single"),
+        default="lockstep",
+        help=f"lockstep: {together} advance together in lanes (default); single: one run at a time",
+    )

@@ -83,12 +83,7 @@ def add_tune_command(commands: Any) -> None:
     tune.add_argument("--heldout-samples", type=HELDOUT, default=20, help="held-out conditions (default 20; 0: none)")
     tune.add_argument("--heldout-seed", type=types.SEED, help="their seed (default: the training seed + 1000)")
     tune.add_argument("--verbose", action="store_true", help="show Dask's own log records (default: critical only)")
-    tune.add_argument(
-        "--engine",
-        choices=("lockstep", "single"),
-        default="lockstep",
-        help="lockstep: a generation's runs advance together in lanes (default); single: one run at a time",
-    )
+    types.add_engine_option(tune, "a generation's runs")
     tune.add_argument(
         "--generation",
         type=GENERATION,

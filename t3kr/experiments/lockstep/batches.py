@@ -10,7 +10,6 @@ step all their lanes in one call, any other controller lane by lane (`stack_cont
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Hashable, Sequence
 from typing import Any, Protocol
 
@@ -23,6 +22,7 @@ from t3kr.experiments.actuator import Actuator
 from t3kr.experiments.disturbance import Disturbance
 from t3kr.experiments.lockstep.simulate import Outcome, simulate_lanes
 from t3kr.experiments.simulation import Saturation, Sensor
+from t3kr.model.shared_builds import array_digest
 
 MAX_LANES = 256
 """Lanes per batch by default: past a few hundred the lane cost no longer falls, and memory grows."""
@@ -90,18 +90,6 @@ def plant_lanes(plants: Sequence[Plant]) -> PlantLanes:
     return PerLanePlants(plants)
 
 
-def _array_digest(*arrays: np.ndarray | None) -> str:
-    digest = hashlib.sha1()
-    for array in arrays:
-        if array is None:
-            digest.update(b"none")
-        else:
-            contiguous = np.ascontiguousarray(array, dtype=float)
-            digest.update(str(contiguous.shape).encode())
-            digest.update(contiguous.tobytes())
-    return digest.hexdigest()
-
-
 def _plant_kind(plant: Plant) -> Hashable:
     from t3kr.model.plant import T3KRPlant
 
@@ -110,13 +98,15 @@ def _plant_kind(plant: Plant) -> Hashable:
     return ("per-lane", type(plant), plant.n_actuators)
 
 
-def batch_key(run: PreparedRun, digests: dict[int, str]) -> Hashable:
+def batch_key(run: PreparedRun, digests: dict[int, Hashable]) -> Hashable:
     """What runs must share to go into one batch (see the module doc)."""
     task = run.task
     reference = task.reference
     if id(task) not in digests:
-        digests[id(task)] = _array_digest(
-            reference.t, reference.q, reference.qd, reference.qdd, task.cartesian_reference
+        cartesian = task.cartesian_reference
+        digests[id(task)] = (
+            array_digest(reference.t, reference.q, reference.qd, reference.qdd),
+            None if cartesian is None else array_digest(cartesian),
         )
     return (
         digests[id(task)],
@@ -172,7 +162,7 @@ def run_lanes(runs: Sequence[PreparedRun], max_lanes: int = MAX_LANES) -> list[O
         runs: prepared runs (`Task.prepare`), of any tasks.
         max_lanes: the largest batch.
     """
-    digests: dict[int, str] = {}
+    digests: dict[int, Hashable] = {}
     groups: dict[Hashable, list[int]] = {}
     for index, run in enumerate(runs):
         groups.setdefault(batch_key(run, digests), []).append(index)

@@ -13,9 +13,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -62,20 +61,15 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
         first divergence.
     """
     started = time.perf_counter()
-    rmse: list[float] = []
-    noise: list[float] = []
-    options: dict[str, Any] = dict(gains)  # gain fields as the controller's keyword options
-    for sample in samples:
-        try:
-            indices = sample.task().run(controller, seed=sample.noise_seed, **options).indices()
-        except DivergenceError as error:
-            message = f"sample {sample.index}: {error.headline}"
-            return Evaluation(tuple(rmse), tuple(noise), message, time.perf_counter() - started)
-        rmse.append(indices.rmse_x_mm)
-        noise.append(math.sqrt(float(np.mean(np.square(indices.torque_noise_nm)))))
-        if not math.isfinite(rmse[-1]):
-            return Evaluation(tuple(rmse), tuple(noise), f"sample {sample.index}: non-finite RMSE", 0.0)
-    return Evaluation(tuple(rmse), tuple(noise), None, time.perf_counter() - started)
+
+    def outcomes():  # run lazily: the samples after a divergence are never run
+        for sample in samples:
+            try:
+                yield sample.task().run(controller, seed=sample.noise_seed, **dict(gains))
+            except DivergenceError as error:
+                yield error
+
+    return Evaluation(*_scored(samples, outcomes()), time.perf_counter() - started)
 
 
 def evaluate_generation(
@@ -92,7 +86,7 @@ def evaluate_generation(
     outcomes = run_lanes([_prepared(controller, gains, sample) for gains in gain_sets for sample in samples])
     share = (time.perf_counter() - started) / max(1, len(gain_sets))
     size = len(samples)
-    return [_scored(samples, outcomes[p * size : (p + 1) * size], share) for p in range(len(gain_sets))]
+    return [Evaluation(*_scored(samples, outcomes[p * size : (p + 1) * size]), share) for p in range(len(gain_sets))]
 
 
 def evaluate_per_sample(controller: str, gains: dict[str, float], samples: Sequence[Sample]) -> list[Evaluation]:
@@ -100,23 +94,25 @@ def evaluate_per_sample(controller: str, gains: dict[str, float], samples: Seque
     started = time.perf_counter()
     outcomes = run_lanes([_prepared(controller, gains, sample) for sample in samples])
     share = (time.perf_counter() - started) / max(1, len(samples))
-    return [_scored([sample], [outcome], share) for sample, outcome in zip(samples, outcomes, strict=True)]
+    return [Evaluation(*_scored([sample], [outcome]), share) for sample, outcome in zip(samples, outcomes, strict=True)]
 
 
 def _prepared(controller: str, gains: dict[str, float], sample: Sample):
     return sample.task().prepare(controller, seed=sample.noise_seed, **dict(gains))
 
 
-def _scored(samples: Sequence[Sample], outcomes: Sequence[Run | DivergenceError], seconds: float) -> Evaluation:
-    """The `Evaluation` of one gain set from its runs on `samples`, as `evaluate` scores them."""
+def _scored(
+    samples: Sequence[Sample], outcomes: Iterable[Run | DivergenceError]
+) -> tuple[tuple[float, ...], tuple[float, ...], str | None]:
+    """(RMSE_x, torque noise, divergence) of one gain set's runs on `samples`, to the first divergence."""
     rmse: list[float] = []
     noise: list[float] = []
-    for sample, outcome in zip(samples, outcomes, strict=True):
+    for sample, outcome in zip(samples, outcomes, strict=False):
         if not isinstance(outcome, Run):
-            return Evaluation(tuple(rmse), tuple(noise), f"sample {sample.index}: {outcome.headline}", seconds)
+            return tuple(rmse), tuple(noise), f"sample {sample.index}: {outcome.headline}"
         indices = outcome.indices()
         rmse.append(indices.rmse_x_mm)
         noise.append(math.sqrt(float(np.mean(np.square(indices.torque_noise_nm)))))
         if not math.isfinite(rmse[-1]):
-            return Evaluation(tuple(rmse), tuple(noise), f"sample {sample.index}: non-finite RMSE", seconds)
-    return Evaluation(tuple(rmse), tuple(noise), None, seconds)
+            return tuple(rmse), tuple(noise), f"sample {sample.index}: non-finite RMSE"
+    return tuple(rmse), tuple(noise), None
