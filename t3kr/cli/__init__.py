@@ -1,4 +1,4 @@
-"""The `t3kr` command line: `info`, `run`, `replay`, `identify`, `reproduce`.
+"""The `t3kr` command line: `info`, `run`, `replay`, `identify`, `reproduce`, `campaign`, `tune`, `leaderboard`.
 
 `main` is the one boundary: every failure the toolkit names (`T3KRError`), every
 file-system error (`OSError`: no permission, not a folder, disk full, ...) and an

@@ -12,6 +12,7 @@ import numpy as np
 
 from t3kr.cli import options as types
 from t3kr.cli.conditions import _add_conditions, _add_noise, _conditions
+from t3kr.cli.leaderboard import add_leaderboard_command
 from t3kr.cli.options import progress_bar as _progress
 from t3kr.cli.tune import add_tune_command
 from t3kr.errors import OutputExistsError, ParameterError
@@ -280,4 +281,5 @@ def build_parser() -> argparse.ArgumentParser:
     types.add_engine_option(campaign, "each task's runs")
     campaign.set_defaults(handler=_campaign)
     add_tune_command(commands)
+    add_leaderboard_command(commands)
     return parser
