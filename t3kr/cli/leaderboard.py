@@ -12,8 +12,8 @@ WORKERS = types.bounded_int(1, 1024, "(worker processes)")
 
 
 def _leaderboard(args: argparse.Namespace) -> int:
-    from t3kr.experiments.leaderboard import run_leaderboard
     from t3kr.experiments.tuning.study import require_optuna
+    from t3kr.jobs.leaderboard import run_leaderboard
 
     require_optuna()
     if args.workers is not None and args.scheduler is not None:

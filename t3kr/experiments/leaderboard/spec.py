@@ -16,6 +16,11 @@
     controller = "FF-RISE"
     fixed = {ff_model = "codourey"}
 
+    [[entries]]                        # the feedforward from a `t3kr identify` folder, per board
+    label = "FF-RISE (identified)"
+    controller = "FF-RISE"
+    identified = {paper_1 = "identification_paper", realistic_1 = "identification_realistic"}
+
     [boards]                           # one board per training spec (a campaign file, relative to
     scenario_1 = "tune.toml"           # this one), or a table: `base` (a campaign file) and keys that
     scenario_2 = {base = "tune.toml", scenario = 2}   # replace its own (`vary` and `fixed` merge)
@@ -56,7 +61,7 @@ SPEC_KEYS = (
     "entries",
     "boards",
 )
-ENTRY_KEYS = ("label", "controller", "fixed")
+ENTRY_KEYS = ("label", "controller", "fixed", "identified")
 MERGED_KEYS = ("vary", "fixed")
 """Keys of a board table that merge into its base file's instead of replacing them."""
 FIXED_BY_LEADERBOARD = ("controllers", "reference", "gains")
@@ -72,16 +77,19 @@ class Entry:
         controller: a built-in label or "package.module:Class".
         fixed: `Conditions` fields set for this entry on top of every sample's (e.g. its
             feedforward model); {} for the plain controller.
+        identified: {board: folder (or parameters.json) of `t3kr identify`}: the entry's
+            feedforward uses that identified model (θ, and friction if it was identified).
     """
 
     label: str
     controller: str
     fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
+    identified: dict[str, str] = dataclasses.field(default_factory=dict)
 
     @property
     def group(self) -> str:
-        """The tuning group: entries with the same `fixed` share their studies' samples."""
-        return "plain" if not self.fixed else _slug(self.label)
+        """The tuning group: the plain controllers share their studies; an entry with its own conditions has its own."""
+        return "plain" if not (self.fixed or self.identified) else slug(self.label)
 
 
 @dataclass(frozen=True)
@@ -131,7 +139,8 @@ class LeaderboardSpec:
         return values
 
 
-def _slug(text: str) -> str:
+def slug(text: str) -> str:
+    """`text` as a file name: lower case, runs of other characters as one underscore."""
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_").lower() or "entry"
 
 
@@ -168,7 +177,24 @@ def _board(name: str, value: Any, base: Path) -> tuple[dict[str, Any], str]:
     return document, str(folder)
 
 
-def _entries(document: Mapping) -> tuple[Entry, ...]:
+def _identified(i: int, value: Any, boards: Mapping, base: Path) -> dict[str, str]:
+    """An entry's `identified`: one folder for every board, or one per board; each must exist."""
+    folders = dict.fromkeys(boards, value) if isinstance(value, str) else value
+    if not isinstance(folders, Mapping) or set(folders) != set(boards):
+        raise ParameterError(
+            f"entries[{i}].identified: expected a `t3kr identify` folder, or one per board ({', '.join(boards)}), "
+            f"got {value!r}"
+        )
+    resolved = {}
+    for board, folder in folders.items():
+        path = base / str(folder)
+        if not path.exists():
+            raise ParameterError(f"entries[{i}].identified.{board}: {path} does not exist (run `t3kr identify`)")
+        resolved[str(board)] = str(path)
+    return resolved
+
+
+def _entries(document: Mapping, base: Path) -> tuple[Entry, ...]:
     controllers = document.get("controllers")
     if not isinstance(controllers, list) or not all(isinstance(name, str) for name in controllers):
         raise ParameterError(f"controllers: expected a list of controller names, got {controllers!r}")
@@ -177,7 +203,10 @@ def _entries(document: Mapping) -> tuple[Entry, ...]:
         if not isinstance(table, Mapping) or set(table) - set(ENTRY_KEYS) or not {"label", "controller"} <= set(table):
             raise ParameterError(f"entries[{i}]: expected a table of label, controller and fixed, got {table!r}")
         resolve_controller(str(table["controller"]))
-        entries.append(Entry(str(table["label"]), str(table["controller"]), dict(table.get("fixed", {}))))
+        identified = {}
+        if "identified" in table:
+            identified = _identified(i, table["identified"], document.get("boards") or {}, base)
+        entries.append(Entry(str(table["label"]), str(table["controller"]), dict(table.get("fixed", {})), identified))
     labels = [entry.label for entry in entries]
     if not entries or len(set(labels)) != len(labels):
         raise ParameterError(f"the entries must be distinct and at least one, got {labels}")
@@ -196,7 +225,7 @@ def load_leaderboard(path: Path) -> LeaderboardSpec:
     unknown = sorted(set(document) - set(SPEC_KEYS))
     if unknown:
         raise ParameterError(f"unknown key {unknown[0]!r} in {path}; valid: {', '.join(SPEC_KEYS)}")
-    entries = _entries(document)
+    entries = _entries(document, path.parent)
     reference = str(document.get("reference", entries[0].label))
     if reference not in {entry.label for entry in entries}:
         raise ParameterError(f"reference {reference!r} is not an entry: {', '.join(e.label for e in entries)}")

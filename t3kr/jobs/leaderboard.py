@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from t3kr.experiments.controllers import resolve_controller
-from t3kr.experiments.leaderboard.spec import Entry, LeaderboardSpec, load_leaderboard
+from t3kr.experiments.leaderboard.spec import Entry, LeaderboardSpec, load_leaderboard, slug
 from t3kr.experiments.leaderboard.statistics import entry_statistics, win_matrix
 from t3kr.experiments.records import ResultFolder
 
@@ -44,7 +44,7 @@ def entry_name(entry: Entry, kind: str) -> str:
 def _provenance() -> dict:
     """The command and the code that made a record."""
     try:
-        root = Path(__file__).resolve().parents[3]
+        root = Path(__file__).resolve().parents[2]
         commit = subprocess.run(
             ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
         ).stdout.strip()
@@ -61,6 +61,22 @@ def _provenance() -> dict:
         "commit": commit,
         "uncommitted_changes": dirty,
         "python": platform.python_version(),
+    }
+
+
+def entry_conditions(entry: Entry, board: str) -> dict:
+    """The `Conditions` fields an entry sets on `board`: its `fixed`, and its identified model."""
+    if not entry.identified:
+        return dict(entry.fixed)
+    from t3kr.identification import load_friction, load_theta
+
+    folder = Path(entry.identified[board])
+    friction = load_friction(folder)
+    return {
+        **entry.fixed,
+        "ff_model": "identified",
+        "identified_theta": tuple(load_theta(folder).tolist()),
+        "identified_friction": None if friction is None else tuple(friction.tolist()),
     }
 
 
@@ -88,7 +104,7 @@ def _tune_board(folder: ResultFolder, spec: LeaderboardSpec, board: str, samples
             results = tune(
                 where,
                 settings,
-                _with_fixed(samples, entries[0].fixed),
+                _with_fixed(samples, entry_conditions(entries[0], board)),
                 resume=(where / "study.db").exists(),
                 executor=pool,
                 progress=progress,
@@ -110,9 +126,7 @@ def _gain_sets(spec: LeaderboardSpec, tuned: dict) -> dict[tuple[str, str, int |
 
 
 def _file(board: str, label: str, kind: str, seed: int | None) -> str:
-    from t3kr.experiments.leaderboard.spec import _slug
-
-    return f"{board}/heldout/{_slug(label)}__{kind}" + ("" if seed is None else f"__seed_{seed}") + ".json"
+    return f"{board}/heldout/{slug(label)}__{kind}" + ("" if seed is None else f"__seed_{seed}") + ".json"
 
 
 def _unfinished_rows(label: str, kind: str, seed: int | None, samples: list, why: str) -> list[dict]:
@@ -143,7 +157,7 @@ def _evaluate_board(folder: ResultFolder, spec: LeaderboardSpec, board: str, set
     for name, (label, *_rest) in pending.items():
         by_group.setdefault(entries[label].group, []).append(name)
     for names in by_group.values():
-        fixed = entries[pending[names[0]][0]].fixed
+        fixed = entry_conditions(entries[pending[names[0]][0]], board)
         gain_sets = {name: (entries[pending[name][0]].controller, pending[name][3]) for name in names}
         results = heldout_rows(pool, gain_sets, _with_fixed(heldout, fixed), engine)
         for name in names:

@@ -8,8 +8,9 @@ pytest.importorskip("optuna")
 
 from t3kr.cli import main  # noqa: E402
 from t3kr.errors import OutputExistsError, ParameterError  # noqa: E402
-from t3kr.experiments.leaderboard import load_leaderboard, run_leaderboard  # noqa: E402
-from t3kr.experiments.leaderboard import runner as runner_module  # noqa: E402
+from t3kr.experiments.leaderboard import load_leaderboard  # noqa: E402
+from t3kr.jobs import leaderboard as runner_module  # noqa: E402
+from t3kr.jobs.leaderboard import run_leaderboard  # noqa: E402
 
 TRAIN = """
 scenario = 1
@@ -130,3 +131,26 @@ def test_the_command(tmp_path, capsys):
     assert "# Leaderboard" in capsys.readouterr().out
     assert main(["leaderboard", str(spec), "--out", str(tmp_path / "out")]) == 2
     assert "--overwrite" in capsys.readouterr().err
+
+
+def test_an_identified_entry_takes_its_model_per_board(tmp_path):
+    from t3kr.identification.result import THETA_NAMES
+
+    from t3kr.jobs.leaderboard import entry_conditions
+
+    folder = tmp_path / "identified"
+    folder.mkdir()
+    theta = [0.1 * (i + 1) for i in range(len(THETA_NAMES))]
+    (folder / "parameters.json").write_text(json.dumps({"names": list(THETA_NAMES), "theta": theta, "conditions": {}}))
+    text = BOARD + '[[entries]]\nlabel = "FF-RISE (identified)"\ncontroller = "FF-RISE"\nidentified = "identified"\n'
+    spec = load_leaderboard(write_spec(tmp_path, text))
+    entry = spec.entries[-1]
+    assert entry.group == "ff_rise_identified"
+    fixed = entry_conditions(entry, "s1")
+    assert fixed["ff_model"] == "identified" and fixed["identified_friction"] is None
+    assert fixed["identified_theta"] == pytest.approx(tuple(theta))
+    missing = text.replace('identified = "identified"', 'identified = {s1 = "nowhere"}')
+    with pytest.raises(ParameterError, match="nowhere does not exist"):
+        load_leaderboard(write_spec(tmp_path, missing))
+    with pytest.raises(ParameterError, match="one per board"):
+        load_leaderboard(write_spec(tmp_path, text.replace('identified = "identified"', "identified = 3")))
