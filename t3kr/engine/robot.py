@@ -186,7 +186,9 @@ class ClosedLoopRobot:
         The text of the URDF and closure files, not their paths (a run copied to another
         machine replays), with the files' names and the URDF's folder, where its meshes
         are looked for. A robot not loaded from files (the T3KR's, built from its parameters)
-        has nothing to rebuild it from: {} (its runs say what it is by other metadata).
+        has nothing to rebuild it from: {} (its runs say what it is by other metadata). Also the
+        actuated joints' effort limits from the URDF, `torque_limit_nm` [N·m or N] (null where
+        the URDF gives none), which `t3kr.experiments.run.Indices.time_at_limit` measures against.
         """
         if not self.files:
             return {}
@@ -202,6 +204,7 @@ class ClosedLoopRobot:
             },
             "robot": self.name,
             "joint_names": list(self.joint_names),
+            "torque_limit_nm": _effort_limits(self.model.effortLimit[self.actuated]),
         }
 
     # --- assembly ------------------------------------------------------------------
@@ -392,3 +395,8 @@ class ClosedLoopRobot:
         """Kinetic and potential energy (T, V) [J] of the tree at (q, v) (V zero at z = 0)."""
         kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
         return kinetic, float(pin.computePotentialEnergy(self.model, self.data, q))
+
+
+def _effort_limits(efforts: np.ndarray) -> list[float | None]:
+    """A URDF's effort limits as JSON: each > 0 a limit, None where the URDF gives none (0)."""
+    return [float(value) if value > 0 and np.isfinite(value) else None for value in efforts]

@@ -15,6 +15,10 @@ Keys of a saved run (all SI, time-major, N samples, n joints, K throws):
 | release_times | (K,) | release instants [s] |
 | release_states | (K, 8) | true pose and pose rate at each release |
 | metadata | JSON text | scenario, controller, seed, conditions (noise, period, gains, …) |
+
+The metadata's `torque_limit_nm`, where the run's task knows its drive's limit, is the
+largest |τ| of each joint [N·m], n numbers (null for a joint without a limit): the limit
+`time_at_limit` measures against.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from t3kr.errors import RunFileError
+from t3kr.errors import ParameterError, RunFileError
 from t3kr.experiments.records import atomic_path
 from t3kr.trajectory.ballistics import landing_error
 
@@ -54,6 +58,9 @@ JOINT_KEYS = ("q_d", "qd_d", "qdd_d", "q", "qd", "q_meas", "tau")
 HIGH_FREQUENCY_CUTOFF = 50.0
 """Frequency above which torque content counts as noise in `torque_noise` [Hz]."""
 
+AT_LIMIT_TOLERANCE = 1e-9
+"""Relative margin under the limit within which |τ| counts as at the limit (a clipped sample)."""
+
 
 @dataclass(frozen=True, eq=False)
 class Indices:
@@ -65,6 +72,11 @@ class Indices:
         peak_torque_nm: max |τ_i| per joint [N·m].
         rms_torque_nm: RMS of τ_i per joint [N·m].
         torque_noise_nm: RMS of the part of τ_i above `HIGH_FREQUENCY_CUTOFF` per joint [N·m].
+        time_at_limit: fraction in [0, 1] of the control samples at which some joint's |τ_i|
+            is at or beyond its torque limit (within a relative `AT_LIMIT_TOLERANCE`), the
+            recorded (applied) τ against `torque_limits`; with saturation off a commanded
+            τ beyond the limit counts too. NaN, a documented gap, for a run whose limit is
+            not known (a robot whose URDF gives no effort limit, a run written without one).
         energy_tau2: ∫ Σ τ_i² dt [N²·m²·s].
         energy_work: ∫ Σ |τ_i q̇_i| dt [J].
         landing_error_mm: miss distance of each object at the target height, from the
@@ -76,6 +88,7 @@ class Indices:
     peak_torque_nm: list[float]
     rms_torque_nm: list[float]
     torque_noise_nm: list[float]
+    time_at_limit: float
     energy_tau2: float
     energy_work: float
     landing_error_mm: list[float]
@@ -97,6 +110,51 @@ def high_frequency_rms(signal: np.ndarray, dt: float, cutoff: float = HIGH_FREQU
     spectrum[frequencies < cutoff] = 0.0
     high = np.fft.irfft(spectrum, n=signal.shape[0], axis=0)
     return np.sqrt(np.mean(high**2, axis=0))
+
+
+def torque_limits(metadata: dict[str, Any], n_joints: int) -> np.ndarray | None:
+    """Each joint's torque limit [N·m] for a run with this metadata, shape (n,) (NaN: no limit), or None.
+
+    From `metadata["torque_limit_nm"]` (n numbers, null for no limit; or one number for every
+    joint), which the tasks that know a limit record: the T3KR's scenarios (the drive's
+    `joint_torque_limit`), a `Task` with a `torque_limit`, and the robots whose URDF gives
+    effort limits. A T3KR scenario's run written before that key existed falls back on its
+    conditions' `torque_limit_nm`. None when neither is there.
+
+    Raises:
+        ParameterError: a recorded limit that is not n numbers (or one) > 0.
+    """
+    recorded = metadata.get("torque_limit_nm")
+    if recorded is None and "scenario" in metadata:
+        recorded = (metadata.get("conditions") or {}).get("torque_limit_nm")
+    if recorded is None:
+        return None
+    values = np.asarray(recorded if isinstance(recorded, list) else [recorded], dtype=object)
+    limits = np.array([math.nan if value is None else value for value in values], dtype=float)
+    if limits.size == 1:
+        limits = np.full(n_joints, limits[0])
+    if limits.shape != (n_joints,) or np.any(limits[np.isfinite(limits)] <= 0) or np.any(np.isinf(limits)):
+        raise ParameterError(
+            f"run metadata torque_limit_nm = {recorded!r}: expected {n_joints} limits > 0 [N·m] (null: none)"
+        )
+    return limits
+
+
+def time_at_limit(tau: np.ndarray, limits: np.ndarray | None) -> float:
+    """Fraction of the samples of `tau` (N, n) [N·m] at which some |τ_i| >= its limit (see `Indices`).
+
+    Args:
+        tau: joint torques, shape (N, n) [N·m].
+        limits: each joint's limit [N·m], shape (n,), NaN for a joint without one; None: unknown.
+
+    Returns:
+        The fraction in [0, 1]; NaN when no joint has a limit.
+    """
+    if limits is None or not np.any(np.isfinite(limits)):
+        return math.nan
+    known = np.isfinite(limits)
+    at_limit = np.abs(tau[:, known]) >= limits[known] * (1.0 - AT_LIMIT_TOLERANCE)
+    return float(np.mean(np.any(at_limit, axis=1)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,6 +201,7 @@ class Run:
             peak_torque_nm=np.abs(self.tau).max(axis=0).tolist(),
             rms_torque_nm=np.sqrt(np.mean(self.tau**2, axis=0)).tolist(),
             torque_noise_nm=high_frequency_rms(self.tau, self.dt).tolist(),
+            time_at_limit=time_at_limit(self.tau, torque_limits(self.metadata, self.tau.shape[1])),
             energy_tau2=float(np.sum(self.tau**2) * self.dt),
             energy_work=float(np.sum(np.abs(self.tau * self.qd)) * self.dt),
             landing_error_mm=landing,

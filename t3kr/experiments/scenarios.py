@@ -253,6 +253,7 @@ class Scenario:
             "target": list(self.plan.task.target),
             "masses": list(self.plan.task.masses),
             "acceleration_g": self.plan.task.acceleration_g,
+            "torque_limit_nm": [self.torque_limit] * self.reference.joints.q.shape[1],
         }
         prepared = PreparedRun(
             task=self.task(),

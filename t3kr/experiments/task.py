@@ -39,7 +39,15 @@ from t3kr.experiments.lockstep import run_lanes
 from t3kr.experiments.run import Run
 from t3kr.experiments.simulation import Saturation, Sensor, simulate
 
-INDEX_NAMES = ("rmse_x_mm", "rmse_j_deg", "peak_torque_nm", "rms_torque_nm", "torque_noise_nm", "landing_error_mm")
+INDEX_NAMES = (
+    "rmse_x_mm",
+    "rmse_j_deg",
+    "peak_torque_nm",
+    "rms_torque_nm",
+    "torque_noise_nm",
+    "time_at_limit",
+    "landing_error_mm",
+)
 """Indices a task may report (fields of `t3kr.experiments.run.Indices`)."""
 
 ROLES = ("task", "plant", "model")
@@ -68,8 +76,10 @@ class Task:
         parameters: the task's own named parameters and the values it was built with.
         parameter_roles: {parameter: "task" | "plant" | "model"}; a parameter not listed is "task".
         conditions: the run conditions: sensor, drive, saturation, disturbances, estimator input.
-        torque_limit: largest |τ| per joint [N·m] when `conditions.saturation` is on, or None.
-        metadata: more JSON-ready metadata stored with every run (e.g. the throw target).
+        torque_limit: largest |τ| per joint [N·m] (the saturation when `conditions.saturation`
+            is on; every run records it as `torque_limit_nm`, for `Indices.time_at_limit`), or None.
+        metadata: more JSON-ready metadata stored with every run (e.g. the throw target, a
+            robot's `torque_limit_nm` from its URDF).
 
     Raises:
         ParameterError: a factory that is not callable, a Cartesian reference or an event that
@@ -85,7 +95,7 @@ class Task:
     end_frame: str | None = None
     payload_schedule: tuple[tuple[float, float], ...] = ()
     release_times: tuple[float, ...] = ()
-    indices: tuple[str, ...] = INDEX_NAMES[:5]
+    indices: tuple[str, ...] = INDEX_NAMES[:6]
     parameters: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     parameter_roles: Mapping[str, str] = dataclasses.field(default_factory=dict)
     conditions: Conditions = dataclasses.field(default_factory=Conditions)
@@ -195,6 +205,7 @@ class Task:
         metadata = {
             "task": self.name,
             **dict(self.metadata),
+            **({"torque_limit_nm": [float(self.torque_limit)] * self.n_joints} if self.torque_limit else {}),
             "controller": display,
             "seed": int(seed),
             "conditions": conditions.as_dict()

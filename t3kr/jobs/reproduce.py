@@ -2,7 +2,8 @@
 
 Writes into the output folder: `runs/s{scenario}_{controller}_seed{seed}.npz`,
 `replays/` (an HTML replay of each run and `compare_s{scenario}.html`), `table.md`,
-`table.csv`, `results.json` and the figures `fig2_path_s*.png`, `fig_errors_s*.png`,
+`table.csv` (RMSE_x, RMSE_J, torque noise, time at the torque limit, peak torques, landing
+errors per scenario and controller), `results.json` and the figures `fig2_path_s*.png`, `fig_errors_s*.png`,
 `fig_torques_s*.png`, and last `manifest.json` (every file with its SHA-256, `"complete": true`).
 It writes them into `out.partial/` first and moves the set into place when it is complete
 (`ResultFolder`); a diverged run is saved up to its divergence and marked in the tables.
@@ -37,6 +38,7 @@ SUMMARY_KEYS = (
     "landing_error_mm",
     "rms_torque_nm",
     "torque_noise_nm",
+    "time_at_limit",
     "energy_tau2",
     "energy_work",
 )

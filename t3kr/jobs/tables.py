@@ -3,18 +3,32 @@
 from __future__ import annotations
 
 import csv
+import math
+
+import numpy as np
 
 from t3kr.experiments.presets import describe_plant
 from t3kr.experiments.records import ResultFolder
+
+
+def _torque_noise(row: dict) -> float | None:
+    """A row's torque noise, mean over the joints [N·m] (None in a result set written without it)."""
+    noise = row.get("torque_noise_nm")
+    return None if noise is None else float(np.mean(noise))
+
+
+def _cell(value: float | None, spec: str, unit: str = "") -> str:
+    """`value` formatted by `spec` with `unit`, or — (not known: NaN, or absent)."""
+    return "—" if value is None or not math.isfinite(value) else f"{value:{spec}}{unit}"
 
 
 def write_tables(results: dict, folder: ResultFolder) -> None:
     """Write `table.md` and `table.csv` of `results` into `folder`."""
     conditions = results["conditions"]
     lines = [
-        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | peak joint torque [N·m] (joints 1–4) "
-        "| landing error [mm] (objects 1–3) |",
-        "|---|---|---|---|---|---|",
+        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] | time at limit "
+        "| peak joint torque [N·m] (joints 1–4) | landing error [mm] (objects 1–3) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     rows = []
     for number, controllers in results["scenarios"].items():
@@ -22,15 +36,17 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
         for name, row in controllers.items():
             if "diverged" in row:
                 lines.append(
-                    f"| {number} ({acceleration:g} G) | {name} | diverged: {'; '.join(row['diverged'])} | | | |"
+                    f"| {number} ({acceleration:g} G) | {name} | diverged: {'; '.join(row['diverged'])} | | | | | |"
                 )
-                rows.append([number, acceleration, name] + [None] * 11 + ["diverged", "; ".join(row["diverged"])])
+                rows.append([number, acceleration, name] + [None] * 13 + ["diverged", "; ".join(row["diverged"])])
                 continue
             peak = ", ".join(f"{v:.1f}" for v in row["peak_torque_nm"])
             landing = ", ".join(f"{v:.1f}" for v in row["landing_error_mm"])
+            noise, at_limit = _torque_noise(row), row.get("time_at_limit")
             lines.append(
                 f"| {number} ({acceleration:g} G) | {name} | {row['rmse_x_mm']:.4f} ± {row['rmse_x_mm_std']:.4f} "
-                f"| {row['rmse_j_deg']:.5f} ± {row['rmse_j_deg_std']:.5f} | {peak} | {landing} |"
+                f"| {row['rmse_j_deg']:.5f} ± {row['rmse_j_deg_std']:.5f} | {_cell(noise, '.3g')} "
+                f"| {_cell(None if at_limit is None else 100 * at_limit, '.1f', ' %')} | {peak} | {landing} |"
             )
             rows.append(
                 [
@@ -41,6 +57,8 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
                     row["rmse_x_mm_std"],
                     row["rmse_j_deg"],
                     row["rmse_j_deg_std"],
+                    noise,
+                    at_limit,
                     *row["peak_torque_nm"],
                     *row["landing_error_mm"],
                     "ok",
@@ -49,7 +67,7 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
             )
         for name, gain in results["improvements"].get(number, {}).items():
             lines.append(
-                f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % | | |"
+                f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % | | | | |"
             )
     lines += [
         "",
@@ -73,7 +91,9 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
             if results["gain_overrides"]
             else "Table 2 (IRC-alg: Table 2 with its own α = 0.6, see studies/alpha_scan.py)"
         )
-        + ". Mean ± std over the noise seeds.",
+        + ". Mean ± std over the noise seeds. Torque noise: RMS of τ above 50 Hz, mean over the joints; time "
+        "at limit: share of the control samples at which some joint's |τ| is at or beyond the actuator limit "
+        "(— where it is not known).",
         "",
         describe_plant(conditions),
     ]
@@ -89,6 +109,8 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
                 "rmse_x_mm_std",
                 "rmse_j_deg",
                 "rmse_j_deg_std",
+                "torque_noise_nm",
+                "time_at_limit",
                 "peak_tau1_nm",
                 "peak_tau2_nm",
                 "peak_tau3_nm",

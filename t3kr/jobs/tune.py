@@ -173,16 +173,18 @@ def _report(results: dict, heldout: dict | None) -> str:
             "",
             f"Held-out: {heldout['samples']} samples drawn with seed {heldout['seed']} ({heldout['seconds']:.0f} s).",
             "",
-            "| gains | median RMSE_x [mm] | IQR [mm] | p90 [mm] | diverged | median torque noise [N·m] |",
-            "|---|---|---|---|---|---|",
+            "| gains | median RMSE_x [mm] | IQR [mm] | p90 [mm] | diverged | median torque noise [N·m] "
+            "| mean time at limit |",
+            "|---|---|---|---|---|---|---|",
         ]
         for label, row in heldout["describe"].items():
             if row["median"] is None:
-                lines.append(f"| {label} | diverged | | | 100 % | |")
+                lines.append(f"| {label} | diverged | | | 100 % | | |")
                 continue
             lines.append(
                 f"| {label} | {row['median']:.4f} | {row['p25']:.4f}–{row['p75']:.4f} "
-                f"| {row['p90']:.4f} | {100 * row['divergence_rate']:.0f} % | {row['median_torque_noise_nm']:.3f} |"
+                f"| {row['p90']:.4f} | {100 * row['divergence_rate']:.0f} % | {row['median_torque_noise_nm']:.3f} "
+                f"| {_percent(row.get('mean_time_at_limit'))} |"
             )
         lines += [
             "",
@@ -201,6 +203,11 @@ def _report(results: dict, heldout: dict | None) -> str:
                 f"| {_number(row['wilcoxon_p'], '.2g')} | {_number(row.get('sign_p'), '.2g')} |"
             )
     return "\n".join(lines) + "\n"
+
+
+def _percent(share: float | None) -> str:
+    """A share in [0, 1] as a percentage, or — (no torque limit known, or a result set without it)."""
+    return "—" if share is None else f"{100 * share:.1f} %"
 
 
 def _number(value, form: str = ".3f") -> str:

@@ -224,7 +224,10 @@ class SerialRobot:
         return reduced
 
     def metadata(self) -> dict:
-        """JSON-ready description, stored with a run so that a replay can rebuild the robot."""
+        """JSON-ready description, stored with a run so that a replay can rebuild the robot.
+
+        With the URDF's effort limits, `torque_limit_nm` [N·m or N] (None where it gives none).
+        """
         return {
             "robot": self.name,
             "robot_source": "example-robot-data",
@@ -234,6 +237,7 @@ class SerialRobot:
             "end_effector": self.end_effector,
             "joint_names": list(self.joint_names),
             "locked_joints": {name: value for name, value in self.locked_joints},
+            "torque_limit_nm": [float(value) if np.isfinite(value) else None for value in self.effort_limit],
         }
 
     # --- kinematics and dynamics ----------------------------------------------------

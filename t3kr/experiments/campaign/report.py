@@ -56,13 +56,16 @@ def markdown(summary: dict) -> str:
         + "defaults (a built-in controller's: Table 2, the paper's; a plug-in's: its class's).",
         "",
     ]
+    torque = _torque_cells(summary)
     for metric, unit in (("rmse_x_mm", "RMSE_x [mm]"), ("rmse_j_deg", "RMSE_J [deg]")):
         lines += [
             f"## {unit}",
             "",
-            "| controller | runs | median | IQR | 90th pct | diverged | failed | median ratio to "
-            f"{reference} [95% CI] | win rate vs {reference} | Wilcoxon p (log ratios) | sign test p |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
+            "| controller | runs | median | IQR | 90th pct | "
+            + ("median torque noise [N·m] | mean time at limit | " if metric == "rmse_x_mm" else "")
+            + f"diverged | failed | median ratio to {reference} [95% CI] | win rate vs {reference} | "
+            "Wilcoxon p (log ratios) | sign test p |",
+            "|---|---|---|---|---|" + ("---|---|" if metric == "rmse_x_mm" else "") + "---|---|---|---|---|---|",
         ]
         paired = summary["paired"][metric]
         for controller, row in summary["per_controller"][metric].items():
@@ -79,7 +82,8 @@ def markdown(summary: dict) -> str:
                 compared = "(reference) | — | — | —"
             lines.append(
                 f"| {controller} | {row['runs']} | {_number(row['median'])} | {_number(row['iqr'])} | "
-                f"{_number(row['p90'])} | {_percent(row['divergence_rate'])} | {_percent(row['failure_rate'])} | "
+                f"{_number(row['p90'])} | {torque.get(controller, '') if metric == 'rmse_x_mm' else ''}"
+                f"{_percent(row['divergence_rate'])} | {_percent(row['failure_rate'])} | "
                 f"{compared} |"
             )
         lines.append("")
@@ -88,7 +92,9 @@ def markdown(summary: dict) -> str:
         "sample (below 1: better), median with a 95% interval (exact order statistics below 50 pairs, a "
         "percentile bootstrap above); a run that did not finish counts as a loss; Wilcoxon signed-rank test of "
         "the paired log ratios and the sign test of the wins, two-sided; a reference that finished no run makes "
-        "the comparison undefined.",
+        "the comparison undefined. Torque noise: RMS of τ above 50 Hz, mean over the joints; time at limit: "
+        "share of the control samples at which some joint's |τ| is at or beyond its torque limit (— where the "
+        "limit is not known).",
         "",
     ]
     if summary["main_factors"]:
@@ -103,6 +109,17 @@ def markdown(summary: dict) -> str:
     if summary["figures"].get("factors"):
         lines += [f"![RMSE_x against the main factors]({FACTORS_FIGURE})", ""]
     return "\n".join(lines)
+
+
+def _torque_cells(summary: dict) -> dict[str, str]:
+    """Per controller, its "median torque noise | mean time at limit | " cells (— where none)."""
+    per_controller = summary["per_controller"]
+    noise, at_limit = per_controller.get("torque_noise_nm", {}), per_controller.get("time_at_limit", {})
+    return {
+        controller: f"{_number(noise.get(controller, {}).get('median'), 3)} | "
+        f"{_percent(at_limit.get(controller, {}).get('mean'))} | "
+        for controller in per_controller["rmse_x_mm"]
+    }
 
 
 ROLE_LABELS = {

@@ -8,6 +8,8 @@ runs only the (sample, controller) pairs they lack. A campaign that ends merges 
 into one (`compact`).
 
 Columns, one row per (sample, controller): see `BASE_COLUMNS`, then one column per varied field.
+A folder written by an older version without a column of `BASE_COLUMNS` (`time_at_limit`)
+still resumes: its rows read that column as null (NaN, left out of the statistics).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ BASE_COLUMNS = (
     ("peak_torque_nm", pa.float64()),  # max |τ| over joints and time [N·m]
     ("rms_torque_nm", pa.float64()),  # RMS torque, mean over joints [N·m]
     ("torque_noise_nm", pa.float64()),  # RMS of τ above 50 Hz, mean over joints [N·m]
+    ("time_at_limit", pa.float64()),  # share of samples with some |τ| at its limit, NaN if no limit known
     ("max_landing_error_mm", pa.float64()),  # largest miss of the thrown objects [mm], NaN if none thrown
     ("landing_error_mm", pa.list_(pa.float64())),  # miss of each thrown object [mm]
     ("noise_seed", pa.int64()),  # the sample's noise seed (same for every controller)

@@ -32,6 +32,7 @@ def _nan_row(sample: Sample, controller: str, status: str, error: str, diverged_
         "peak_torque_nm": math.nan,
         "rms_torque_nm": math.nan,
         "torque_noise_nm": math.nan,
+        "time_at_limit": math.nan,
         "max_landing_error_mm": math.nan,
         "landing_error_mm": [],
         "noise_seed": sample.noise_seed,
@@ -124,6 +125,7 @@ def index_values(indices, reported: tuple[str, ...]) -> dict[str, Any]:
         "peak_torque_nm": float(np.max(indices.peak_torque_nm)),
         "rms_torque_nm": float(np.mean(indices.rms_torque_nm)),
         "torque_noise_nm": float(np.mean(indices.torque_noise_nm)),
+        "time_at_limit": indices.time_at_limit,
     }
     row: dict[str, Any] = {key: value if key in reported else math.nan for key, value in values.items()}
     row.update(max_landing_error_mm=max(landing) if landing else math.nan, landing_error_mm=landing)

@@ -1,7 +1,8 @@
 """Campaign statistics (DESIGN §6.2): per controller, and paired against a reference.
 
-Per controller, over its runs that finished ("ok"): median, IQR (75th − 25th percentile) and
-90th percentile of a metric, plus the divergence and failure rates over all its runs.
+Per controller, over its runs that finished ("ok") and have the metric (not NaN: a run whose
+torque limit is not known has no `time_at_limit`): median, mean, IQR (75th − 25th percentile)
+and 90th percentile of a metric, plus the divergence and failure rates over all its runs.
 
 Paired against a reference, over the samples where both have a row: the per-sample ratio
 candidate/reference of the metric and its median, with a 95% interval that is exact and
@@ -56,7 +57,7 @@ def _ratio(value: float) -> float | None:
 
 
 def controller_statistics(table, metric: str = "rmse_x_mm") -> dict[str, dict]:
-    """Median, IQR, 90th percentile of `metric` over each controller's finished runs, and its rates.
+    """Median, mean, IQR, 90th percentile of `metric` over each controller's finished runs, and its rates.
 
     Args:
         table: the campaign's rows (columns `controller`, `status` and `metric`).
@@ -64,7 +65,9 @@ def controller_statistics(table, metric: str = "rmse_x_mm") -> dict[str, dict]:
 
     Returns:
         {controller: {"runs", "ok", "diverged", "failed", "divergence_rate", "failure_rate",
-        "median", "p25", "p75", "iqr", "p90"}}, rates in [0, 1], None where no run finished.
+        "valued", "median", "mean", "p25", "p75", "iqr", "p90"}}, rates in [0, 1]; "valued" the
+        finished runs with a value of `metric` (not NaN), which the statistics are over; None
+        where there is none.
     """
     data = columns(table)
     result = {}
@@ -72,6 +75,7 @@ def controller_statistics(table, metric: str = "rmse_x_mm") -> dict[str, dict]:
         mine = data["controller"] == controller
         status = data["status"][mine]
         values = data[metric][mine][status == "ok"].astype(float)
+        values = values[~np.isnan(values)]  # a run without the value (no torque limit known)
         p25, median, p75, p90 = np.percentile(values, [25, 50, 75, 90]) if values.size else (math.nan,) * 4
         result[controller] = {
             "runs": int(mine.sum()),
@@ -80,7 +84,9 @@ def controller_statistics(table, metric: str = "rmse_x_mm") -> dict[str, dict]:
             "failed": int((status == "failed").sum()),
             "divergence_rate": float((status == "diverged").mean()),
             "failure_rate": float((status == "failed").mean()),
+            "valued": int(values.size),
             "median": _json_number(median),
+            "mean": _json_number(float(values.mean())) if values.size else None,
             "p25": _json_number(p25),
             "p75": _json_number(p75),
             "iqr": _json_number(p75 - p25),
@@ -228,10 +234,14 @@ def paired_statistics(
     return result
 
 
+DESCRIBED = ("rmse_x_mm", "rmse_j_deg", "torque_noise_nm", "time_at_limit")
+"""The metrics each controller's statistics describe (the paired comparison: the first two)."""
+
+
 def summarize(table, reference: str, resamples: int = 2000) -> Mapping[str, dict]:
-    """Both statistics for RMSE_x and RMSE_J: {"per_controller": {...}, "paired": {...}}."""
+    """{"per_controller": {metric: ...} for `DESCRIBED`, "paired": {...} for RMSE_x and RMSE_J}."""
     return {
-        "per_controller": {metric: controller_statistics(table, metric) for metric in ("rmse_x_mm", "rmse_j_deg")},
+        "per_controller": {metric: controller_statistics(table, metric) for metric in DESCRIBED},
         "paired": {
             metric: paired_statistics(table, reference, metric, resamples) for metric in ("rmse_x_mm", "rmse_j_deg")
         },

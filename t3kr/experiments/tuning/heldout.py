@@ -31,7 +31,8 @@ def heldout_rows(
 
     Returns:
         One row per (label, sample): label, controller, sample, status ("ok" or "diverged"),
-        rmse_x_mm, torque_noise_nm, message.
+        rmse_x_mm, torque_noise_nm (RMS over the joints [N·m]), time_at_limit (share of the
+        samples at the torque limit, NaN if no limit is known; NaN for a diverged run), message.
     """
     keys = {}
     for label, (controller, gains) in gain_sets.items():
@@ -56,6 +57,7 @@ def heldout_rows(
                     "status": "ok" if ok else "diverged",
                     "rmse_x_mm": result.rmse_x_mm[0] if ok else math.inf,
                     "torque_noise_nm": result.torque_noise_nm[0] if ok else math.inf,
+                    "time_at_limit": result.time_at_limit[0] if ok and result.time_at_limit else math.nan,
                     "message": result.diverged or "",
                 }
             )
@@ -71,20 +73,23 @@ def _table(rows: list[dict], labels: Sequence[str]) -> dict:
         "status": [row["status"] for row in mine],
         "rmse_x_mm": [row["rmse_x_mm"] for row in mine],
         "torque_noise_nm": [row["torque_noise_nm"] for row in mine],
+        "time_at_limit": [row.get("time_at_limit", math.nan) for row in mine],
     }
 
 
 def describe(rows: list[dict], label: str) -> dict:
     """The campaign's statistics of RMSE_x [mm] for `label` (median, p25, p75, IQR, p90, rates).
 
-    Also the median torque noise [N·m] over its finished runs, as "median_torque_noise_nm".
+    Also the median torque noise [N·m] over its finished runs, as "median_torque_noise_nm", and
+    the mean share of samples at the torque limit, as "mean_time_at_limit" (None: no limit known).
     """
     from t3kr.experiments.campaign.statistics import controller_statistics
 
     table = _table(rows, [label])
     statistics = controller_statistics(table)[label]
     noise = controller_statistics(table, "torque_noise_nm")[label]
-    return {**statistics, "median_torque_noise_nm": noise["median"]}
+    at_limit = controller_statistics(table, "time_at_limit")[label]
+    return {**statistics, "median_torque_noise_nm": noise["median"], "mean_time_at_limit": at_limit["mean"]}
 
 
 def paired(rows: list[dict], candidate: str, reference: str, resamples: int = 2000) -> dict:

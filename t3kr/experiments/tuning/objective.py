@@ -33,12 +33,15 @@ class Evaluation:
         torque_noise_nm: the torque's high-frequency RMS of each run, over the joints [N·m].
         diverged: None, or the divergence message (with the sample index).
         seconds: wall time of the evaluation [s].
+        time_at_limit: each run's share of samples at the torque limit, in [0, 1]
+            (`t3kr.experiments.run.Indices.time_at_limit`; NaN where the limit is not known).
     """
 
     rmse_x_mm: tuple[float, ...]
     torque_noise_nm: tuple[float, ...]
     diverged: str | None
     seconds: float
+    time_at_limit: tuple[float, ...] = ()
 
     def aggregate(self, quantile: float | None = None) -> tuple[float, float]:
         """(RMSE_x, torque noise) over the samples: the mean, or the given quantile in (0, 1]."""
@@ -69,7 +72,7 @@ def evaluate(controller: str, gains: dict[str, float], samples: Sequence[Sample]
             except DivergenceError as error:
                 yield error
 
-    return Evaluation(*_scored(samples, outcomes()), time.perf_counter() - started)
+    return _evaluation(_scored(samples, outcomes()), time.perf_counter() - started)
 
 
 def evaluate_generation(
@@ -86,7 +89,7 @@ def evaluate_generation(
     outcomes = run_lanes([_prepared(controller, gains, sample) for gains in gain_sets for sample in samples])
     share = (time.perf_counter() - started) / max(1, len(gain_sets))
     size = len(samples)
-    return [Evaluation(*_scored(samples, outcomes[p * size : (p + 1) * size]), share) for p in range(len(gain_sets))]
+    return [_evaluation(_scored(samples, outcomes[p * size : (p + 1) * size]), share) for p in range(len(gain_sets))]
 
 
 def evaluate_per_sample(controller: str, gains: dict[str, float], samples: Sequence[Sample]) -> list[Evaluation]:
@@ -94,25 +97,32 @@ def evaluate_per_sample(controller: str, gains: dict[str, float], samples: Seque
     started = time.perf_counter()
     outcomes = run_lanes([_prepared(controller, gains, sample) for sample in samples])
     share = (time.perf_counter() - started) / max(1, len(samples))
-    return [Evaluation(*_scored([sample], [outcome]), share) for sample, outcome in zip(samples, outcomes, strict=True)]
+    return [_evaluation(_scored([sample], [outcome]), share) for sample, outcome in zip(samples, outcomes, strict=True)]
 
 
 def _prepared(controller: str, gains: dict[str, float], sample: Sample):
     return sample.task().prepare(controller, seed=sample.noise_seed, **dict(gains))
 
 
+def _evaluation(scored: tuple[list[float], list[float], list[float], str | None], seconds: float) -> Evaluation:
+    rmse, noise, at_limit, diverged = scored
+    return Evaluation(tuple(rmse), tuple(noise), diverged, seconds, time_at_limit=tuple(at_limit))
+
+
 def _scored(
     samples: Sequence[Sample], outcomes: Iterable[Run | DivergenceError]
-) -> tuple[tuple[float, ...], tuple[float, ...], str | None]:
-    """(RMSE_x, torque noise, divergence) of one gain set's runs on `samples`, to the first divergence."""
+) -> tuple[list[float], list[float], list[float], str | None]:
+    """(RMSE_x, torque noise, time at limit, divergence) of one gain set's runs on `samples`, to the first divergence."""
     rmse: list[float] = []
     noise: list[float] = []
+    at_limit: list[float] = []
     for sample, outcome in zip(samples, outcomes, strict=False):
         if not isinstance(outcome, Run):
-            return tuple(rmse), tuple(noise), f"sample {sample.index}: {outcome.headline}"
+            return rmse, noise, at_limit, f"sample {sample.index}: {outcome.headline}"
         indices = outcome.indices()
         rmse.append(indices.rmse_x_mm)
         noise.append(math.sqrt(float(np.mean(np.square(indices.torque_noise_nm)))))
+        at_limit.append(indices.time_at_limit)
         if not math.isfinite(rmse[-1]):
-            return tuple(rmse), tuple(noise), f"sample {sample.index}: non-finite RMSE"
-    return tuple(rmse), tuple(noise), None
+            return rmse, noise, at_limit, f"sample {sample.index}: non-finite RMSE"
+    return rmse, noise, at_limit, None
