@@ -67,7 +67,8 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
             )
         for name, gain in results["improvements"].get(number, {}).items():
             lines.append(
-                f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % | | | | |"
+                f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % "
+                "| | | | |"
             )
     lines += [
         "",

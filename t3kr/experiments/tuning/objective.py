@@ -112,7 +112,7 @@ def _evaluation(scored: tuple[list[float], list[float], list[float], str | None]
 def _scored(
     samples: Sequence[Sample], outcomes: Iterable[Run | DivergenceError]
 ) -> tuple[list[float], list[float], list[float], str | None]:
-    """(RMSE_x, torque noise, time at limit, divergence) of one gain set's runs on `samples`, to the first divergence."""
+    """(RMSE_x, torque noise, time at limit, divergence) of a gain set's runs on `samples`, to the first divergence."""
     rmse: list[float] = []
     noise: list[float] = []
     at_limit: list[float] = []
