@@ -3,7 +3,8 @@
 DESIGN §3: the ultra-local loop is stable only for 1/(αM) inside a band whose lower edge
 rises with the estimator's delay; Table 2's α = 1.6 was tuned with another estimator.
 This scan keeps Table 2's RISE gains and varies α (paper §5.4, steps i–ii) on
-Scenario 1, seed 0, reporting RMSE_x and the torque noise, or "diverged".
+Scenario 1, seed 0, reporting RMSE_x, the torque noise and the time at the torque limit, or
+"diverged".
 
 Run: python studies/alpha_scan.py
 """
@@ -34,11 +35,15 @@ def main(argv: list[str] | None = None) -> int:
         for alpha in ALPHAS:
             try:
                 indices = scenario.run("IRC", seed=0, estimator=estimator, alpha=alpha).indices()
-                cells.append(f"{indices.rmse_x_mm:.3f} mm ({np.mean(indices.torque_noise_nm):.1f} N·m)")
+                noise, at_limit = np.mean(indices.torque_noise_nm), 100 * indices.time_at_limit
+                cells.append(f"{indices.rmse_x_mm:.3f} mm ({noise:.1f} N·m, {at_limit:.1f} %)")
             except DivergenceError:
                 cells.append("diverged")
         print(f"| {label} | " + " | ".join(cells) + " |")
-    print("\nCells: RMSE_x (mean high-frequency torque noise). Other gains: Table 2 (λ=150, Λ=0.3, Ks=22, β=2.5).")
+    print(
+        "\nCells: RMSE_x (mean high-frequency torque noise, share of samples with some |τ| at the torque limit; "
+        "saturation off, so a demand beyond it counts). Other gains: Table 2 (λ=150, Λ=0.3, Ks=22, β=2.5)."
+    )
     return 0
 
 

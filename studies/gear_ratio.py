@@ -3,7 +3,8 @@
 Table 1 read literally (no reducer) needs several times the actuator limit. With a
 reducer of ratio N the joint sees N·τ_motor and the rotor inertia N²·I_act. For each N,
 each scenario and each of the paper's controllers: the peak motor torque max|τ|/N
-against the limit (saturation off, so the demand is measured, not clipped).
+against the limit (saturation off, so the demand is measured, not clipped), with RMSE_x, the
+torque noise and the share of samples at which some joint demands the limit or more.
 
 Run: python studies/gear_ratio.py [--ratios 1 5 8 10 12]
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
 from tqdm import tqdm
 
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
@@ -21,8 +23,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ratios", type=float, nargs="+", default=[1.0, 5.0, 8.0, 10.0, 12.0])
     args = parser.parse_args(argv)
-    print("| gear ratio N | scenario | controller | peak motor torque [N·m] | within 28.9 N·m | RMSE_x [mm] |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| gear ratio N | scenario | controller | peak motor torque [N·m] | within 28.9 N·m | RMSE_x [mm] "
+        "| torque noise [N·m] | time beyond the limit |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     with tqdm(total=len(args.ratios) * 2 * len(PAPER_CONTROLLERS), desc="runs") as bar:
         for ratio in args.ratios:
             for number in (1, 2):
@@ -33,7 +38,8 @@ def main(argv: list[str] | None = None) -> int:
                     peak = max(indices.peak_torque_nm) / ratio
                     print(
                         f"| {ratio:g} | {number} | {name} | {peak:.1f} | {'yes' if peak <= limit else 'no'} "
-                        f"| {indices.rmse_x_mm:.4f} |"
+                        f"| {indices.rmse_x_mm:.4f} | {np.mean(indices.torque_noise_nm):.3f} "
+                        f"| {100 * indices.time_at_limit:.1f} % |"
                     )
                     bar.update(1)
     return 0

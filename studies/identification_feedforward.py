@@ -36,8 +36,11 @@ def main(argv: list[str] | None = None) -> int:
         theta = load_theta(args.parameters)
     print("identified θ:", np.array2string(theta, precision=5))
     print()
-    print("| scenario | controller | feedforward model | RMSE_x [mm] | RMSE_J [deg] |")
-    print("|---|---|---|---|---|")
+    print(
+        "| scenario | controller | feedforward model | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] "
+        "| time at limit |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for number in args.scenarios:
         irc = Scenario(number, Conditions())
         rows = [("IRC", "none", [irc.run("IRC", seed=s).indices() for s in range(args.seeds)])]
@@ -49,7 +52,9 @@ def main(argv: list[str] | None = None) -> int:
         for name, model, indices in rows:
             rmse_x = np.mean([i.rmse_x_mm for i in indices])
             rmse_j = np.mean([i.rmse_j_deg for i in indices])
-            print(f"| {number} | {name} | {model} | {rmse_x:.4f} | {rmse_j:.5f} |")
+            noise = np.mean([np.mean(i.torque_noise_nm) for i in indices])
+            at_limit = 100 * np.mean([i.time_at_limit for i in indices])
+            print(f"| {number} | {name} | {model} | {rmse_x:.4f} | {rmse_j:.5f} | {noise:.3f} | {at_limit:.1f} % |")
     return 0
 
 

@@ -28,8 +28,11 @@ def cell(scenario: Scenario, name: str) -> str:
     try:
         indices = scenario.run(name, seed=0).indices()
     except DivergenceError:
-        return "diverged | | "
-    return f"{indices.rmse_x_mm:.4f} | {indices.rmse_j_deg:.5f} | {np.mean(indices.torque_noise_nm):.3f}"
+        return "diverged | | | "
+    return (
+        f"{indices.rmse_x_mm:.4f} | {indices.rmse_j_deg:.5f} | {np.mean(indices.torque_noise_nm):.3f} "
+        f"| {100 * indices.time_at_limit:.1f} %"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,7 +40,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenarios", type=int, nargs="+", default=[1, 2])
     args = parser.parse_args(argv)
     header = (
-        "| scenario | {} | controller | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] |\n|---|---|---|---|---|---|"
+        "| scenario | {} | controller | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] | time at limit |\n"
+        "|---|---|---|---|---|---|---|"
     )
     sweeps = [("control rate [Hz]", "control_rate", RATES), ("noise σ [rad]", "noise_std", NOISES)]
     total = len(args.scenarios) * len(CONTROLLERS) * (len(RATES) + len(NOISES))

@@ -1,5 +1,8 @@
 """Who wins under which plant effect: one effect at a time, and the discretisation choices.
 
+Each cell: RMSE_x [mm] (torque noise [N·m]: RMS above 50 Hz, mean over the joints; share of the
+samples with some |τ| at the torque limit, which saturation-off presets may exceed).
+
 Table A (`--table effects`): the paper's three controllers with Table 2's gains, seed 0, both
 scenarios, on the paper preset and then with one effect of the realistic preset switched on
 at a time (`t3kr.experiments.presets.EFFECTS`), and on the full realistic preset. The models
@@ -22,12 +25,20 @@ from t3kr.errors import DivergenceError
 from t3kr.experiments.presets import EFFECTS, preset_conditions
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Scenario
 
+HEADER = (
+    "| conditions | scenario | "
+    + " | ".join(f"{n} RMSE_x [mm] (torque noise [N·m], time at limit)" for n in PAPER_CONTROLLERS)
+    + " |"
+)
+
 
 def _rmse(scenario: Scenario, name: str) -> str:
     try:
-        return f"{scenario.run(name, seed=0).indices().rmse_x_mm:.4f}"
+        indices = scenario.run(name, seed=0).indices()
     except DivergenceError as error:
         return f"diverged at {error.time:.4f} s"
+    noise, at_limit = sum(indices.torque_noise_nm) / len(indices.torque_noise_nm), 100 * indices.time_at_limit
+    return f"{indices.rmse_x_mm:.4f} ({noise:.2f}, {at_limit:.1f} %)"
 
 
 def _row(label: str, number: int, conditions, names=PAPER_CONTROLLERS) -> None:
@@ -37,8 +48,8 @@ def _row(label: str, number: int, conditions, names=PAPER_CONTROLLERS) -> None:
 
 
 def effects_table(scenarios) -> None:
-    """Table A: RMSE_x [mm] per effect."""
-    print("| conditions | scenario | " + " | ".join(f"{n} RMSE_x [mm]" for n in PAPER_CONTROLLERS) + " |")
+    """Table A: RMSE_x [mm] (torque noise, time at the torque limit) per effect."""
+    print(HEADER)
     print("|---|---|" + "---|" * len(PAPER_CONTROLLERS))
     for number in scenarios:
         _row("paper preset", number, preset_conditions("paper"))
@@ -52,7 +63,7 @@ def effects_table(scenarios) -> None:
 
 
 def fairness_table(scenarios) -> None:
-    """Table B: RMSE_x [mm] under each discretisation choice."""
+    """Table B: RMSE_x [mm] (torque noise, time at the torque limit) under each discretisation choice."""
     cases = [
         ("paper preset: estimator term previous (eq. 2), feedforward at t_k", "paper", {}),
         ("estimator term held (exact under ZOH)", "paper", {"estimator_input_term": "held"}),
@@ -70,7 +81,7 @@ def fairness_table(scenarios) -> None:
         ("realistic preset, estimator term held", "realistic", {"estimator_input_term": "held"}),
         ("realistic preset, feedforward at mid-period", "realistic", {"feedforward_offset": 0.5}),
     ]
-    print("| conditions | scenario | " + " | ".join(f"{n} RMSE_x [mm]" for n in PAPER_CONTROLLERS) + " |")
+    print(HEADER)
     print("|---|---|" + "---|" * len(PAPER_CONTROLLERS))
     for number in scenarios:
         for label, preset, fields in cases:

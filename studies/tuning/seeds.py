@@ -42,7 +42,9 @@ def row(folder: Path) -> str:
     cells = [preset, str(samples), str(tuning["settings"]["seed"]), "/".join(str(n) for n in sorted(trials))]
     for name in CONTROLLERS:
         described = heldout["describe"][f"{name} tuned"]
-        cells.append(f"{described['median']:.4f} ({described['median_torque_noise_nm']:.1f})")
+        at_limit = described.get("mean_time_at_limit")  # absent from a study run before the index existed
+        share = "—" if at_limit is None else f"{100 * at_limit:.1f} %"
+        cells.append(f"{described['median']:.4f} ({described['median_torque_noise_nm']:.1f}, {share})")
     cells += [_paired(heldout, f"{name} tuned") for name in CONTROLLERS[1:]]
     return "| " + " | ".join(cells) + " |"
 
@@ -52,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("folders", nargs="+", type=Path, help="output folders of `t3kr tune`")
     args = parser.parse_args(argv)
     header = ["preset", "training samples", "sampler seed", "trials"]
-    header += [f"{name} tuned: median RMSE_x [mm] (torque noise [N·m])" for name in CONTROLLERS]
+    header += [f"{name} tuned: median RMSE_x [mm] (torque noise [N·m], time at limit)" for name in CONTROLLERS]
     header += [f"{name} / IRC tuned" for name in CONTROLLERS[1:]]
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))

@@ -129,11 +129,12 @@ def torque_limits(metadata: dict[str, Any], n_joints: int) -> np.ndarray | None:
         recorded = (metadata.get("conditions") or {}).get("torque_limit_nm")
     if recorded is None:
         return None
-    values = np.asarray(recorded if isinstance(recorded, list) else [recorded], dtype=object)
-    limits = np.array([math.nan if value is None else value for value in values], dtype=float)
-    if limits.size == 1:
-        limits = np.full(n_joints, limits[0])
-    if limits.shape != (n_joints,) or np.any(limits[np.isfinite(limits)] <= 0) or np.any(np.isinf(limits)):
+    values = recorded if isinstance(recorded, list) else [recorded] * n_joints
+    numbers = [math.nan if value is None else value for value in values]
+    if len(numbers) != n_joints or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in numbers):
+        numbers = []
+    limits = np.array(numbers, dtype=float)
+    if limits.shape != (n_joints,) or np.any(limits[~np.isnan(limits)] <= 0) or np.any(np.isinf(limits)):
         raise ParameterError(
             f"run metadata torque_limit_nm = {recorded!r}: expected {n_joints} limits > 0 [N·m] (null: none)"
         )
