@@ -65,8 +65,9 @@ def robot_summary(robot: ClosedLoopRobot) -> str:
 
 
 TABLE_HEADER = (
-    "| controller | RMSE_J [deg] | RMSE_x [mm] | peak abs τ [N·m] | closure residual at end [m] |\n"
-    "|---|---|---|---|---|"
+    "| controller | RMSE_J [deg] | RMSE_x [mm] | peak abs τ [N·m] | torque noise [N·m] | time at limit "
+    "| closure residual at end [m] |\n"
+    "|---|---|---|---|---|---|---|"
 )
 """The header of `compare_controllers`'s rows (markdown)."""
 
@@ -165,8 +166,11 @@ def compare_controllers(
         try:
             run, residual = run_controller(robot, name, reference, plant_step, metadata=metadata)
         except DivergenceError as error:
-            yield name, None, f"| {name} | {error.headline} | | | |"
+            yield name, None, f"| {name} | {error.headline} | | | | | |"
             continue
         indices = run.indices()
         peak = ", ".join(f"{v:.2f}" for v in indices.peak_torque_nm)
-        yield name, run, f"| {name} | {indices.rmse_j_deg:.5f} | {indices.rmse_x_mm:.4f} | {peak} | {residual:.1e} |"
+        noise = float(np.mean(indices.torque_noise_nm))
+        limit = "—" if np.isnan(indices.time_at_limit) else f"{100 * indices.time_at_limit:.1f} %"
+        row = f"| {name} | {indices.rmse_j_deg:.5f} | {indices.rmse_x_mm:.4f} | {peak} | {noise:.3g} | {limit} "
+        yield name, run, row + f"| {residual:.1e} |"
