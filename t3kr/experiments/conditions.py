@@ -23,6 +23,14 @@ FF_MODELS = ("pinocchio", "codourey", "identified")
 PLANTS = ("pinocchio", "mujoco")
 """Engines of the simulated robot: `T3KRPlant` (Pinocchio) or `t3kr.mujoco.MujocoPlant`."""
 
+PLANT_ERROR_FIELDS = {
+    "actuators": "plant_actuator_inertia_error",
+    "rear_arms": "plant_rear_arm_mass_error",
+    "forearms": "plant_forearm_mass_error",
+    "plate": "plant_plate_mass_error",
+}
+"""Body group → the `Conditions` field of the true robot's relative error on it."""
+
 
 @dataclass(frozen=True)
 class Conditions:
@@ -75,6 +83,17 @@ class Conditions:
         actuator_inertia_error, rear_arm_inertia_error, forearm_inertia_error: relative signed
             errors e > −1 of the model's rotors, rear arms and forearms, factor inertia_error·(1 + e).
         plate_inertia_error: relative error of the model's plate inertia (factor 1 + e).
+        payload_mass_error: relative signed error e > −1 of the true robot's payloads: each
+            thrown object weighs (1 + e) times its nominal mass (`payload_masses` or the task's).
+            The controllers' model knows no payload anyway.
+        plant_actuator_inertia_error: relative signed error e > −1 of the true robot's rotor
+            inertia (factor 1 + e); the controllers' model keeps the nominal one.
+        plant_rear_arm_mass_error, plant_forearm_mass_error, plant_plate_mass_error: relative
+            signed errors e > −1 of the true robot's rear arms, forearms and traveling plate
+            (sub-plates and TCP body): the group's mass and its rotational inertia both scaled by
+            1 + e, a uniformly denser or lighter body with its centre of mass unchanged
+            (`RobotParameters.with_body_mass_scales`), weights included. The controllers' model
+            is built from the nominal robot with its own errors (the fields above).
         duration: run only the first `duration` seconds of the task [s] (None: all of it).
     """
 
@@ -109,12 +128,19 @@ class Conditions:
     rear_arm_inertia_error: float = 0.0
     forearm_inertia_error: float = 0.0
     plate_inertia_error: float = 0.0
+    payload_mass_error: float = 0.0
+    plant_actuator_inertia_error: float = 0.0
+    plant_rear_arm_mass_error: float = 0.0
+    plant_forearm_mass_error: float = 0.0
+    plant_plate_mass_error: float = 0.0
     duration: float | None = None
 
     def __post_init__(self) -> None:
         if self.duration is not None:
             checks.positive("duration", self.duration, "s")
         RobotParameters().with_inertia_error(self.inertia_error).with_group_inertia_errors(**self.group_inertia_errors)
+        for name in ("payload_mass_error", *PLANT_ERROR_FIELDS.values()):
+            checks.real(name, getattr(self, name), low=-1.0, low_open=True)
         checks.positive("control_rate", self.control_rate, "Hz")
         checks.choice("ff_model", self.ff_model, FF_MODELS)
         if self.ff_model == "identified" and self.identified_theta is None:
@@ -165,6 +191,16 @@ class Conditions:
     def group_inertia_errors(self) -> dict[str, float]:
         """The per-group model errors, keyed as `RobotParameters.with_group_inertia_errors` takes them."""
         return {group: getattr(self, name) for group, name in INERTIA_ERROR_FIELDS.items()}
+
+    @property
+    def plant_mass_scales(self) -> dict[str, float]:
+        """The true robot's factor 1 + e per body group, keyed as `RobotParameters.with_body_mass_scales` takes them."""
+        return {group: 1.0 + getattr(self, name) for group, name in PLANT_ERROR_FIELDS.items()}
+
+    @property
+    def payload_factor(self) -> float:
+        """1 + payload_mass_error: the true payloads' factor on their nominal masses."""
+        return 1.0 + self.payload_mass_error
 
     @property
     def control_period(self) -> float:

@@ -57,6 +57,11 @@ T3KR_ONLY_CONDITIONS = (
     "gear_efficiency",
     "disturbance_force",
     "payload_masses",
+    "payload_mass_error",
+    "plant_actuator_inertia_error",
+    "plant_rear_arm_mass_error",
+    "plant_forearm_mass_error",
+    "plant_plate_mass_error",
     "plant",
     "saturation",
 )

@@ -135,8 +135,40 @@ class Scenario:
         choice = resolve_controller(name)
         return choice.build(self.model, **{**choice.condition_options(self.conditions), **options})
 
+    def plant_params(self, mass_scales: Mapping[str, float] | None = None) -> RobotParameters:
+        """The true robot's parameters: the nominal ones with the conditions' plant errors.
+
+        Each body group's factor is 1 + e of its `Conditions` field (`plant_rear_arm_mass_error`,
+        …) times its `mass_scales` factor, if given (`RobotParameters.with_body_mass_scales`).
+        The controllers' model does not see them: it is built from `self.params`.
+
+        Args:
+            mass_scales: {group: factor > 0} for the groups of `BODY_GROUPS`, or None.
+
+        Raises:
+            ParameterError: an unknown group (names the valid ones) or a factor <= 0.
+        """
+        scales = dict(mass_scales or {})
+        unknown = [group for group in scales if group not in BODY_GROUPS]
+        if unknown:
+            raise ParameterError(f"unknown body group {unknown[0]!r}; valid: {', '.join(BODY_GROUPS)}")
+        for group, scale in scales.items():
+            checks.positive(f"mass scale of {group}", scale)
+        factors = {group: factor * scales.get(group, 1.0) for group, factor in self.conditions.plant_mass_scales.items()}
+        if all(factor == 1.0 for factor in factors.values()):
+            return self.params
+        return self.params.with_body_mass_scales(**factors)
+
+    @property
+    def true_payload_schedule(self) -> tuple[tuple[float, float], ...]:
+        """(time [s], mass [kg]) of the payload the true robot carries: the plan's masses × (1 + payload_mass_error)."""
+        factor = self.conditions.payload_factor
+        return tuple((float(t), float(m) * factor) for t, m in self.payload_schedule)
+
     def make_plant(self, params: RobotParameters | None = None) -> Any:
-        """A fresh plant of the conditions' engine for this scenario's robot (or for `params`).
+        """A fresh plant of the conditions' engine for this scenario's true robot (or for `params`).
+
+        The true robot is `plant_params()`: the nominal one with the conditions' plant errors.
 
         Raises:
             ParameterError: plant "mujoco" without the `mujoco` package installed, or with a
@@ -161,25 +193,26 @@ class Scenario:
                 raise ParameterError(
                     f"plant 'mujoco' needs the MuJoCo extra: pip install -e \".[mujoco]\" ({error})"
                 ) from error
-            return MujocoPlant(params or self.params)
-        return T3KRPlant(params or self.params, step=conditions.plant_step, friction=conditions.friction())
+            return MujocoPlant(params or self.plant_params())
+        return T3KRPlant(params or self.plant_params(), step=conditions.plant_step, friction=conditions.friction())
 
     def task(self, mass_scales: Mapping[str, float] | None = None) -> Task:
         """This scenario as a `Task`, its true plant's body groups scaled by `mass_scales`.
 
+        The true plant is `plant_params(mass_scales)` (the conditions' plant errors and these
+        factors) and carries `true_payload_schedule`; the controllers' model keeps the nominal
+        masses.
+
         Args:
             mass_scales: {group: factor > 0} for "actuators", "rear_arms", "forearms", "plate"
-                (`RobotParameters.with_body_mass_scales`): the plant's robot only, the
-                controllers' model keeps the nominal masses. None: the nominal robot.
+                (`RobotParameters.with_body_mass_scales`), on top of the conditions' plant
+                errors. None: those errors alone.
 
         Raises:
             ParameterError: an unknown group (names the valid ones) or a factor <= 0.
         """
         scales = dict(mass_scales or {})
-        unknown = [group for group in scales if group not in BODY_GROUPS]
-        if unknown:
-            raise ParameterError(f"unknown body group {unknown[0]!r}; valid: {', '.join(BODY_GROUPS)}")
-        plant_params = self.params.with_body_mass_scales(**scales) if scales else None
+        plant_params = self.plant_params(scales)
         parameters: dict[str, Any] = {"acceleration_g": self.plan.task.acceleration_g}
         parameters.update({f"mass_scale.{group}": value for group, value in scales.items()})
         return Task(
@@ -190,7 +223,7 @@ class Scenario:
             model=self.model,
             cartesian_reference=self.reference.pose,
             end_frame="tcp",
-            payload_schedule=tuple(self.payload_schedule),
+            payload_schedule=self.true_payload_schedule,
             release_times=tuple(float(t) for t in self.release_times),
             indices=INDEX_NAMES,
             parameters=parameters,

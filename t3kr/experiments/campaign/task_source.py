@@ -60,7 +60,8 @@ CONDITION_ROLES = {
     **dict.fromkeys(
         ("plant", "plant_step", "friction_coulomb", "friction_viscous", "friction_stribeck", "friction_smoothing",
          "passive_viscous", "gear_efficiency", "gear_ratio", "disturbance_force", "disturbance_start",
-         "disturbance_duration", "payload_masses"),
+         "disturbance_duration", "payload_masses", "payload_mass_error", "plant_actuator_inertia_error",
+         "plant_rear_arm_mass_error", "plant_forearm_mass_error", "plant_plate_mass_error"),
         "plant",
     ),
     **dict.fromkeys(("noise_std", "encoder_bits"), "sensor"),
@@ -254,9 +255,15 @@ MODEL_AND_RUN_FIELDS = frozenset(
         "estimator_input_term",
         "feedforward_offset",
         "identified_friction",
+        "payload_mass_error",
+        "plant_actuator_inertia_error",
+        "plant_rear_arm_mass_error",
+        "plant_forearm_mass_error",
+        "plant_plate_mass_error",
     }
 )
-"""Condition fields that shape neither the robot, nor the plan, nor the reference: samples that
+"""Condition fields that shape neither the nominal robot, nor the plan, nor the reference (the
+plant errors are applied when the task is built, `Scenario.task`): samples that
 differ only in these share one scenario per worker (`Scenario.with_model_conditions`). A field
 not listed (e.g. one added to `Conditions` later) rebuilds the scenario: slower, never wrong."""
 
