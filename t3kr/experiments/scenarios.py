@@ -154,7 +154,8 @@ class Scenario:
             raise ParameterError(f"unknown body group {unknown[0]!r}; valid: {', '.join(BODY_GROUPS)}")
         for group, scale in scales.items():
             checks.positive(f"mass scale of {group}", scale)
-        factors = {group: factor * scales.get(group, 1.0) for group, factor in self.conditions.plant_mass_scales.items()}
+        errors = self.conditions.plant_mass_scales
+        factors = {group: factor * scales.get(group, 1.0) for group, factor in errors.items()}
         if all(factor == 1.0 for factor in factors.values()):
             return self.params
         return self.params.with_body_mass_scales(**factors)

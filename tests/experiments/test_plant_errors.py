@@ -125,5 +125,5 @@ def test_the_mujoco_plant_carries_the_plant_errors():
     conditions = t3kr.Conditions(duration=0.1, plant="mujoco")
     nominal = t3kr.Scenario(1, conditions).make_plant()
     heavy = t3kr.Scenario(1, t3kr.Conditions(duration=0.1, plant="mujoco", plant_rear_arm_mass_error=0.25)).make_plant()
-    arm_mass = nominal.params.inertias.arm_mass
-    np.testing.assert_allclose(heavy.model.body_mass.sum() - nominal.model.body_mass.sum(), 4 * 0.25 * arm_mass, rtol=1e-9)
+    added = heavy.model.body_mass.sum() - nominal.model.body_mass.sum()
+    np.testing.assert_allclose(added, 4 * 0.25 * nominal.params.inertias.arm_mass, rtol=1e-9)
