@@ -3,6 +3,8 @@
 import dataclasses
 from pathlib import Path
 
+import pytest
+
 from t3kr.experiments.campaign import load_spec
 from t3kr.experiments.campaign.runner import plan_batches, run_batch
 
@@ -23,4 +25,17 @@ def test_the_example_campaign_validates_and_its_first_sample_runs():
 def test_the_realistic_example_reads_the_realistic_preset():
     spec = load_spec(EXAMPLE.with_name("campaign_realistic.toml"))
     assert spec.preset == "realistic" and spec.base_conditions().delay_periods == 1
-    assert spec.base_conditions().inertia_error == 1.0 and set(spec.vary) == set(load_spec(EXAMPLE).vary)
+    assert spec.base_conditions().inertia_error == 1.0 and set(spec.vary) > set(load_spec(EXAMPLE).vary)
+    # Around the preset's drives: friction and current loop ±30% of its values.
+    for name in ("friction_coulomb", "friction_viscous", "current_bandwidth_hz"):
+        low, high = spec.vary[name].parameters
+        assert low == pytest.approx(0.7 * getattr(spec.base_conditions(), name)), name
+        assert high == pytest.approx(1.3 * getattr(spec.base_conditions(), name)), name
+
+
+def test_the_example_campaigns_vary_the_true_plant_and_the_model():
+    for name in ("campaign.toml", "campaign_realistic.toml", "tune.toml", "tune_realistic.toml"):
+        spec = load_spec(EXAMPLE.with_name(name))
+        roles = {key: spec.roles()[key] for key in spec.vary}
+        assert {"plant", "model"} <= set(roles.values()), name
+        assert roles["plant_plate_mass_error"] == "plant" and roles["plate_inertia_error"] == "model"
