@@ -204,7 +204,10 @@ class ClosedLoopRobot:
             },
             "robot": self.name,
             "joint_names": list(self.joint_names),
-            "torque_limit_nm": _effort_limits(self.model.effortLimit[self.actuated]),
+            "torque_limit_nm": [  # None where the URDF gives no limit (0)
+                float(value) if value > 0 and np.isfinite(value) else None
+                for value in self.model.effortLimit[self.actuated]
+            ],
         }
 
     # --- assembly ------------------------------------------------------------------
@@ -395,8 +398,3 @@ class ClosedLoopRobot:
         """Kinetic and potential energy (T, V) [J] of the tree at (q, v) (V zero at z = 0)."""
         kinetic = float(pin.computeKineticEnergy(self.model, self.data, q, v))
         return kinetic, float(pin.computePotentialEnergy(self.model, self.data, q))
-
-
-def _effort_limits(efforts: np.ndarray) -> list[float | None]:
-    """A URDF's effort limits as JSON: each > 0 a limit, None where the URDF gives none (0)."""
-    return [float(value) if value > 0 and np.isfinite(value) else None for value in efforts]

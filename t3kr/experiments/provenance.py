@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ast
 import datetime
+import functools
 import hashlib
 import importlib.util
 import platform
@@ -28,17 +29,35 @@ DESCRIPTION = "t3kr.description"
 """The package of the robot descriptions (URDF, closures): data every record depends on."""
 
 
-def _module_path(name: str) -> Path | None:
-    """The source file of module `name` of the toolkit, or None if it is not one."""
-    if name != PACKAGE and not name.startswith(PACKAGE + "."):
-        return None
-    try:
+SUBPACKAGES = ("t3kr.control", "t3kr.identification", "t3kr.description")
+"""Packages of the toolkit that may live in their own folders (an editable install maps them)."""
+
+
+@functools.lru_cache(maxsize=1)
+def _roots() -> dict[str, Path]:
+    """{package: its folder}: the toolkit, and each subpackage wherever it is installed."""
+    roots = {PACKAGE: Path(__file__).resolve().parents[1]}
+    for name in SUBPACKAGES:
         spec = importlib.util.find_spec(name)
-    except (ImportError, ValueError):  # a name below a module, e.g. t3kr.model.robot.T3KR
+        if spec is not None and spec.submodule_search_locations:
+            roots[name] = Path(next(iter(spec.submodule_search_locations))).resolve()
+    return roots
+
+
+@functools.lru_cache(maxsize=4096)
+def _module_path(name: str) -> Path | None:
+    """The source file of module `name` of the toolkit, or None if it is not one (found without importing it)."""
+    roots = _roots()
+    package = max((root for root in roots if name == root or name.startswith(root + ".")), key=len, default=None)
+    if package is None:
         return None
-    if spec is None or spec.origin is None or not spec.origin.endswith(".py"):
-        return None
-    return Path(spec.origin)
+    folder = (
+        roots[package].joinpath(*name[len(package) :].lstrip(".").split(".")) if name != package else roots[package]
+    )
+    for path in (folder / "__init__.py", folder.with_suffix(".py")):
+        if path.is_file():
+            return path
+    return None
 
 
 def _resolve(name: str) -> tuple[str, Path] | None:
@@ -52,7 +71,8 @@ def _resolve(name: str) -> tuple[str, Path] | None:
 
 
 def _imports(tree: ast.AST, module: str, is_package: bool) -> set[str]:
-    found = set()
+    """The names `module` imports anywhere, with the packages that hold them (Python imports those first)."""
+    found: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
@@ -64,7 +84,12 @@ def _imports(tree: ast.AST, module: str, is_package: bool) -> set[str]:
                 base = ".".join(anchor + ([base] if base else []))
             found.update(f"{base}.{alias.name}" for alias in node.names)
             found.add(base)
-    return found
+    return {prefix for name in found for prefix in _prefixes(name)}
+
+
+def _prefixes(name: str) -> list[str]:
+    parts = name.split(".")
+    return [".".join(parts[: i + 1]) for i in range(len(parts))]
 
 
 def _code_text(source: str, tree: ast.AST) -> str:
@@ -74,7 +99,11 @@ def _code_text(source: str, tree: ast.AST) -> str:
     for node in ast.walk(tree):
         if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef) and node.body:
             first = node.body[0]
-            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+            if (
+                isinstance(first, ast.Expr)
+                and isinstance(first.value, ast.Constant)
+                and isinstance(first.value.value, str)
+            ):
                 skipped.update(range(first.lineno, (first.end_lineno or first.lineno) + 1))
         if isinstance(node, ast.Constant | ast.JoinedStr) and node.end_lineno and node.end_lineno > node.lineno:
             in_strings.update(range(node.lineno + 1, node.end_lineno + 1))
@@ -131,11 +160,11 @@ def code_digest(entries: Iterable[str]) -> str:
     for name, path in sorted(_closure(entries).items()):
         source = path.read_text(encoding="utf-8")
         digest.update(f"{name}\n{_code_text(source, ast.parse(source))}\n".encode())
-    description = _module_path(DESCRIPTION)
+    description = _roots().get(DESCRIPTION)
     if description is not None:
-        for path in sorted(description.parent.rglob("*")):
+        for path in sorted(description.rglob("*")):
             if path.suffix in (".urdf", ".yaml"):
-                digest.update(path.relative_to(description.parent).as_posix().encode() + b"\n" + path.read_bytes())
+                digest.update(path.relative_to(description).as_posix().encode() + b"\n" + path.read_bytes())
     return digest.hexdigest()
 
 

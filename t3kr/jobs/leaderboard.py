@@ -16,9 +16,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import platform
-import subprocess
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -28,6 +25,7 @@ import numpy as np
 from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.leaderboard.spec import Entry, LeaderboardSpec, load_leaderboard, slug
 from t3kr.experiments.leaderboard.statistics import entry_statistics, win_matrix
+from t3kr.experiments.provenance import provenance
 from t3kr.experiments.records import ResultFolder
 
 TUNED, DEFAULTS = "tuned", "defaults"
@@ -39,29 +37,6 @@ ROW_KEYS = ("entry", "gains", "seed", "sample", "status", "rmse_x_mm", "torque_n
 def entry_name(entry: Entry, kind: str) -> str:
     """The name of an entry's gain set in the tables: "IRC · tuned", "IRC · defaults"."""
     return f"{entry.label} · {kind}"
-
-
-def _provenance() -> dict:
-    """The command and the code that made a record."""
-    try:
-        root = Path(__file__).resolve().parents[2]
-        commit = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
-        ).stdout.strip()
-        dirty = bool(
-            subprocess.run(
-                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                capture_output=True, text=True, timeout=10, check=True,
-            ).stdout.strip()
-        )  # fmt: skip
-    except (OSError, subprocess.SubprocessError):
-        commit, dirty = None, None
-    return {
-        "command": " ".join(["t3kr", *sys.argv[1:]]) if Path(sys.argv[0]).name == "t3kr" else " ".join(sys.argv),
-        "commit": commit,
-        "uncommitted_changes": dirty,
-        "python": platform.python_version(),
-    }
 
 
 def entry_conditions(entry: Entry, board: str) -> dict:
@@ -282,7 +257,7 @@ def run_leaderboard(
     record = {
         "spec": spec.as_dict(),
         "boards": boards,
-        "provenance": _provenance(),
+        "provenance": provenance(["t3kr.jobs.leaderboard"]),
         "wall_seconds_this_session": time.perf_counter() - started,
         "workers": workers if scheduler is None else scheduler,
     }
