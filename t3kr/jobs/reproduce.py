@@ -23,6 +23,7 @@ from t3kr import checks
 from t3kr.errors import DivergenceError
 from t3kr.experiments import figures as plots
 from t3kr.experiments.gains_file import load_gains
+from t3kr.experiments.provenance import provenance
 from t3kr.experiments.records import ResultFolder
 from t3kr.experiments.run import Run, improvement
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Conditions, Scenario
@@ -310,6 +311,7 @@ def reproduce(
         bar.close()
     results["improvements"] = _improvements(results["scenarios"])
     results["timing_s"] = time.perf_counter() - started
+    results["provenance"] = provenance(["t3kr.jobs.reproduce"])
     folder.write_text("results.json", json.dumps(results, indent=2))
     write_tables(results, folder)
     folder.commit()

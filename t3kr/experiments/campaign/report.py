@@ -13,6 +13,7 @@ from pathlib import Path
 from t3kr.experiments.campaign.figures import FACTOR_BINS, ecdf_figure, factors_figure, main_factors
 from t3kr.experiments.campaign.spec import CampaignSpec
 from t3kr.experiments.campaign.statistics import summarize
+from t3kr.experiments.provenance import provenance
 
 ECDF_FIGURE = "ecdf_rmse_x.png"
 FACTORS_FIGURE = "rmse_x_vs_factors.png"
@@ -182,6 +183,7 @@ def write_outputs(
         **summarize(table, spec.reference, spec.bootstrap_resamples),
         "main_factors": main_factors(table, varied),
         "figures": figures,
+        "provenance": provenance(["t3kr.experiments.campaign.runner"]),
     }
     summary = json.loads(json.dumps(_json_ready(summary), default=str))
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
