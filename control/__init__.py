@@ -6,14 +6,15 @@ steps the controllers of B runs ("lanes") together (:class:`LaneController`). Th
 are also available as pure functions of an explicit state (``rise_step``,
 ``st_smc_step``, ``pid_step``, ``mfc_input``, ...). Gains are frozen
 dataclasses whose defaults are the paper's Table 2 where it gives them; each controller class
-declares the log-uniform search bounds of its gains in ``GAIN_SPACE``. A controller written
+declares the log-uniform search bounds of its gains in ``GAIN_SPACE`` (and, in
+``SEARCH_COORDINATES``, the gains searched in torque-equivalent units). A controller written
 elsewhere is named by its import path ``"package.module:Class"`` (:mod:`.plugins`).
 
 Layer: the lowest above `t3kr.errors`, its only import from this toolkit: the controllers
 know nothing of the T3KR, of trajectories or of experiments.
 """
 
-from ._validation import GainSpace
+from ._validation import GainSpace, SearchCoordinates
 from .base import Controller, filtered_error
 from .computed_torque import ComputedTorqueController, ComputedTorqueGains, computed_torque
 from .estimators import (
@@ -42,6 +43,7 @@ from .plugins import (
     gain_space,
     is_controller_path,
     load_controller_class,
+    search_coordinates,
 )
 from .reference import JointReference
 from .rise import RiseGains, RiseState, rise_initial_state, rise_step
@@ -74,6 +76,7 @@ __all__ = [
     "PidState",
     "RiseGains",
     "RiseState",
+    "SearchCoordinates",
     "StSmcGains",
     "StSmcState",
     "VECTORISED_CLASSES",
@@ -97,6 +100,7 @@ __all__ = [
     "pid_step",
     "rise_initial_state",
     "rise_step",
+    "search_coordinates",
     "st_smc_initial_state",
     "st_smc_step",
     "stack_controllers",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -14,10 +15,22 @@ GainValue = float | np.ndarray
 """A gain: one float for every joint, or a per-joint read-only vector of shape (n,)."""
 
 GainSpace = Mapping[str, tuple[float, float]]
-"""Log-uniform search bounds per gain keyword, in the gain's unit: {"Kp": (low, high)}, 0 < low < high."""
+"""Log-uniform search bounds per gain keyword, in the gain's unit: {"Kp": (low, high)}, 0 < low < high.
+
+A gain named in the class's ``SEARCH_COORDINATES`` has the bounds of its search coordinate instead."""
+
+SearchCoordinates = Mapping[str, tuple[str | None, float]]
+"""How a tuner searches some gains: {gain: (divisor, offset)}, the coordinate (gain + offset)/divisor.
+
+``divisor`` is another gain of the same ``GAIN_SPACE`` (itself searched as it is) or None, and
+``offset`` a finite number. The coordinate is what makes the gain comparable across controllers,
+in torque-equivalent units: IRC's torque is (1/α)(… + RISE), so its {"Ks": ("alpha", 1.0),
+"beta": ("alpha", 0.0)} searches (Ks + 1)/α [N·m·s/rad] and β/α [N·m/s], the units of FF-RISE's
+(Ks + 1) and β. ``GAIN_SPACE[gain]`` then bounds the coordinate, and the gain is mapped back as
+gain = coordinate × divisor − offset."""
 
 
-def coerce_gain(owner: str, name: str, value: Any, *, strict: bool) -> GainValue:
+def coerce_gain(owner: str, name: str, value: Any, *, strict: bool, above: float | None = None) -> GainValue:
     """Check one gain field and return it as a float or a read-only float vector.
 
     Args:
@@ -25,6 +38,7 @@ def coerce_gain(owner: str, name: str, value: Any, *, strict: bool) -> GainValue
         name: name of the field, for the error message.
         value: the value given: a real number or a per-joint sequence of shape (n,).
         strict: True to require every entry > 0, False to require >= 0.
+        above: if given, require every entry > `above` instead (`strict` is then ignored).
 
     Returns:
         A Python float (scalar gain) or a read-only float64 array of shape (n,).
@@ -46,9 +60,12 @@ def coerce_gain(owner: str, name: str, value: Any, *, strict: bool) -> GainValue
         )
     if not np.all(np.isfinite(arr)):
         raise ParameterError(f"{owner}.{name} must be finite, got {value!r}")
-    if strict and not np.all(arr > 0.0):
+    if above is not None:
+        if not np.all(arr > above):
+            raise ParameterError(f"{owner}.{name} must be > {above:g}, got {value!r}")
+    elif strict and not np.all(arr > 0.0):
         raise ParameterError(f"{owner}.{name} must be > 0, got {value!r}")
-    if not strict and not np.all(arr >= 0.0):
+    elif not strict and not np.all(arr >= 0.0):
         raise ParameterError(f"{owner}.{name} must be >= 0, got {value!r}")
     if arr.ndim == 0:
         return float(arr)
@@ -61,11 +78,13 @@ class Gains:
 
     A subclass is ``@dataclass(frozen=True, eq=False)`` (so that this ``__eq__``,
     which compares array fields by value, is the one used) and lists each of its
-    fields in ``_positive`` (must be > 0) or ``_nonnegative`` (must be >= 0).
+    fields in ``_positive`` (must be > 0), ``_nonnegative`` (must be >= 0) or ``_above``
+    ({field: bound}, must be > bound; it takes precedence over the other two).
     """
 
     _positive: ClassVar[tuple[str, ...]] = ()
     _nonnegative: ClassVar[tuple[str, ...]] = ()
+    _above: ClassVar[Mapping[str, float]] = MappingProxyType({})
     __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]  # set by @dataclass on each subclass
 
     __hash__ = None  # type: ignore[assignment]  # array fields: unhashable, like ndarray
@@ -74,9 +93,11 @@ class Gains:
         owner = type(self).__name__
         sizes: dict[str, int] = {}
         for f in dataclasses.fields(self):
-            if f.name not in self._positive and f.name not in self._nonnegative:
+            if f.name not in self._positive and f.name not in self._nonnegative and f.name not in self._above:
                 raise TypeError(f"{owner}.{f.name} has no validation rule")
-            value = coerce_gain(owner, f.name, getattr(self, f.name), strict=f.name in self._positive)
+            value = coerce_gain(
+                owner, f.name, getattr(self, f.name), strict=f.name in self._positive, above=self._above.get(f.name)
+            )
             object.__setattr__(self, f.name, value)
             if isinstance(value, np.ndarray):
                 sizes[f.name] = value.shape[0]

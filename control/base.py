@@ -41,7 +41,11 @@ class Controller(Protocol):
     - optionally, declare ``GAIN_SPACE = {"kp": (low, high), ...}``: log-uniform search
       bounds of gain keywords of the constructor (0 < low < high, finite, in the units
       its docstring gives), which makes it tunable by ``t3kr tune``; the search starts
-      at the constructor's defaults.
+      at the constructor's defaults;
+    - optionally, declare ``SEARCH_COORDINATES = {"kp": ("b0", 0.0), ...}`` when a gain
+      acts on the torque divided by another (as IRC's Ks and β through 1/α): the tuner
+      then searches (gain + offset)/divisor, bounded by ``GAIN_SPACE``, so that the search
+      is as wide in torque units as another controller's (:data:`SearchCoordinates`).
 
     The module must be importable wherever it runs: installed, or on ``PYTHONPATH`` of
     this process and of every Dask worker. :mod:`t3kr.control.plugins` checks the

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from ._lane_state import take_state
-from ._validation import GainSpace
+from ._validation import GainSpace, SearchCoordinates
 from .base import _FeedforwardTracking, filtered_error
 from .model import DynamicsModel
 from .reference import JointReference
@@ -27,21 +27,22 @@ class FfRiseController(_FeedforwardTracking[RiseGains]):
         feedforward_offset: where in the period the feedforward is evaluated (fraction of
             dt; 0 at the sample, 0.5 mid-period), see :class:`~t3kr.control.base._FeedforwardTracking`.
 
-    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint; IRC's bounds for
-    the same gains):
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint), in torque units;
+    IRC searches its (Ks + 1)/α and β/α within the same bounds:
 
     - lam: [10, 3000] 1/s: e2 = ė1 + λ e1; 3000/s is a 0.3 ms time constant.
     - Lambda: [1e-3, 10] 1/s: RISE's integral weight of e2, four decades around 0.3.
-    - Ks: [1, 1000], (Ks + 1) in N·m·s/rad: (Ks + 1)λ up to 3e6 N·m/rad, past what a
-      1 kHz loop holds.
+    - Ks + 1: [2, 1001] N·m·s/rad (``SEARCH_COORDINATES`` searches Ks + 1, the gain RISE
+      applies): (Ks + 1)λ up to 3e6 N·m/rad, past what a 1 kHz loop holds.
     - beta: [1e-3, 100] N·m/s: the integral of sgn(e2), up to the peak torques of
       Scenario 1 within a second.
     """
 
     name = "ff-rise"
     GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType(
-        {"lam": (10.0, 3000.0), "Lambda": (1e-3, 10.0), "Ks": (1.0, 1000.0), "beta": (1e-3, 100.0)}
+        {"lam": (10.0, 3000.0), "Lambda": (1e-3, 10.0), "Ks": (2.0, 1001.0), "beta": (1e-3, 100.0)}
     )
+    SEARCH_COORDINATES: ClassVar[SearchCoordinates] = MappingProxyType({"Ks": (None, 1.0)})
 
     def __init__(self, model: DynamicsModel, gains: RiseGains | None = None, feedforward_offset: float = 0.0) -> None:
         super().__init__(model, feedforward_offset)

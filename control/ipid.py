@@ -9,7 +9,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from ._lane_state import take_state
-from ._validation import Gains, GainSpace, GainValue
+from ._validation import Gains, GainSpace, GainValue, SearchCoordinates
 from .estimators import EstimatorSpec
 from .mfc import ModelFreeController
 from .reference import JointReference
@@ -76,22 +76,28 @@ class IpidController(ModelFreeController[IpidGains]):
         gains: iPID gains.
         estimator: F estimator (default finite differences).
 
-    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint): with F̂ exact the
-    loop is s³ + Kd s² + Kp s + Ki; the bounds hold (s + ω)³ for ω from 3 to 300 rad/s
-    (Kd = 3ω, Kp = 3ω², Ki = ω³; the defaults are ω = 30) and leave each gain a decade
-    beyond, so unequal poles are reachable too:
+    Gain space (``GAIN_SPACE``, log-uniform, one value for every joint). The torque is
+    (1/α)(… + Kp e1 + Ki∫e1 + Kd ė1), so the gains act on it as Kp/α, Ki/α and Kd/α: the tuner
+    searches those (``SEARCH_COORDINATES``) and α on its own, Kp/α and Kd/α within PD's bounds
+    of Kp and Kd (the same roles). Bounds, torque-equivalent:
 
-    - Kp: [10, 3e5] 1/s²: 3ω² from 27 to 2.7e5.
-    - Ki: [1, 3e7] 1/s³: ω³ from 27 to 2.7e7; 1 (not 0: the search is in log scale) is
-      an integral too small to matter over a run.
-    - Kd: [1, 1000] 1/s: 3ω from 9 to 900.
+    - Kp/α: [10, 1e6] N·m/rad: PD's Kp (mω² for ω from 5 to 500 rad/s, m over 0.6–2.7 kg·m²).
+    - Ki/α: [1, 1e8] N·m/(rad·s): mω³ for ω from 3 to 300 rad/s (the defaults: ω = 30,
+      m = 1/α), a decade beyond; 1 (not 0: the search is in log scale) is an integral too
+      small to matter over a run.
+    - Kd/α: [1, 3000] N·m·s/rad: PD's Kd.
     - alpha: [0.1, 10] rad/s² per N·m: IRC's bounds (1/α covers the T3KR's joint
       inertias, 0.6–2.7 kg·m², with a factor 4 either side).
+
+    The defaults start at Kp/α = 1687.5, Ki/α = 16875, Kd/α = 56.25.
     """
 
     name = "ipid"
     GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType(
-        {"Kp": (10.0, 3e5), "Ki": (1.0, 3e7), "Kd": (1.0, 1000.0), "alpha": (0.1, 10.0)}
+        {"Kp": (10.0, 1e6), "Ki": (1.0, 1e8), "Kd": (1.0, 3000.0), "alpha": (0.1, 10.0)}
+    )
+    SEARCH_COORDINATES: ClassVar[SearchCoordinates] = MappingProxyType(
+        {"Kp": ("alpha", 0.0), "Ki": ("alpha", 0.0), "Kd": ("alpha", 0.0)}
     )
 
     def __init__(self, gains: IpidGains | None = None, estimator: EstimatorSpec | str = "finite-difference") -> None:

@@ -12,7 +12,10 @@ The contract of a plug-in class (checked by :func:`load_controller_class`):
 - methods ``reset(reference)`` and ``step(k, q, qd) -> tau`` (:class:`~t3kr.control.Controller`);
 - optionally a class attribute ``GAIN_SPACE = {"kp": (low, high), ...}``: log-uniform
   search bounds of the constructor's gain keywords, 0 < low < high, finite, in the units
-  of the class docstring; it makes the controller tunable.
+  of the class docstring; it makes the controller tunable;
+- optionally a class attribute ``SEARCH_COORDINATES = {"kp": ("b0", 0.0), ...}`` (see
+  :data:`~t3kr.control.SearchCoordinates`): gains the tuner searches as (gain + offset)/divisor,
+  in torque-equivalent units, ``GAIN_SPACE`` then bounding that coordinate.
 
 Layer: imports only `t3kr.errors` and this package; the module it imports is the user's.
 """
@@ -152,7 +155,7 @@ def check_controller_class(cls: Any, path: str) -> None:
         raise ParameterError(f"controller {path!r}: name {name!r} is a built-in controller's; choose another")
     if not _accepts(cls, "model"):
         raise ParameterError(f"controller {path!r}: the constructor must accept model= (the task's model or None)")
-    gain_space(cls, path)
+    search_coordinates(cls, path)
 
 
 def _parameters(cls: type) -> dict[str, inspect.Parameter] | None:
@@ -219,6 +222,52 @@ def gain_space(cls: type, path: str | None = None) -> dict[str, tuple[float, flo
             )
         space[str(key)] = (low, high)
     return space
+
+
+def search_coordinates(cls: type, path: str | None = None) -> dict[str, tuple[str | None, float]]:
+    """The validated ``SEARCH_COORDINATES`` of a controller class ({} if it declares none).
+
+    Args:
+        cls: the controller class.
+        path: how the user named it, for the messages (the class's name if None).
+
+    Returns:
+        {gain: (divisor or None, offset)}: the tuner searches (gain + offset)/divisor.
+
+    Raises:
+        ParameterError: a gain or divisor not in ``GAIN_SPACE``, a divisor that is itself
+            a coordinate, an entry that is not a pair (divisor, offset), a non-finite offset.
+    """
+    where = path or cls.__name__
+    space = gain_space(cls, path)
+    declared = getattr(cls, "SEARCH_COORDINATES", None)
+    if declared is None:
+        return {}
+    if not isinstance(declared, Mapping):
+        raise ParameterError(
+            f"controller {where!r}: SEARCH_COORDINATES must map gain names to (divisor, offset), got {declared!r}"
+        )
+    coordinates: dict[str, tuple[str | None, float]] = {}
+    for key, entry in declared.items():
+        try:
+            divisor, offset = entry
+            offset = float(offset)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"controller {where!r}: SEARCH_COORDINATES[{key!r}] must be a pair (divisor gain or None, offset), "
+                f"got {entry!r}"
+            ) from None
+        if key not in space:
+            raise ParameterError(f"controller {where!r}: SEARCH_COORDINATES names {key!r}, which GAIN_SPACE does not")
+        if divisor is not None and (divisor not in space or divisor in declared):
+            raise ParameterError(
+                f"controller {where!r}: SEARCH_COORDINATES[{key!r}] divides by {divisor!r}, which must be a gain of "
+                "GAIN_SPACE searched as it is"
+            )
+        if not math.isfinite(offset):
+            raise ParameterError(f"controller {where!r}: SEARCH_COORDINATES[{key!r}] has a non-finite offset {offset!r}")
+        coordinates[str(key)] = (None if divisor is None else str(divisor), offset)
+    return coordinates
 
 
 def _gain_keywords(cls: type) -> Mapping[str, Any] | None:

@@ -85,15 +85,16 @@ class FfStSmcController(_FeedforwardTracking[StSmcGains]):
 
     Gain space (``GAIN_SPACE``, log-uniform, one value for every joint):
 
-    - K1: [1, 3000] N·m·s/rad: the proportional term on s = ė1 + λ e1.
+    - K1: [2, 1001] N·m·s/rad: the proportional term on s = ė1 + λ e1, FF-RISE's bounds of
+      (Ks + 1), the gain of the same role on e2 = s.
     - K2: [1e-3, 100] N·m·(s/rad)^½: the super-twisting |s|^½ sgn(s) term.
-    - K3: [1e-3, 100] N·m/s: the integral of sgn(s).
+    - K3: [1e-3, 100] N·m/s: the integral of sgn(s), FF-RISE's bounds of β (the same role).
     - lam: [10, 3000] 1/s: RISE's bounds for λ (3000/s is a 0.3 ms time constant).
     """
 
     name = "ff-st-smc"
     GAIN_SPACE: ClassVar[GainSpace] = MappingProxyType(
-        {"K1": (1.0, 3000.0), "K2": (1e-3, 100.0), "K3": (1e-3, 100.0), "lam": (10.0, 3000.0)}
+        {"K1": (2.0, 1001.0), "K2": (1e-3, 100.0), "K3": (1e-3, 100.0), "lam": (10.0, 3000.0)}
     )
 
     def __init__(self, model: DynamicsModel, gains: StSmcGains | None = None, feedforward_offset: float = 0.0) -> None:

@@ -24,6 +24,7 @@ from t3kr.control import (
     gain_space,
     is_controller_path,
     make_controller,
+    search_coordinates,
 )
 from t3kr.control.plugins import gain_defaults
 from t3kr.errors import ParameterError
@@ -117,6 +118,10 @@ class ControllerChoice:
     def gain_space(self) -> dict[str, tuple[float, float]]:
         """{gain: (low, high)}: the class's validated ``GAIN_SPACE`` ({} if it declares none)."""
         return gain_space(self.cls, self.source)
+
+    def search_coordinates(self) -> dict[str, tuple[str | None, float]]:
+        """{gain: (divisor, offset)}: the class's validated ``SEARCH_COORDINATES`` ({} if none)."""
+        return search_coordinates(self.cls, self.source)
 
     def start_gains(self) -> dict[str, float]:
         """The start of a search, {gain: value} (scalars).

@@ -9,7 +9,7 @@ optuna = pytest.importorskip("optuna")
 
 from t3kr.errors import ParameterError  # noqa: E402
 from t3kr.experiments.tuning import Evaluation, TuneSettings, search_space, start_gains, tune  # noqa: E402
-from t3kr.experiments.tuning.space import check_within  # noqa: E402
+from t3kr.experiments.tuning.space import check_within, from_search, to_search  # noqa: E402
 from t3kr.experiments.tuning.study import EVALUATED, open_storage, storage_url  # noqa: E402
 from t3kr.experiments.tuning.training import draw_samples, make_spec  # noqa: E402
 from t3kr.jobs.reproduce import load_gains  # noqa: E402
@@ -19,9 +19,9 @@ SAMPLES = draw_samples(make_spec({"scenario": 1, "samples": 2, "vary": {"noise_s
 
 
 def toy_objective(controller, gains, samples):
-    """A bowl in log-gains with its minimum at 2× Table 2; α > 4 "diverges"."""
-    start = start_gains(controller)
-    distance = sum((math.log(value / (2.0 * start[name]))) ** 2 for name, value in gains.items())
+    """A bowl in the log search coordinates with its minimum at 2× Table 2's; α > 4 "diverges"."""
+    start, point = to_search(controller, start_gains(controller)), to_search(controller, gains)
+    distance = sum((math.log(value / (2.0 * start[name]))) ** 2 for name, value in point.items())
     if gains.get("alpha", 0.0) > 4.0:
         return Evaluation((), (), "sample 0: toy divergence", 0.0)
     rmse = tuple(0.01 + distance + 1e-3 * sample.index for sample in samples)
@@ -47,19 +47,25 @@ def evaluated(study):
     return [trial for trial in study.get_trials() if trial.user_attrs.get(EVALUATED)]
 
 
+def completed(study):
+    return [trial for trial in evaluated(study) if trial.state == optuna.trial.TrialState.COMPLETE]
+
+
 @pytest.mark.parametrize("sampler", ["tpe", "random", "cmaes"])
 def test_every_controller_gets_the_same_budget_and_sampler(tmp_path, sampler):
-    run(tmp_path, TuneSettings(PAPER, 6, sampler=sampler))
+    budget = None if sampler == "cmaes" else 3.0  # CMA-ES takes no constraint
+    run(tmp_path, TuneSettings(PAPER, 6, sampler=sampler, torque_budget=budget))
     found = studies(tmp_path)
     assert set(found) == set(PAPER)
-    assert {len(evaluated(study)) for study in found.values()} == {6}
+    assert {len(completed(study)) for study in found.values()} == {6}  # the diverged ones do not count
     assert {study.user_attrs["settings"]["sampler"] for study in found.values()} == {sampler}
-    for name, study in found.items():  # Table 2 is every study's first trial
-        assert study.trials[0].params == pytest.approx(start_gains(name))
+    for name, study in found.items():  # Table 2 is every study's first trial, in search coordinates
+        assert study.trials[0].params == pytest.approx(to_search(name, start_gains(name)))
+        assert study.trials[0].user_attrs[EVALUATED]["gains"] == start_gains(name)
 
 
 def test_a_tiny_study_improves_on_its_start(tmp_path):
-    result = run(tmp_path, TuneSettings(("IRC", "FF-ST-SMC"), 25))
+    result = run(tmp_path, TuneSettings(("IRC", "FF-ST-SMC"), 30))
     for entry in result["controllers"].values():
         assert entry["train_rmse_x_mm"] < entry["table2_train_rmse_x_mm"]
 
@@ -78,14 +84,16 @@ def test_a_diverged_trial_is_recorded_as_failed(tmp_path):
         return toy_objective(controller, {**gains, "alpha": 5.0}, samples) if gains["lam"] > 150 else \
             toy_objective(controller, gains, samples)  # fmt: skip
 
-    result = run(tmp_path, TuneSettings(("IRC",), 8, sampler="random"), evaluate_fn=diverging)
+    result = run(tmp_path, TuneSettings(("IRC",), 8, sampler="random", max_failed=100), evaluate_fn=diverging)
     trials = evaluated(studies(tmp_path)["IRC"])
     failed = [trial for trial in trials if trial.state == optuna.trial.TrialState.FAIL]
-    assert failed and all(trial.params["lam"] > 150 and "toy divergence" in trial.user_attrs[EVALUATED]["diverged"]
-                          for trial in failed)  # fmt: skip
+    assert failed and all("toy divergence" in trial.user_attrs[EVALUATED]["diverged"] for trial in failed)
+    assert all(trial.params["lam"] > 150 or trial.params["alpha"] > 4 for trial in failed)
     assert all(trial.values is None for trial in failed)
-    assert result["controllers"]["IRC"]["failed"] == len(failed)
-    assert len(trials) == 8  # a failed trial counts in the budget
+    entry = result["controllers"]["IRC"]
+    assert entry["failed"] == len(failed) and entry["evaluated"] == len(trials)
+    assert entry["trials"] == 8 and entry["reached_trials"]  # a failed trial does not count: 8 completed
+    assert len(trials) == 8 + len(failed)
     assert "FAIL" in (tmp_path / "trials.csv").read_text()
 
 
@@ -93,7 +101,9 @@ def test_resume_continues_the_same_study_to_an_exact_total(tmp_path):  # with th
     sqlite = storage_url(None, tmp_path)
     run(tmp_path, TuneSettings(PAPER, 3), storage=None)
     assert (tmp_path / "study.db").is_file()
-    first = {name: [trial.params for trial in evaluated(study)] for name, study in studies(tmp_path, sqlite).items()}
+    found = studies(tmp_path, sqlite)
+    assert {len(completed(study)) for study in found.values()} == {3}
+    first = {name: [trial.params for trial in evaluated(study)] for name, study in found.items()}
     with pytest.raises(ParameterError, match="--resume"):
         run(tmp_path, TuneSettings(PAPER, 5), storage=None)
     study = studies(tmp_path, sqlite)["IRC"]
@@ -101,9 +111,11 @@ def test_resume_continues_the_same_study_to_an_exact_total(tmp_path):  # with th
     run(tmp_path, TuneSettings(PAPER, 5), storage=None, resume=True)
     for name, study in studies(tmp_path, sqlite).items():
         trials = evaluated(study)
-        assert len(trials) == 5
-        assert [trial.params for trial in trials[:3]] == first[name]
-    assert studies(tmp_path, sqlite)["IRC"].trials[3].state == optuna.trial.TrialState.FAIL  # the stale one
+        assert len(completed(study)) == 5  # exactly, across the resume
+        assert [trial.params for trial in trials[: len(first[name])]] == first[name]
+    stale = len(first["IRC"])
+    assert studies(tmp_path, sqlite)["IRC"].trials[stale].state == optuna.trial.TrialState.FAIL  # the stale one
+    assert EVALUATED not in studies(tmp_path, sqlite)["IRC"].trials[stale].user_attrs
     with pytest.raises(ParameterError, match="sampler"):
         run(tmp_path, TuneSettings(PAPER, 6, sampler="random"), storage=None, resume=True)
 
@@ -113,13 +125,13 @@ def test_a_journal_file_storage_works(tmp_path):
     path.parent.mkdir()
     run(tmp_path / "out", TuneSettings(("IRC",), 3), storage=str(path))
     assert path.stat().st_size > 0
-    assert len(evaluated(optuna.load_study(study_name="IRC", storage=open_storage(str(path))))) == 3
+    assert len(completed(optuna.load_study(study_name="IRC", storage=open_storage(str(path))))) == 3
 
 
 def test_bounds_are_respected_and_hold_table2():
-    for name in (*PAPER, "IRC-alg"):
+    for name in (*PAPER, "IRC-alg", "iPID", "PD", "CT"):
         space = search_space(name)
-        assert set(space) == set(start_gains(name))
+        assert set(space) == set(to_search(name, start_gains(name)))
         check_within(name, start_gains(name))
     with pytest.raises(ParameterError, match="alpha = 20.0 is outside"):
         check_within("IRC", {"alpha": 20.0})
@@ -130,10 +142,12 @@ def test_trials_stay_within_the_bounds(tmp_path):
     for name, study in studies(tmp_path).items():
         space = search_space(name)
         for trial in evaluated(study):
+            assert set(trial.params) == set(space)
             for key, value in trial.params.items():
                 assert value in space[key]
                 distribution = trial.distributions[key]
                 assert distribution.log and distribution.low == space[key].low
+            assert trial.user_attrs[EVALUATED]["gains"] == pytest.approx(from_search(name, trial.params))
 
 
 def test_pareto_objective_and_constraint(tmp_path):
@@ -147,8 +161,10 @@ def test_pareto_objective_and_constraint(tmp_path):
     result = run(tmp_path / "c", settings)
     assert result["controllers"]["IRC"]["train_torque_noise_nm"] <= limit
     with pytest.raises(ParameterError, match="cmaes"):
-        run(tmp_path / "x", TuneSettings(("IRC",), 2, sampler="cmaes", objective="pareto"), SAMPLES,
-             evaluate_fn=toy_objective)  # fmt: skip
+        run(tmp_path / "x", TuneSettings(("IRC",), 2, sampler="cmaes", objective="pareto", torque_budget=None),
+            SAMPLES, evaluate_fn=toy_objective)  # fmt: skip
+    with pytest.raises(ParameterError, match="no-torque-budget"):  # the default budget and CMA-ES
+        run(tmp_path / "y", TuneSettings(("IRC",), 2, sampler="cmaes"), SAMPLES, evaluate_fn=toy_objective)
 
 
 def test_quantile_objective(tmp_path):
@@ -224,12 +240,12 @@ def test_a_resumed_study_keeps_its_batch_size_with_other_workers(tmp_path):
     run(tmp_path, TuneSettings(PAPER, 4, sampler="random"), executor=FinishingInTurn(6))
     result = run(tmp_path, TuneSettings(PAPER, 8, sampler="random"), resume=True, executor=FinishingInTurn(1))
     assert result["batch_size"] == dict.fromkeys(PAPER, 2)
-    assert {len(evaluated(study)) for study in studies(tmp_path).values()} == {8}
+    assert {len(completed(study)) for study in studies(tmp_path).values()} == {8}
 
 
 def test_an_evaluation_that_raises_is_failed_after_its_batch_is_told(tmp_path):
     def raising_first(controller, gains, samples):
-        if gains == start_gains(controller):  # trial 0 of each study: Table 2
+        if controller == "IRC" and gains == start_gains(controller):  # trial 0: Table 2 (not the budget's FF-RISE)
             raise RuntimeError("worker lost")
         return toy_objective(controller, gains, samples)
 
@@ -251,9 +267,10 @@ def test_dask_workers_evaluate_the_trials(tmp_path):
         import math
 
         from t3kr.experiments.tuning import Evaluation, start_gains
+        from t3kr.experiments.tuning.space import to_search
 
-        start = start_gains(controller)
-        distance = sum((math.log(value / (2.0 * start[name]))) ** 2 for name, value in gains.items())
+        start, point = to_search(controller, start_gains(controller)), to_search(controller, gains)
+        distance = sum((math.log(value / (2.0 * start[name]))) ** 2 for name, value in point.items())
         rmse = tuple(0.01 + distance for _ in samples)
         return Evaluation(rmse, tuple(1.0 for _ in samples), None, 0.0)
 
@@ -264,7 +281,7 @@ def test_dask_workers_evaluate_the_trials(tmp_path):
         executor = DaskExecutor(client, no_worker_timeout=30.0)
         assert executor.workers == 2
         run(tmp_path, TuneSettings(("IRC", "FF-RISE"), 4), evaluate_fn=objective, executor=executor)
-    assert {len(evaluated(study)) for study in studies(tmp_path).values()} == {4}
+    assert {len(completed(study)) for study in studies(tmp_path).values()} == {4}
 
 
 def test_the_toolkit_imports_without_the_extras():
@@ -323,7 +340,9 @@ def test_both_engines_give_the_same_trials_for_the_same_generation(tmp_path):
     ]
     found = {}
     for engine in ("lockstep", "single"):
-        settings = TuneSettings(controllers=("IRC",), trials=6, sampler="cmaes", engine=engine, generation=3)
+        settings = TuneSettings(
+            controllers=("IRC",), trials=6, sampler="cmaes", torque_budget=None, engine=engine, generation=3
+        )
         results = tune(tmp_path / engine, settings, short, storage=journal(tmp_path / engine))
         assert results["engine"] == engine and results["batch_size"] == {"IRC": 3}
         found[engine] = [
@@ -333,7 +352,7 @@ def test_both_engines_give_the_same_trials_for_the_same_generation(tmp_path):
     # The engines differ by integration round-off, which a badly tuned closed loop amplifies: a
     # trial that tracks to 1 mm agrees to 1e-9, one that wanders to 20 mm to about 1e-7; the
     # sampler, continuous in the scores, then proposes the same gains to within that.
-    assert len(found["lockstep"]) == 6
+    assert len(found["lockstep"]) >= 6
     for (params, rmse), (params_single, rmse_single) in zip(found["lockstep"], found["single"], strict=True):
         assert params == pytest.approx(params_single, rel=1e-6)
         assert (rmse is None) == (rmse_single is None)

@@ -282,6 +282,8 @@ class _Batch:
     def _keep(self, keep: np.ndarray) -> None:
         self.live = self.live[keep]
         self.rows = self.live
+        if not keep.size:  # every lane stopped: the run ends here, nothing left to keep
+            return
         self.plants.keep(keep)
         self.controllers.keep(keep)
         self.drive.keep(keep)

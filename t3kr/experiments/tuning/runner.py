@@ -25,24 +25,35 @@ from t3kr.errors import ParameterError
 from t3kr.experiments.controllers import resolve_controller
 from t3kr.experiments.tuning.objective import Evaluation, evaluate, evaluate_generation
 from t3kr.experiments.tuning.parallel import InProcess
-from t3kr.experiments.tuning.space import check_within, start_gains, suggest
+from t3kr.experiments.tuning.space import check_within, from_search, search_space, start_gains, suggest, to_search
 from t3kr.experiments.tuning.study import (
     BATCH_SIZE,
+    BUDGET,
     EVALUATED,
     OBJECTIVES,
     SAMPLERS,
+    best_so_far,
     best_trials,
+    completed_trials,
     evaluated_trials,
+    failed_trials,
     open_storage,
     open_study,
     require_optuna,
     scores,
+    still_improving,
     storage_url,
 )
 from t3kr.experiments.tuning.training import Sample
 
 ENGINES = ("lockstep", "single")
 """How trials are run: a generation's runs in lockstep lanes, or one run at a time."""
+
+TORQUE_BUDGET = 3.0
+"""Default torque budget: this factor × the reference's Table 2 torque noise on the training samples."""
+
+BUDGET_REFERENCE = "FF-RISE"
+"""The controller whose Table 2 torque noise, times `TuneSettings.torque_budget`, is the budget."""
 
 GENERATION = 8
 """Trials a study evaluates at once with the lockstep engine by default: CMA-ES's own population
@@ -56,11 +67,18 @@ class TuneSettings:
     Attributes:
         controllers: labels, one study each (given as labels, short names or
             "package.module:Class"; each must declare a ``GAIN_SPACE`` that holds its defaults).
-        trials: evaluated trials per controller (Table 2's start included), >= 1.
+        trials: completed (scored, finite) trials per controller, Table 2's start included, >= 1;
+            diverged trials are recorded but do not count.
+        max_failed: a study stops after this many diverged trials, short of `trials` completed
+            ones (the results say so); None: `trials`.
         sampler: "tpe", "cmaes", "random" or "nsga2".
         objective: "rmse" (RMSE_x) or "pareto" (RMSE_x and the torque's high-frequency RMS).
         quantile: aggregate the training samples by this quantile in (0, 1]; None: the mean.
-        max_torque_noise: a trial whose torque noise exceeds this [N·m] is infeasible; None: no constraint.
+        torque_budget: the torque budget as a factor of the reference's (FF-RISE's) Table 2 torque
+            noise on the training samples (`TORQUE_BUDGET` by default; see the module docstring);
+            None (with `max_torque_noise` None): no budget.
+        max_torque_noise: the torque budget in N·m, for every controller (then `torque_budget` is
+            set to None); a trial whose torque noise exceeds it is infeasible.
         seed: the samplers' seed.
         plugins: {label: "package.module:Class"} of the controllers named by import path.
         engine: "lockstep" (a study's generation of trials × the training samples run as
@@ -77,6 +95,8 @@ class TuneSettings:
     objective: str = "rmse"
     quantile: float | None = None
     max_torque_noise: float | None = None
+    torque_budget: float | None = TORQUE_BUDGET
+    max_failed: int | None = None
     seed: int = 0
     plugins: dict[str, str] = field(default_factory=dict)
     engine: str = "lockstep"
@@ -99,6 +119,11 @@ class TuneSettings:
             checks.real("--quantile", self.quantile, low=0.0, high=1.0, low_open=True)
         if self.max_torque_noise is not None:
             checks.positive("--max-torque-noise", self.max_torque_noise, "N·m")
+            object.__setattr__(self, "torque_budget", None)  # the absolute budget replaces the relative one
+        if self.torque_budget is not None:
+            checks.positive("--torque-budget", self.torque_budget)
+        if self.max_failed is not None:
+            checks.integer("--max-failed", self.max_failed, low=1)
         if self.engine not in ENGINES:
             raise ParameterError(name="--engine", value=self.engine, expected=" or ".join(ENGINES))
         if self.generation is not None:
@@ -107,6 +132,48 @@ class TuneSettings:
     def source(self, label: str) -> str:
         """What builds the controller of `label`: the label itself, or a plug-in's path."""
         return self.plugins.get(label, label)
+
+    @property
+    def constrained(self) -> bool:
+        """Whether the trials have a torque budget (absolute or relative)."""
+        return self.max_torque_noise is not None or self.torque_budget is not None
+
+    @property
+    def failures_allowed(self) -> int:
+        """`max_failed`, or `trials` if None."""
+        return self.trials if self.max_failed is None else self.max_failed
+
+
+def torque_budget(
+    settings: TuneSettings, samples: Sequence[Sample], evaluate_fn: Callable[..., Evaluation] = evaluate
+) -> dict:
+    """The torque budget of a comparison, from the training samples (see the module docstring).
+
+    Returns:
+        {"max_torque_noise_nm": the budget [N·m] or None, "definition": how it was set,
+        "factor", "reference", "reference_torque_noise_nm" (None for an absolute budget)}.
+
+    Raises:
+        ParameterError: the reference diverges at its Table 2 gains on the training samples.
+    """
+    if settings.max_torque_noise is not None or settings.torque_budget is None:
+        definition = "none" if settings.max_torque_noise is None else "absolute (--max-torque-noise)"
+        return {"max_torque_noise_nm": settings.max_torque_noise, "definition": definition, "factor": None,
+                "reference": None, "reference_torque_noise_nm": None}  # fmt: skip
+    evaluation = evaluate_fn(BUDGET_REFERENCE, start_gains(BUDGET_REFERENCE), list(samples))
+    if evaluation.diverged is not None:
+        raise ParameterError(
+            f"the torque budget's reference {BUDGET_REFERENCE} (Table 2) diverged on the training samples "
+            f"({evaluation.diverged}): give --max-torque-noise N·m or --no-torque-budget"
+        )
+    _, noise = evaluation.aggregate(settings.quantile)
+    return {
+        "max_torque_noise_nm": settings.torque_budget * noise,
+        "definition": f"{settings.torque_budget:g} × {BUDGET_REFERENCE}'s Table 2 torque noise on the training samples",
+        "factor": settings.torque_budget,
+        "reference": BUDGET_REFERENCE,
+        "reference_torque_noise_nm": noise,
+    }
 
 
 def tune(
@@ -124,15 +191,15 @@ def tune(
     """Tune every controller of `settings` on the training `samples`; write the results to `out`.
 
     Writes `out/gains.json` (per controller "tuned" and "table2" gain sets, readable by
-    `t3kr reproduce --gains`), `out/tuning.json` (settings, budgets, scores, timing) and
-    `out/trials.csv` (every trial).
+    `t3kr reproduce --gains`), `out/tuning.json` (settings, the torque budget, budgets, scores,
+    convergence, timing) and `out/trials.csv` (every trial).
 
     Args:
         out: output folder (created).
-        settings: controllers, trials, sampler, objective.
+        settings: controllers, trials, sampler, objective, torque budget.
         samples: the training conditions, all run by every trial.
         storage: Optuna storage URL or journal file; `sqlite:///out/study.db` if None.
-        resume: continue the studies in the storage up to `settings.trials` each.
+        resume: continue the studies in the storage up to `settings.trials` completed trials each.
         executor: where trials run (`parallel.executor(...)`); this process if None.
         progress: a tqdm-like factory, or None.
         evaluate_fn: (controller, gains, samples) → `Evaluation`; the simulator by default.
@@ -148,7 +215,7 @@ def tune(
     out.mkdir(parents=True, exist_ok=True)
     url = storage_url(storage, out)
     executor = executor or InProcess()
-    how = ("controllers", "trials", "plugins", "engine", "generation")  # the study records the generation itself
+    how = ("controllers", "trials", "max_failed", "plugins", "engine", "generation")  # the study records the generation itself
     keyed = {key: value for key, value in asdict(settings).items() if key not in how}
     study_settings = {**keyed, "samples": [sample.description() for sample in samples]}
     study_settings = json.loads(json.dumps(study_settings))  # as the storage gives it back (tuples as lists)
@@ -161,35 +228,45 @@ def tune(
                 settings.sampler,
                 settings.objective,
                 settings.seed,
-                starts[name],
+                to_search(settings.source(name), starts[name]),  # enqueued in search coordinates
                 resume,
                 study_settings,
-                constrained=settings.max_torque_noise is not None,
+                constrained=settings.constrained,
             )
             for name in settings.controllers
         }
+        budget = _study_budget(studies, settings, samples, evaluate_fn)
     except BaseException:  # a failed start leaves `out` as it was found, so the retry is not refused
         _restore(out, found)
         raise
-    to_launch = {name: settings.trials - len(evaluated_trials(study)) for name, study in studies.items()}
+    limit = budget["max_torque_noise_nm"]
+    counts = {name: [len(completed_trials(study)), len(failed_trials(study))] for name, study in studies.items()}
+
+    def remaining(name: str) -> int:
+        """Trials the study may still ask: neither its completed nor its failed count is overshot."""
+        completed, failed = counts[name]
+        return max(0, min(settings.trials - completed, settings.failures_allowed - failed))
+
     lockstep = settings.engine == "lockstep" and evaluate_fn is evaluate
     size = settings.generation or (GENERATION if lockstep else batch_size(executor.workers, len(studies)))
     sizes = {name: _study_batch_size(study, size) for name, study in studies.items()}
     # A generation is cut into as many submissions as keep the workers busy beside the other studies.
     parts = batch_size(executor.workers, len(studies)) if lockstep else None
-    bar = progress(total=sum(max(0, n) for n in to_launch.values()), desc="trials") if progress else None
+    to_complete = sum(max(0, settings.trials - completed) for completed, _ in counts.values())
+    bar = progress(total=to_complete, desc="completed trials") if progress else None
     started = time.perf_counter()
-    batches: dict[str, list] = {name: [] for name in studies}  # (trial, future), in trial order
+    batches: dict[str, list] = {name: [] for name in studies}  # (trials, future), in trial order
     finished: dict[str, int] = dict.fromkeys(studies, 0)
     owner: dict = {}  # future -> study name
 
     def launch(name: str) -> None:
         asked = []
-        for _ in range(min(sizes[name], to_launch[name])):
+        for _ in range(min(sizes[name], remaining(name))):
             trial = studies[name].ask()
             gains = suggest(trial, settings.source(name))
-            check_within(settings.source(name), gains)
-            to_launch[name] -= 1
+            _check_point(settings.source(name), trial.params)
+            if trial.user_attrs.get("start"):  # Table 2 itself, not its image through the coordinates
+                gains = dict(starts[name])
             asked.append((trial, gains))
         if parts is None:  # one submission per trial
             chunks = [asked[i : i + 1] for i in range(len(asked))]
@@ -197,7 +274,7 @@ def tune(
             step = math.ceil(len(asked) / parts)
             chunks = [asked[i : i + step] for i in range(0, len(asked), step)]
         for chunk in chunks:
-            trials = [trial for trial, _ in chunk]
+            trials = [(trial, gains) for trial, gains in chunk]
             if parts is None:
                 future = executor.submit(evaluate_fn, settings.source(name), chunk[0][1], list(samples))
             else:
@@ -209,31 +286,34 @@ def tune(
     def tell_batch(name: str) -> None:
         """Tell the batch of `name` in trial order.
 
-        An evaluation that raised is told FAIL (not counted); its error is raised once the
-        whole batch is told.
+        An evaluation that raised is told FAIL (not evaluated: neither completed nor failed);
+        its error is raised once the whole batch is told.
         """
         error: BaseException | None = None
         for trials, future in batches[name]:
             try:
                 result = future.result()
             except BaseException as raised:
-                for trial in trials:
+                for trial, _ in trials:
                     studies[name].tell(trial, state=optuna.trial.TrialState.FAIL)
                 error = error or raised
                 continue
-            for trial, evaluation in zip(trials, result if parts is not None else [result], strict=True):
-                _tell(studies[name], trial, evaluation, settings, optuna)
-                if bar is not None:
+            for (trial, gains), evaluation in zip(trials, result if parts is not None else [result], strict=True):
+                completed = _tell(studies[name], trial, gains, evaluation, settings, limit, optuna)
+                counts[name][0 if completed else 1] += 1
+                if bar is not None and completed:
                     bar.update(1)
         batches[name], finished[name] = [], 0
         if error is not None:
             raise error
 
     try:
-        while owner or max(to_launch.values()) > 0:
+        while True:
             for name in studies:
-                if not batches[name] and to_launch[name] > 0:
+                if not batches[name] and remaining(name) > 0:
                     launch(name)
+            if not owner:
+                break
             name = owner.pop(executor.next_done())
             finished[name] += 1
             if finished[name] == len(batches[name]):
@@ -241,10 +321,29 @@ def tune(
     finally:
         if bar is not None:
             bar.close()
-    results = _results(studies, settings, url, spec, time.perf_counter() - started, sizes)
+    results = _results(studies, settings, url, spec, time.perf_counter() - started, sizes, budget)
     results["engine"] = "lockstep" if lockstep else "single"
     _write(out, results, studies)
     return results
+
+
+def _study_budget(studies: dict, settings: TuneSettings, samples, evaluate_fn) -> dict:
+    """The torque budget stored with the studies (a resumed one keeps its own), else computed and stored."""
+    stored = [study.user_attrs[BUDGET] for study in studies.values() if BUDGET in study.user_attrs]
+    if stored and any(entry != stored[0] for entry in stored):
+        raise ParameterError("the studies in the storage have different torque budgets; use another --out or --storage")
+    budget = stored[0] if stored else json.loads(json.dumps(torque_budget(settings, samples, evaluate_fn)))
+    for study in studies.values():
+        if BUDGET not in study.user_attrs:
+            study.set_user_attr(BUDGET, budget)
+    return budget
+
+
+def _check_point(controller: str, params: dict[str, float]) -> None:
+    """Raise `ParameterError` if a trial's coordinate is outside its bounds (a sampler's bug)."""
+    for name, bounds in search_space(controller).items():
+        if params[name] not in bounds:
+            raise ParameterError(f"{controller}: {name} = {params[name]!r} outside [{bounds.low:g}, {bounds.high:g}]")
 
 
 def _restore(out: Path, found: list[str] | None) -> None:
@@ -281,8 +380,10 @@ def _study_batch_size(study, size: int) -> int:
     return int(stored)
 
 
-def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) -> None:
+def _tell(study, trial, gains: dict, evaluation: Evaluation, settings: TuneSettings, limit, optuna) -> bool:
+    """Tell one trial its evaluation; True if it completed (counts in the budget), False if it diverged."""
     record = {
+        "gains": {key: float(value) for key, value in gains.items()},
         "rmse_x_mm_per_sample": list(evaluation.rmse_x_mm),
         "torque_noise_nm_per_sample": list(evaluation.torque_noise_nm),
         "seconds": evaluation.seconds,
@@ -291,57 +392,84 @@ def _tell(study, trial, evaluation: Evaluation, settings: TuneSettings, optuna) 
     if evaluation.diverged is not None:
         trial.set_user_attr(EVALUATED, record)
         study.tell(trial, state=optuna.trial.TrialState.FAIL)
-        return
+        return False
     rmse, noise = evaluation.aggregate(settings.quantile)
     trial.set_user_attr(EVALUATED, {**record, "rmse_x_mm": rmse, "torque_noise_nm": noise})
-    if settings.max_torque_noise is not None:
-        trial.set_constraint("torque_noise_nm", noise - settings.max_torque_noise)
+    if limit is not None:  # read by TPE and NSGA-II from the trial (Optuna >= 5): > 0 is infeasible
+        trial.set_constraint("torque_noise_nm", noise - limit)
     study.tell(trial, [rmse, noise] if settings.objective == "pareto" else rmse)
+    return True
 
 
 def _results(
-    studies: dict, settings: TuneSettings, url: str, spec: dict | None, seconds: float, sizes: dict[str, int]
+    studies: dict,
+    settings: TuneSettings,
+    url: str,
+    spec: dict | None,
+    seconds: float,
+    sizes: dict[str, int],
+    budget: dict,
 ) -> dict:
-    optuna = require_optuna()
-    complete = optuna.trial.TrialState.COMPLETE
+    limit = budget["max_torque_noise_nm"]
     controllers = {}
     for name, study in studies.items():
+        source = settings.source(name)
         trials = evaluated_trials(study)
+        completed = completed_trials(study)
+        failed = failed_trials(study)
         start = next((t for t in trials if t.user_attrs.get("start")), None)
-        best = best_trials(study, settings.max_torque_noise)
+        best = best_trials(study, limit)
         chosen = min(best, key=lambda t: t.values[0]) if best else None
+        curve = best_so_far(completed, limit)
+        reached = len(completed) >= settings.trials
+        start_noise = scores(start).get("torque_noise_nm") if start else None
         controllers[name] = {
-            "source": settings.source(name),
-            "table2": start_gains(settings.source(name)),
-            "tuned": dict(chosen.params) if chosen else None,
+            "source": source,
+            "table2": start_gains(source),
+            "tuned": _gains(source, chosen) if chosen else None,
             "train_rmse_x_mm": scores(chosen)["rmse_x_mm"] if chosen else None,
             "train_torque_noise_nm": scores(chosen)["torque_noise_nm"] if chosen else None,
             "table2_train_rmse_x_mm": scores(start).get("rmse_x_mm") if start else None,
+            "table2_train_torque_noise_nm": start_noise,
+            "table2_feasible": None if start_noise is None else limit is None or start_noise <= limit,
             "table2_diverged": scores(start)["diverged"] if start else None,
             "best_trial": chosen.number if chosen else None,
-            "trials": len(trials),
-            "failed": sum(t.state != complete for t in trials),
+            "trials": len(completed),
+            "failed": len(failed),
+            "evaluated": len(trials),
+            "infeasible": sum(limit is not None and scores(t)["torque_noise_nm"] > limit for t in completed),
+            "reached_trials": reached,
+            "stopped": None
+            if reached
+            else f"stopped after {len(failed)} diverged trials with {len(completed)} of {settings.trials} completed",
+            "best_so_far": curve,
+            "still_improving": still_improving(curve),
             "evaluation_seconds": sum(scores(t)["seconds"] for t in trials),
-            "trial_points": [
-                [scores(t)["rmse_x_mm"], scores(t)["torque_noise_nm"]] for t in trials if t.state == complete
-            ],
+            "trial_points": [[scores(t)["rmse_x_mm"], scores(t)["torque_noise_nm"]] for t in completed],
             "table2_point": [scores(start)["rmse_x_mm"], scores(start)["torque_noise_nm"]]
             if start and "rmse_x_mm" in scores(start)
             else None,
             "pareto_front": [
-                {"rmse_x_mm": t.values[0], "torque_noise_nm": t.values[1], "gains": dict(t.params)} for t in best
+                {"rmse_x_mm": t.values[0], "torque_noise_nm": t.values[1], "gains": _gains(source, t)} for t in best
             ]
             if settings.objective == "pareto"
             else None,
         }
     return {
         "settings": asdict(settings),
+        "torque_budget": budget,
         "batch_size": sizes,
         "storage": url,
         "training": spec,
         "controllers": controllers,
         "wall_seconds_this_session": seconds,
     }
+
+
+def _gains(controller: str, trial) -> dict[str, float]:
+    """The gains a trial ran with (its record), not its search coordinates."""
+    recorded = scores(trial).get("gains")
+    return dict(recorded) if recorded is not None else from_search(controller, dict(trial.params))
 
 
 def _write(out: Path, results: dict, studies: dict) -> None:
@@ -352,12 +480,17 @@ def _write(out: Path, results: dict, studies: dict) -> None:
     }
     (out / "gains.json").write_text(json.dumps(gains, indent=2))
     (out / "tuning.json").write_text(json.dumps(results, indent=2))
-    lines = ["controller,trial,state,rmse_x_mm,torque_noise_nm,diverged,params"]
+    limit = results["torque_budget"]["max_torque_noise_nm"]
+    lines = ["controller,trial,state,rmse_x_mm,torque_noise_nm,feasible,diverged,params,gains"]
     for name, study in studies.items():
         for trial in evaluated_trials(study):
             rmse = scores(trial).get("rmse_x_mm", math.nan)
             noise = scores(trial).get("torque_noise_nm", math.nan)
+            feasible = "" if math.isnan(noise) else str(limit is None or noise <= limit).lower()
             diverged = (scores(trial)["diverged"] or "").replace(",", ";")
             params = " ".join(f"{key}={value:.6g}" for key, value in trial.params.items())
-            lines.append(f"{name},{trial.number},{trial.state.name},{rmse:.6g},{noise:.6g},{diverged},{params}")
+            ran = " ".join(f"{key}={value:.6g}" for key, value in _gains(results["controllers"][name]["source"], trial).items())
+            lines.append(
+                f"{name},{trial.number},{trial.state.name},{rmse:.6g},{noise:.6g},{feasible},{diverged},{params},{ran}"
+            )
     (out / "trials.csv").write_text("\n".join(lines) + "\n")

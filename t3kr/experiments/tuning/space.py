@@ -2,10 +2,19 @@
 
 Each controller class declares the search bounds of its gains, with their units and
 reasons, in its ``GAIN_SPACE`` (see `t3kr.control.Controller`): the built-in ones in their
-docstrings (IRC and FF-RISE share the numeric bounds of λ, Λ, K_s and β, and FF-ST-SMC
-that of λ, so none gets a wider search than another); a plug-in named
-``"package.module:Class"`` in its own. A controller without ``GAIN_SPACE`` cannot be tuned.
-The study starts at the controller's defaults (Table 2 for the paper's controllers).
+docstrings, a plug-in named ``"package.module:Class"`` in its own. A controller without
+``GAIN_SPACE`` cannot be tuned. The study starts at the controller's defaults (Table 2 for
+the paper's controllers).
+
+Torque-equivalent coordinates: a gain that acts on the torque divided by another gain is
+searched as that quotient, so that no controller gets a wider search in torque units than
+another with a gain of the same role. A class declares them in ``SEARCH_COORDINATES``
+({gain: (divisor, offset)}, coordinate = (gain + offset)/divisor; `t3kr.control.SearchCoordinates`),
+and ``GAIN_SPACE`` then bounds the coordinate. IRC searches (Ks + 1)/α and β/α within
+FF-RISE's bounds of (Ks + 1) and β ([2, 1001] N·m·s/rad, [1e-3, 100] N·m/s), and α on its
+own; iPID Kp/α, Ki/α, Kd/α. The trials' Optuna parameters are the coordinates (`search_space`);
+`from_search` maps them back to the gains the controller runs with, and what the results
+record (gains.json, tuning.json) are those gains.
 
 A gain is one float for every joint (as in Table 2); per-joint gains would multiply the
 dimension by the number of joints for the same budget.
@@ -55,10 +64,30 @@ def start_gains(controller: str) -> dict[str, float]:
     return resolve_controller(controller).start_gains()
 
 
-def search_space(controller: str) -> dict[str, Bounds]:
-    """The bounds of every gain of `controller`, from its class's ``GAIN_SPACE``.
+@dataclass(frozen=True)
+class Coordinate:
+    """One search coordinate of a controller: (gain + offset)/divisor, log-uniform within `bounds`.
 
-    A built-in's space covers every field of its gain set, in the order of the dataclass.
+    Attributes:
+        name: the Optuna parameter: the gain's name, or e.g. "(Ks+1)/alpha", "Ks+1", "beta/alpha".
+        gain: the gain it maps back to.
+        divisor: the gain it is divided by (searched as it is), or None.
+        offset: added to the gain before the division.
+        bounds: the coordinate's bounds (torque-equivalent for a declared coordinate).
+    """
+
+    name: str
+    gain: str
+    divisor: str | None
+    offset: float
+    bounds: Bounds
+
+
+def coordinates(controller: str) -> list[Coordinate]:
+    """The search coordinates of `controller`, one per gain, from ``GAIN_SPACE`` and ``SEARCH_COORDINATES``.
+
+    A built-in's coordinates follow the fields of its gain set; the divisors come first
+    where a coordinate needs one (the order Optuna suggests them in does not matter).
 
     Raises:
         ParameterError: the controller is unknown, declares no ``GAIN_SPACE`` (it cannot be
@@ -71,31 +100,91 @@ def search_space(controller: str) -> dict[str, Bounds]:
             f"controller {choice.source!r} cannot be tuned: its class declares no GAIN_SPACE "
             '(e.g. GAIN_SPACE = {"kp": (1.0, 1e4)}, log-uniform bounds per gain)'
         )
-    if choice.is_plugin:
-        return {name: Bounds(*bounds) for name, bounds in declared.items()}
-    missing = [name for name in choice.start_gains() if name not in declared]
+    if not choice.is_plugin:
+        missing = [name for name in choice.start_gains() if name not in declared]
+        if missing:
+            raise ParameterError(f"{choice.label}: gain {missing[0]!r} has no search bounds in GAIN_SPACE")
+        declared = {name: declared[name] for name in choice.start_gains()}
+    scaled = choice.search_coordinates()
+    found = []
+    for gain, bounds in declared.items():
+        divisor, offset = scaled.get(gain, (None, 0.0))
+        found.append(Coordinate(_coordinate_name(gain, divisor, offset), gain, divisor, offset, Bounds(*bounds)))
+    return found
+
+
+def _coordinate_name(gain: str, divisor: str | None, offset: float) -> str:
+    shifted = gain if offset == 0.0 else f"{gain}{offset:+g}"
+    if divisor is None:
+        return shifted
+    return f"({shifted})/{divisor}" if offset != 0.0 else f"{gain}/{divisor}"
+
+
+def search_space(controller: str) -> dict[str, Bounds]:
+    """{coordinate name: bounds} of `controller`: its gains' own, or their torque-equivalent coordinates'.
+
+    E.g. IRC's {"lam", "Lambda", "(Ks+1)/alpha", "beta/alpha", "alpha"}, FF-RISE's
+    {"lam", "Lambda", "Ks+1", "beta"}: the same bounds for the coordinates of the same role.
+    """
+    return {coordinate.name: coordinate.bounds for coordinate in coordinates(controller)}
+
+
+def to_search(controller: str, gains: dict[str, float]) -> dict[str, float]:
+    """The search coordinates of a gain set {gain: value} (every gain of the controller's space).
+
+    Raises:
+        ParameterError: a gain of the space is missing.
+    """
+    found = coordinates(controller)
+    missing = [coordinate.gain for coordinate in found if coordinate.gain not in gains]
     if missing:
-        raise ParameterError(f"{choice.label}: gain {missing[0]!r} has no search bounds in GAIN_SPACE")
-    return {name: Bounds(*declared[name]) for name in choice.start_gains()}
-
-
-def suggest(trial: Any, controller: str) -> dict[str, float]:
-    """Ask an Optuna trial for every gain of `controller`, log-uniform within its bounds."""
+        raise ParameterError(f"{resolve_controller(controller).source}: gain {missing[0]!r} is missing")
     return {
-        name: trial.suggest_float(name, bounds.low, bounds.high, log=True)
-        for name, bounds in search_space(controller).items()
+        c.name: (gains[c.gain] + c.offset) / (1.0 if c.divisor is None else gains[c.divisor]) for c in found
     }
 
 
+def from_search(controller: str, point: dict[str, float]) -> dict[str, float]:
+    """The gain set {gain: value} of search coordinates {coordinate name: value} (`to_search`'s inverse).
+
+    gain = coordinate × divisor − offset, the divisor's value read from its own coordinate.
+    """
+    found = coordinates(controller)
+    by_gain = {c.gain: c for c in found}
+    gains = {}
+    for c in found:
+        divisor = 1.0 if c.divisor is None else point[by_gain[c.divisor].name]
+        gains[c.gain] = point[c.name] * divisor - c.offset
+    return gains
+
+
+def suggest(trial: Any, controller: str) -> dict[str, float]:
+    """Ask an Optuna trial for every coordinate of `controller`, log-uniform within its bounds; the gains."""
+    point = {
+        name: trial.suggest_float(name, bounds.low, bounds.high, log=True)
+        for name, bounds in search_space(controller).items()
+    }
+    return from_search(controller, point)
+
+
 def check_within(controller: str, gains: dict[str, float]) -> None:
-    """Raise `ParameterError` naming the controller and the first gain outside its bounds (or unknown)."""
-    space = search_space(controller)
+    """Raise `ParameterError` naming the controller and the first gain outside its bounds (or unknown).
+
+    A gain with a search coordinate is checked as that coordinate (e.g. IRC's (Ks + 1)/α).
+    """
+    found = coordinates(controller)
     source = resolve_controller(controller).source
-    for name, value in gains.items():
-        if name not in space:
-            raise ParameterError(f"{source} has no gain {name!r} in its GAIN_SPACE; gains: {', '.join(space)}")
-        if value not in space[name]:
-            bounds = space[name]
+    known = {c.gain for c in found}
+    for name in gains:
+        if name not in known:
+            raise ParameterError(f"{source} has no gain {name!r} in its GAIN_SPACE; gains: {', '.join(known)}")
+    for c in found:
+        if c.gain not in gains or (c.divisor is not None and c.divisor not in gains):
+            continue
+        value = (gains[c.gain] + c.offset) / (1.0 if c.divisor is None else gains[c.divisor])
+        if value not in c.bounds:
+            shown = f"{c.gain} = {gains[c.gain]!r}" + ("" if c.name == c.gain else f" ({c.name} = {value:.6g})")
             raise ParameterError(
-                f"{source}.{name} = {value!r} is outside its search bounds [{bounds.low:g}, {bounds.high:g}]"
+                f"{source}.{shown} is outside its search bounds [{c.bounds.low:g}, {c.bounds.high:g}]"
+                + ("" if c.name == c.gain else f" of {c.name}")
             )

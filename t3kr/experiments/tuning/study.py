@@ -2,15 +2,21 @@
 
 Optuna is imported inside the functions: the toolkit imports without the `tune` extra.
 
-Budget: a trial counts when it was evaluated (its user attribute "evaluation" is set, whether
-it completed or diverged and failed). On `--resume`, trials left RUNNING by a client that
-was stopped are told FAIL without that attribute, so they do not count, and the study
-continues until exactly `trials` trials have been evaluated. One client owns a study at a
-time (ask-and-tell; workers only compute).
+Budget: a trial is evaluated when its user attribute "evaluation" is set; it counts in the
+budget when it also completed (scored, finite: `completed_trials`). A diverged trial is
+evaluated and told FAIL (`failed_trials`): recorded with its message, not counted, and a study
+stops after `max_failed` of them. On `--resume`, trials left RUNNING by a client that was stopped
+are told FAIL without that attribute, so they count as neither, and the study continues until
+exactly `trials` trials have completed (or `max_failed` have diverged). One client owns a study
+at a time (ask-and-tell; workers only compute).
+
+Convergence: `best_so_far` is the best feasible RMSE_x after each completed trial, and
+`still_improving` says whether it fell by more than 1 % over the last third of them.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +30,10 @@ OBJECTIVES = ("rmse", "pareto")
 EVALUATED = "evaluation"
 """User attribute of a trial that counts in the budget: its scores, {"rmse_x_mm": …, "torque_noise_nm": …,
 "rmse_x_mm_per_sample": […], "torque_noise_nm_per_sample": […], "seconds": …, "diverged": message or None}."""
+BUDGET = "torque_budget"
+"""User attribute of a study: its torque budget (`runner.torque_budget`), kept across resumes."""
+IMPROVEMENT = 0.01
+"""`still_improving`: a relative fall of the best RMSE_x larger than this over the last third."""
 BATCH_SIZE = "batch_size"
 """User attribute of a study: the trials it asks at once (`runner.batch_size`), kept across resumes."""
 
@@ -71,8 +81,9 @@ def make_sampler(name: str, objective: str, seed: int, x0: dict[str, float], con
         objective: "rmse" (one objective) or "pareto" (RMSE_x and torque noise).
         seed: sampler seed.
         x0: the start (Table 2); unused (it is the first trial of every study, enqueued).
-        constrained: trials carry a constraint (`--max-torque-noise`, `Trial.set_constraint`), which
-            TPE and NSGA-II use; CMA-ES cannot.
+        constrained: trials carry the torque budget as a constraint (`Trial.set_constraint`,
+            Optuna >= 5: the samplers read it from the trial), which TPE and NSGA-II use;
+            CMA-ES cannot (refused).
 
     Raises:
         ParameterError: an unknown name, or a sampler that cannot do the objective.
@@ -86,7 +97,10 @@ def make_sampler(name: str, objective: str, seed: int, x0: dict[str, float], con
         return optuna.samplers.NSGAIISampler(seed=seed, population_size=20)
     if name == "cmaes":
         if objective == "pareto" or constrained:
-            raise ParameterError("--sampler cmaes has one objective and no constraints: use tpe, nsga2 or random")
+            raise ParameterError(
+                "--sampler cmaes has one objective and no constraints (the torque budget is on by default): "
+                "use tpe, nsga2 or random, or --no-torque-budget"
+            )
         try:
             import cmaes  # noqa: F401
         except ImportError as error:
@@ -108,7 +122,8 @@ def open_study(
 ):
     """Create (or, with `resume`, load) the study of one controller.
 
-    A new study gets `start` (Table 2) enqueued as its first trial. A loaded study must have
+    A new study gets `start` (Table 2, in search coordinates: `space.to_search`) enqueued as its
+    first trial. A loaded study must have
     been made with the same `settings` (sampler, objective, training spec, ...).
 
     Raises:
@@ -152,8 +167,53 @@ def open_study(
 
 
 def evaluated_trials(study) -> list:
-    """The trials that count in the budget (evaluated: completed, or diverged and failed)."""
+    """The evaluated trials (completed, or diverged and failed), in trial order."""
     return [trial for trial in study.get_trials(deepcopy=False) if trial.user_attrs.get(EVALUATED)]
+
+
+def completed_trials(study) -> list:
+    """The trials that count in the budget: evaluated and completed (scored, finite), in trial order."""
+    optuna = require_optuna()
+    return [trial for trial in evaluated_trials(study) if trial.state == optuna.trial.TrialState.COMPLETE]
+
+
+def failed_trials(study) -> list:
+    """The evaluated trials that diverged (told FAIL with their message), in trial order."""
+    optuna = require_optuna()
+    return [trial for trial in evaluated_trials(study) if trial.state == optuna.trial.TrialState.FAIL]
+
+
+def best_so_far(completed: list, max_torque_noise: float | None = None) -> list[float | None]:
+    """The best feasible RMSE_x [mm] after each completed trial (None until a feasible one).
+
+    Args:
+        completed: completed trials in trial order (`completed_trials`).
+        max_torque_noise: the torque budget [N·m]; None: every trial is feasible.
+    """
+    curve: list[float | None] = []
+    best: float | None = None
+    for trial in completed:
+        record = scores(trial)
+        if max_torque_noise is None or record["torque_noise_nm"] <= max_torque_noise:
+            best = record["rmse_x_mm"] if best is None else min(best, record["rmse_x_mm"])
+        curve.append(best)
+    return curve
+
+
+def still_improving(curve: list[float | None], tolerance: float = IMPROVEMENT) -> bool:
+    """Whether a best-so-far curve fell by more than `tolerance` (relative) over its last third.
+
+    The last third is the last ⌈n/3⌉ of the n completed trials; the best before it is compared
+    with the best at the end. A first feasible trial within the last third is an improvement;
+    no feasible trial at all, or an empty curve, is not.
+    """
+    if not curve or curve[-1] is None:
+        return False
+    before_index = len(curve) - math.ceil(len(curve) / 3) - 1
+    before = curve[before_index] if before_index >= 0 else None
+    if before is None:
+        return True
+    return (before - curve[-1]) > tolerance * before
 
 
 def scores(trial) -> dict:
@@ -169,13 +229,11 @@ def _fail_stale(study) -> None:
 
 
 def best_trials(study, max_torque_noise: float | None = None) -> list:
-    """The best evaluated trial (one objective) or the Pareto front (two), feasible ones only."""
-    optuna = require_optuna()
+    """The best completed trial (one objective) or the Pareto front (two), feasible ones only."""
     complete = [
         trial
-        for trial in evaluated_trials(study)
-        if trial.state == optuna.trial.TrialState.COMPLETE
-        and (max_torque_noise is None or scores(trial)["torque_noise_nm"] <= max_torque_noise)
+        for trial in completed_trials(study)
+        if max_torque_noise is None or scores(trial)["torque_noise_nm"] <= max_torque_noise
     ]
     if not complete:
         return []
