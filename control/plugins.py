@@ -265,7 +265,9 @@ def search_coordinates(cls: type, path: str | None = None) -> dict[str, tuple[st
                 "GAIN_SPACE searched as it is"
             )
         if not math.isfinite(offset):
-            raise ParameterError(f"controller {where!r}: SEARCH_COORDINATES[{key!r}] has a non-finite offset {offset!r}")
+            raise ParameterError(
+                f"controller {where!r}: SEARCH_COORDINATES[{key!r}] has a non-finite offset {offset!r}"
+            )
         coordinates[str(key)] = (None if divisor is None else str(divisor), offset)
     return coordinates
 

@@ -1,7 +1,7 @@
 """`t3kr tune`: fair tuning (one Optuna study per controller) and its held-out evaluation.
 
 Writes into the output folder: `study.db` (the default storage), `gains.json` (readable by
-`t3kr reproduce --gains`), `tuning.json`, `trials.csv`, `pareto.png`, and, for the held-out
+`t3kr reproduce --gains`), `tuning.json`, `trials.csv`, `pareto.png`, `best_so_far.png`, and, for the held-out
 evaluation, `heldout.csv`, `heldout.json` and `report.md`.
 """
 
@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 from t3kr import checks
 from t3kr.errors import ParameterError
-from t3kr.experiments.tuning.figures import plot_pareto
+from t3kr.experiments.tuning.figures import plot_best_so_far, plot_pareto
 from t3kr.experiments.tuning.heldout import describe, heldout_rows, paired
 from t3kr.experiments.tuning.parallel import executor
 from t3kr.experiments.tuning.runner import TuneSettings, tune
@@ -75,6 +76,7 @@ def run_tuning(
             spec=spec.as_dict(),
         )  # fmt: skip
         _pareto(out, results)
+        _convergence(out, results)
         heldout = None
         if heldout_samples:
             started = time.perf_counter()
@@ -111,6 +113,12 @@ def _pareto(out: Path, results: dict) -> None:
     plot_pareto(points, out / "pareto.png", title)
 
 
+def _convergence(out: Path, results: dict) -> None:
+    settings = results["settings"]
+    curves = {name: {settings["seed"]: entry["best_so_far"]} for name, entry in results["controllers"].items()}
+    plot_best_so_far(curves, out / "best_so_far.png", f"{settings['sampler']}, seed {settings['seed']}")
+
+
 def _statistics(rows: list[dict], controllers: list[str], gain_sets: dict) -> dict:
     labels = list(gain_sets)
     comparisons = []
@@ -143,20 +151,31 @@ def _generations(results: dict) -> str:
 def _report(results: dict, heldout: dict | None) -> str:
     settings, training = results["settings"], results["training"] or {}
     aggregate = "mean" if settings["quantile"] is None else f"quantile {settings['quantile']}"
+    budget = results.get("torque_budget") or {}
+    limit = budget.get("max_torque_noise_nm")
+    if limit is None:
+        budget_text = "no torque budget"
+    elif budget.get("factor") is not None:
+        budget_text = (
+            f"torque budget {limit:.3g} N·m for every controller ({budget['factor']:g} × {budget['reference']}'s "
+            f"Table 2 torque noise {budget['reference_torque_noise_nm']:.3g} N·m on the training samples)"
+        )
+    else:
+        budget_text = f"torque budget {limit:.3g} N·m for every controller (given)"
     lines = [
         "# Fair tuning",
         "",
-        f"Sampler {settings['sampler']} (seed {settings['seed']}), {settings['trials']} trials per controller "
-        f"(the start first: Table 2's gains, or a plug-in's class defaults, in the rows named Table 2), "
+        f"Sampler {settings['sampler']} (seed {settings['seed']}), {settings['trials']} completed trials per "
+        f"controller (diverged ones recorded, not counted, at most {settings.get('max_failed') or settings['trials']}; "
+        f"the start first: Table 2's gains, or a plug-in's class defaults, in the rows named Table 2), "
         f"objective {settings['objective']} "
         f"({aggregate} of RMSE_x over "
         f"{training.get('samples', '?')} training samples, seed {training.get('seed', '?')}, "
-        f"vary {training.get('vary', {})}, fixed {training.get('fixed', {})})"
-        + (f", torque noise <= {settings['max_torque_noise']} N·m" if settings["max_torque_noise"] else "")
+        f"vary {training.get('vary', {})}, fixed {training.get('fixed', {})}), {budget_text}"
         + f". Study time this session: {results['wall_seconds_this_session']:.0f} s "
         f"({results.get('engine', 'single')} engine, {_generations(results)}).",
         "",
-        "| controller | trials (failed) | train RMSE_x [mm] Table 2 → tuned | tuned gains |",
+        "| controller | completed (diverged, over budget) | train RMSE_x [mm] Table 2 → tuned | tuned gains |",
         "|---|---|---|---|",
     ]
     for name, entry in results["controllers"].items():
@@ -164,10 +183,13 @@ def _report(results: dict, heldout: dict | None) -> str:
         tuned = entry["train_rmse_x_mm"]
         gains = ", ".join(f"{k}={v:.4g}" for k, v in (entry["tuned"] or {}).items()) or "none feasible"
         lines.append(
-            f"| {name} | {entry['trials']} ({entry['failed']}) | "
+            f"| {name} | {entry['trials']} ({entry['failed']}, {entry.get('infeasible', 0)}) | "
             f"{'diverged' if table2 is None else f'{table2:.4f}'} → {'—' if tuned is None else f'{tuned:.4f}'} "
             f"| {gains} |"
         )
+    lines += ["", "Convergence (best feasible RMSE_x over the completed trials, best_so_far.png):", ""]
+    for name, entry in results["controllers"].items():
+        lines.append(f"- {_convergence_line(name, entry, settings['trials'])}")
     if heldout:
         lines += [
             "",
@@ -201,6 +223,20 @@ def _report(results: dict, heldout: dict | None) -> str:
                 f"| {_number(row['wilcoxon_p'], '.2g')} | {_number(row.get('sign_p'), '.2g')} |"
             )
     return "\n".join(lines) + "\n"
+
+
+def _convergence_line(name: str, entry: dict, trials: int) -> str:
+    """One controller's convergence, in words: reached the budget or not, still improving or not."""
+    curve = entry.get("best_so_far") or []
+    done = len(curve)
+    reach = "" if entry.get("reached_trials", True) else f" ({entry['stopped']}: did not reach {trials})"
+    if not curve or curve[-1] is None:
+        return f"{name}: no feasible trial in {done} completed{reach}."
+    last_third = math.ceil(done / 3)
+    before = curve[done - last_third - 1] if done - last_third - 1 >= 0 else None
+    change = "" if before is None else f", {100 * (curve[-1] - before) / before:+.1f} % over the last {last_third}"
+    state = "still improving (> 1 % over the last third)" if entry["still_improving"] else "flat over the last third"
+    return f"{name}: best {curve[-1]:.4g} mm after {done} completed trials{change}: {state}{reach}."
 
 
 def _number(value, form: str = ".3f") -> str:

@@ -56,3 +56,22 @@ def test_tune_takes_the_specs_controllers_unless_told(spec, tmp_path, capsys):
     assert main([*argv, "--out", str(other)]) == 0
     assert sorted(json.loads((other / "gains.json").read_text())) == ["PD"]
     capsys.readouterr()
+
+
+def test_the_torque_budget_options(spec, tmp_path, capsys):
+    base = ["tune", "--train", str(spec), "--controllers", "PD", "--trials", "1", "--heldout-samples", "0"]
+    assert main([*base, "--out", str(tmp_path / "default")]) == 0
+    tuning = json.loads((tmp_path / "default" / "tuning.json").read_text())
+    assert tuning["settings"]["sampler"] == "tpe" and tuning["torque_budget"]["factor"] == 3.0
+    assert tuning["torque_budget"]["max_torque_noise_nm"] > 0
+    assert "did not reach" not in (tmp_path / "default" / "report.md").read_text()
+    for off in (["--no-torque-budget"], ["--max-torque-noise", "none"]):
+        out = tmp_path / off[-1].strip("-")
+        assert main([*base, *off, "--sampler", "cmaes", "--out", str(out)]) == 0
+        assert json.loads((out / "tuning.json").read_text())["torque_budget"]["max_torque_noise_nm"] is None
+    assert main([*base, "--max-torque-noise", "2.5", "--max-failed", "3", "--out", str(tmp_path / "abs")]) == 0
+    tuning = json.loads((tmp_path / "abs" / "tuning.json").read_text())
+    assert tuning["torque_budget"]["max_torque_noise_nm"] == 2.5 and tuning["settings"]["max_failed"] == 3
+    with pytest.raises(SystemExit):  # one budget option at a time
+        main([*base, "--torque-budget", "2", "--no-torque-budget", "--out", str(tmp_path / "both")])
+    capsys.readouterr()

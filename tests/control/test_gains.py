@@ -18,7 +18,7 @@ from t3kr.errors import ParameterError
 
 STRICT = {  # fields that must be > 0
     RiseGains: ["lam", "Ks"],
-    IrcGains: ["lam", "Ks", "alpha"],
+    IrcGains: ["lam", "alpha"],  # Ks > -1: tests/experiments/test_tuning_protocol.py
     StSmcGains: ["K1", "lam"],
     IpidGains: ["Kp", "Kd", "alpha"],
     PdGains: ["Kp", "Kd"],

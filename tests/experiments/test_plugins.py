@@ -112,7 +112,7 @@ def test_pd_ct_ipid_and_a_plugin_tune_on_the_simulator(foreign_controllers, tmp_
 
     samples = draw_samples(make_spec({"scenario": 1, "samples": 1, "fixed": {"duration": 0.2}}))
     path = f"{foreign_controllers}:TestsPd"
-    settings = TuneSettings(("PD", "CT", "iPID", path), 3, sampler="random")
+    settings = TuneSettings(("PD", "CT", "iPID", path), 3, sampler="random", max_failed=50, torque_budget=None)
     result = tune(tmp_path, settings, samples, storage=str(tmp_path / "study.log"))
     for label in ("PD", "CT", "iPID", "tests-pd"):
         entry = result["controllers"][label]

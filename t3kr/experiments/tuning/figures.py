@@ -1,7 +1,8 @@
-"""The Pareto figure: RMSE_x against the torque's high-frequency RMS, every controller's trials."""
+"""The tuning figures: the Pareto trials (RMSE_x against torque noise) and the best-so-far curves."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -47,4 +48,47 @@ def plot_pareto(points: dict[str, dict], path: Path, title: str = "") -> Path:
     path = Path(path)
     figure.savefig(path, dpi=120)
     plt.close(figure)
+    return path
+
+
+def plot_best_so_far(
+    curves: dict[str, dict[int, list[float | None]]], path: Path, title: str = "", *, axes=None
+) -> Path:
+    """Best-so-far curves: the best feasible RMSE_x after each completed trial, one line per study.
+
+    Args:
+        curves: {controller: {seed: [best RMSE_x after completed trial 1, 2, ... [mm], None
+            before the first feasible one]}}; one colour per controller, one line per seed.
+        path: PNG to write.
+        title: figure title.
+        axes: draw on these matplotlib axes (the caller saves the figure; `path` is then
+            not written); None: a new figure saved at `path`.
+
+    Returns:
+        `path`.
+    """
+    own = axes is None
+    figure = None
+    if own:
+        figure, axes = plt.subplots(figsize=(7.5, 5.0))
+    for index, (name, by_seed) in enumerate(curves.items()):
+        color = COLORS.get(name, f"C{index}")
+        for number, (_, curve) in enumerate(sorted(by_seed.items())):
+            values = [math.nan if value is None else value for value in curve]
+            label = name if number == 0 else None
+            if len(by_seed) > 1 and number == 0:
+                label = f"{name} ({len(by_seed)} seeds)"
+            axes.plot(range(1, len(values) + 1), values, color=color, lw=1.5, alpha=0.85, label=label,
+                      drawstyle="steps-post")  # fmt: skip
+    axes.set_yscale("log")
+    axes.set_xlabel("completed trials")
+    axes.set_ylabel("best feasible RMSE_x so far [mm] (training conditions)")
+    axes.set_title(title or "Tuning convergence: best so far")
+    axes.grid(True, which="both", alpha=0.3)
+    axes.legend(fontsize=8)
+    path = Path(path)
+    if own and figure is not None:
+        figure.tight_layout()
+        figure.savefig(path, dpi=120)
+        plt.close(figure)
     return path

@@ -215,7 +215,8 @@ def tune(
     out.mkdir(parents=True, exist_ok=True)
     url = storage_url(storage, out)
     executor = executor or InProcess()
-    how = ("controllers", "trials", "max_failed", "plugins", "engine", "generation")  # the study records the generation itself
+    # Not compared on resume; the study records its generation itself.
+    how = ("controllers", "trials", "max_failed", "plugins", "engine", "generation")
     keyed = {key: value for key, value in asdict(settings).items() if key not in how}
     study_settings = {**keyed, "samples": [sample.description() for sample in samples]}
     study_settings = json.loads(json.dumps(study_settings))  # as the storage gives it back (tuples as lists)
@@ -489,7 +490,8 @@ def _write(out: Path, results: dict, studies: dict) -> None:
             feasible = "" if math.isnan(noise) else str(limit is None or noise <= limit).lower()
             diverged = (scores(trial)["diverged"] or "").replace(",", ";")
             params = " ".join(f"{key}={value:.6g}" for key, value in trial.params.items())
-            ran = " ".join(f"{key}={value:.6g}" for key, value in _gains(results["controllers"][name]["source"], trial).items())
+            ran_with = _gains(results["controllers"][name]["source"], trial)
+            ran = " ".join(f"{key}={value:.6g}" for key, value in ran_with.items())
             lines.append(
                 f"{name},{trial.number},{trial.state.name},{rmse:.6g},{noise:.6g},{feasible},{diverged},{params},{ran}"
             )

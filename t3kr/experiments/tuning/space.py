@@ -139,9 +139,7 @@ def to_search(controller: str, gains: dict[str, float]) -> dict[str, float]:
     missing = [coordinate.gain for coordinate in found if coordinate.gain not in gains]
     if missing:
         raise ParameterError(f"{resolve_controller(controller).source}: gain {missing[0]!r} is missing")
-    return {
-        c.name: (gains[c.gain] + c.offset) / (1.0 if c.divisor is None else gains[c.divisor]) for c in found
-    }
+    return {c.name: (gains[c.gain] + c.offset) / (1.0 if c.divisor is None else gains[c.divisor]) for c in found}
 
 
 def from_search(controller: str, point: dict[str, float]) -> dict[str, float]:
