@@ -61,6 +61,21 @@ def _with_fixed(samples: list, fixed: dict) -> list:
     return [dataclasses.replace(s, conditions=dataclasses.replace(s.conditions, **fixed)) for s in samples]
 
 
+def board_budget(folder: ResultFolder, spec: LeaderboardSpec, board: str, samples: list) -> dict:
+    """The board's torque budget: one number for every entry, group and seed (`tuning.runner.torque_budget`).
+
+    Measured once on the plain training samples (an entry with its own model does not move it)
+    and written with the board, so a resumed leaderboard keeps it.
+    """
+    from t3kr.experiments.tuning.runner import TuneSettings, torque_budget
+
+    name = f"{board}/torque_budget.json"
+    if not folder.done(name):
+        settings = TuneSettings(controllers=(spec.entries[0].controller,), trials=spec.trials, **spec.tuning)
+        folder.write_text(name, json.dumps(torque_budget(settings, samples)))
+    return json.loads(folder.path(name).read_text())
+
+
 def _tune_board(folder: ResultFolder, spec: LeaderboardSpec, board: str, samples: list, pool, progress) -> dict:
     """Every group's studies for every seed; {(entry label, seed): its `tune` entry}."""
     from t3kr.experiments.tuning.runner import TuneSettings, tune
@@ -69,11 +84,13 @@ def _tune_board(folder: ResultFolder, spec: LeaderboardSpec, board: str, samples
     groups: dict[str, list[Entry]] = {}
     for entry in spec.entries:
         groups.setdefault(entry.group, []).append(entry)
+    budget = board_budget(folder, spec, board, samples)["max_torque_noise_nm"]
+    options = {**spec.tuning, "max_torque_noise": budget, "torque_budget": None}
     found: dict[tuple[str, int], dict] = {}
     for seed in range(spec.seeds):
         for group, entries in groups.items():
             settings = TuneSettings(
-                controllers=tuple(entry.controller for entry in entries), trials=spec.trials, seed=seed, **spec.tuning
+                controllers=tuple(entry.controller for entry in entries), trials=spec.trials, seed=seed, **options
             )
             where = folder.path(f"{board}/tuning/{group}/seed_{seed}/results")
             results = tune(
@@ -179,8 +196,9 @@ def _tuning_summary(spec: LeaderboardSpec, tuned: dict) -> dict:
             if curve is None:  # the completed trials' running best
                 curve = np.minimum.accumulate([point[0] for point in result["trial_points"]]).tolist()
             seeds[seed] = {
-                "completed": result["trials"] - result["failed"],
+                "completed": result["trials"],
                 "failed": result["failed"],
+                "reached_trials": result.get("reached_trials"),
                 "best_so_far": curve,
                 "still_improving": result.get("still_improving"),
                 "tuned": result["tuned"],
@@ -250,7 +268,7 @@ def run_leaderboard(
                 "entries": entry_statistics(values, reference),
                 "wins": win_matrix({name: metrics["rmse_x_mm"] for name, metrics in values.items()}),
                 "tuning": _tuning_summary(spec, tuned),
-                "budget": _budget(tuned),
+                "torque_budget": board_budget(folder, spec, board, samples),
                 "seconds": time.perf_counter() - board_started,
             }
             write_board(folder, board, boards[board], rows, values)
@@ -264,8 +282,3 @@ def run_leaderboard(
     write_summary(folder, record)
     folder.commit()
     return record
-
-
-def _budget(tuned: dict) -> dict:
-    """The torque budgets the studies used, by entry and seed, if they recorded one [N·m]."""
-    return {f"{label} seed {seed}": result.get("torque_budget_nm") for (label, seed), result in tuned.items()}

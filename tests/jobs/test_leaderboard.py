@@ -57,6 +57,13 @@ def test_a_tiny_leaderboard_writes_a_complete_record(tmp_path):
     assert board["reference"] == "FF-RISE · tuned"
     for seeds in board["tuning"].values():
         assert set(seeds) == {0, 1}
+        assert all(row["completed"] + row["failed"] >= 2 or row["reached_trials"] is False for row in seeds.values())
+    budget = board["torque_budget"]["max_torque_noise_nm"]
+    assert budget > 0 and board["torque_budget"]["reference"] == "FF-RISE"
+    studies = list((out / "s1" / "tuning").glob("*/seed_*/results/tuning.json"))
+    assert len(studies) == 2
+    for study in studies:  # one budget for all
+        assert json.loads(study.read_text())["torque_budget"]["max_torque_noise_nm"] == budget
     for name in ("report.md", "leaderboard.json", "s1/ecdf.png", "s1/wins.png", "s1/best_so_far.png"):
         assert (out / name).stat().st_size > 0
     assert "| rank | entry |" in (out / "report.md").read_text()

@@ -77,14 +77,15 @@ def ranked_table(board: dict) -> list[str]:
 
 def tuning_lines(board: dict) -> list[str]:
     """One line per entry: completed and failed trials per seed, and whether the best still moved."""
-    lines = ["| entry | completed trials per seed | failed per seed | best still moving over the last third |",
-             "|---|---|---|---|"]  # fmt: skip
+    lines = ["| entry | completed trials per seed | failed per seed | seeds short of the budget "
+             "| best still moving over the last third |", "|---|---|---|---|---|"]  # fmt: skip
     for label, seeds in board["tuning"].items():
         moving = [seed for seed, row in seeds.items() if row["still_improving"]]
         unknown = all(row["still_improving"] is None for row in seeds.values())
+        short = [str(seed) for seed, row in seeds.items() if row.get("reached_trials") is False]
         lines.append(
             f"| {label} | {', '.join(str(row['completed']) for row in seeds.values())} | "
-            f"{', '.join(str(row['failed']) for row in seeds.values())} | "
+            f"{', '.join(str(row['failed']) for row in seeds.values())} | {', '.join(short) or 'none'} | "
             + ("not recorded" if unknown else (f"seeds {', '.join(map(str, moving))}" if moving else "no seed"))
             + " |"
         )
@@ -101,7 +102,9 @@ def board_section(name: str, board: dict) -> list[str]:
         f"{training.get('scenario', 'of its task')}, preset {training.get('preset')}; held-out: "
         f"{board['heldout_samples']} samples drawn with seed {board['heldout_seed']}. Intervals: hierarchical "
         "bootstrap (the tuning seeds, then the conditions). A run that did not finish counts as worse than any "
-        f"that did. Board time {board['seconds']:.0f} s.",
+        f"that did. Torque budget {_number(board['torque_budget']['max_torque_noise_nm'], 3)} N·m "
+        f"({board['torque_budget']['definition']}), the same for every entry and seed. "
+        f"Board time {board['seconds']:.0f} s.",
         "",
         *ranked_table(board),
         "",
