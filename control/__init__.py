@@ -34,7 +34,17 @@ from .ipid import IpidController, IpidGains, PidState, pid_step
 from .irc import IrcController, IrcGains
 from .lanes import VECTORISED_CLASSES, LaneBatch, LaneController, PerLane, stack_controllers
 from .mfc import ModelFreeController, mfc_input
-from .model import DynamicsModel, TrajectoryDynamicsModel, check_model, feedforward_torque, gravity_torque
+from .model import (
+    DynamicsModel,
+    LaneDynamicsModel,
+    LaneInverseDynamics,
+    StateDynamicsModel,
+    TrajectoryDynamicsModel,
+    check_model,
+    feedforward_torque,
+    gravity_torque,
+    state_terms,
+)
 from .pd import PdController, PdGains, pd_torque
 from .plugins import (
     CONTROLLER_NAMES,
@@ -67,6 +77,8 @@ __all__ = [
     "JointReference",
     "LaneBatch",
     "LaneController",
+    "LaneDynamicsModel",
+    "LaneInverseDynamics",
     "ModelFreeController",
     "PdController",
     "PdGains",
@@ -77,6 +89,7 @@ __all__ = [
     "StSmcGains",
     "StSmcState",
     "VECTORISED_CLASSES",
+    "StateDynamicsModel",
     "TrajectoryDynamicsModel",
     "UltraLocalEstimator",
     "algebraic_weights",
@@ -100,6 +113,7 @@ __all__ = [
     "st_smc_initial_state",
     "st_smc_step",
     "stack_controllers",
+    "state_terms",
     "start_up_estimate",
     "zoh_input_weights",
 ]

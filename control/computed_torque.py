@@ -11,7 +11,7 @@ import numpy as np
 
 from ._validation import Gains, GainSpace, GainValue
 from .base import _TrackingBase
-from .model import DynamicsModel, check_model
+from .model import DynamicsModel, LaneDynamicsModel, LaneInverseDynamics, StateTerms, check_model, state_terms
 from .reference import JointReference
 
 
@@ -58,13 +58,22 @@ def computed_torque(
         Torque [N·m], shape (n,).
     """
     v = qdd_d + gains.Kd * e1_dot + gains.Kp * e1
-    return model.M(q) @ v + model.C(q, qd) @ qd + model.G(q)
+    return _torque(state_terms(model), q, qd, v)
+
+
+def _torque(terms: StateTerms, q: np.ndarray, qd: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """M(q) v + C(q, q̇) q̇ + G(q), the three terms from one call of `terms`."""
+    mass, coriolis, gravity = terms(q, qd)
+    return mass @ v + coriolis @ qd + gravity
 
 
 class ComputedTorqueController(_TrackingBase[ComputedTorqueGains]):
     """τ = M(q)(q̈_d + Kd ė1 + Kp e1) + C(q, q̇)q̇ + G(q), the model evaluated every step.
 
-    Its cost per step is dominated by the three model evaluations.
+    Its cost per step is dominated by the model's evaluation: one call of its
+    `dynamics(q, qd)` if it has one (`StateDynamicsModel`), else of M, C and G. In lanes,
+    all lanes' models are evaluated by one call when lane 0's model offers it for them
+    (`LaneDynamicsModel`), else one evaluation per lane as a lone controller makes.
 
     Args:
         model: dynamics model.
@@ -86,31 +95,43 @@ class ComputedTorqueController(_TrackingBase[ComputedTorqueGains]):
         super().__init__()
         self.model = model
         self.gains = ComputedTorqueGains() if gains is None else gains
+        self._terms: StateTerms = state_terms(model)
+        self._lane_terms: list[StateTerms] | None = None
         self._lane_models: list[DynamicsModel] | None = None
+        self._batched: LaneInverseDynamics | None = None
 
     def _on_reset(self, reference: JointReference) -> None:
         check_model(self.model, reference.q[0], reference.qd[0])
+        self._terms = state_terms(self.model)
 
     def _on_reset_lanes(self, reference: JointReference, lanes: Sequence[Any]) -> None:
         self._lane_models = [lane.model for lane in lanes]
+        self._lane_terms = [state_terms(model) for model in self._lane_models]
+        first = self._lane_models[0]
+        self._batched = first.lane_inverse_dynamics(self._lane_models) if isinstance(first, LaneDynamicsModel) else None
 
     def _on_keep_lanes(self, index: np.ndarray) -> None:
         self._lane_models = [self._lane_models[j] for j in index]  # type: ignore[index]  # set at reset
+        self._lane_terms = [self._lane_terms[j] for j in index]  # type: ignore[index]  # set at reset
+        self._batched = None if self._batched is None else self._batched.take(index)
 
     def step(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Torque for sample k (see :class:`~t3kr.control.Controller`)."""
         e1, e1_dot = self._errors(k, q, qd)
-        if self._lane_models is None:
-            return computed_torque(self.model, self.gains, q, qd, self._qdd_d[k], e1, e1_dot)
-        return self._lane_torques(q, qd, self._qdd_d[k] + self.gains.Kd * e1_dot + self.gains.Kp * e1)
+        v = self._qdd_d[k] + self.gains.Kd * e1_dot + self.gains.Kp * e1
+        if self._lane_terms is None:
+            return _torque(self._terms, q, qd, v)
+        if self._batched is not None:
+            return self._batched(q, qd, v)
+        return self._lane_torques(q, qd, v)
 
     def _lane_torques(self, q: np.ndarray, qd: np.ndarray, v: np.ndarray) -> np.ndarray:
         """τ_j = M_j(q_j)v_j + C_j(q_j, q̇_j)q̇_j + G_j(q_j) for each lane j, each by its own model.
 
-        The models are the lanes' own objects, with no batched evaluation: one call of
-        each per lane, as a lone controller makes; the outer loop v is computed for all lanes.
+        One evaluation of each lane's model, as a lone controller makes; the outer loop v
+        is computed for all lanes.
         """
         tau = np.empty(self._shape)
-        for j, model in enumerate(self._lane_models):  # type: ignore[arg-type]  # set at reset
-            tau[j] = model.M(q[j]) @ v[j] + model.C(q[j], qd[j]) @ qd[j] + model.G(q[j])
+        for j, terms in enumerate(self._lane_terms):  # type: ignore[arg-type]  # set at reset
+            tau[j] = _torque(terms, q[j], qd[j], v[j])
         return tau

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -43,6 +44,65 @@ class TrajectoryDynamicsModel(Protocol):
     def inverse_dynamics_along(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """τ = M(q)q̈ + C(q, q̇)q̇ + G(q) [N·m], shape (N, n), for q, q̇, q̈ of shape (N, n)."""
         ...
+
+
+@runtime_checkable
+class StateDynamicsModel(Protocol):
+    """A model that gives M, C and G at one state in one evaluation (optional).
+
+    Computed torque uses it when the model has it: one evaluation per step instead of three.
+    """
+
+    def dynamics(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M (n, n) [kg·m²], C (n, n) [kg·m²/s], G (n,) [N·m]) at q [rad] and q̇ [rad/s], shape (n,)."""
+        ...
+
+
+class LaneInverseDynamics(Protocol):
+    """The inverse dynamics of B models (one per lane) at B states, in one call.
+
+    Built by a lane model's `lane_inverse_dynamics` (see :class:`LaneDynamicsModel`).
+    """
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """τ_j = M_j(q_j)q̈_j + C_j(q_j, q̇_j)q̇_j + G_j(q_j) [N·m], shape (B, n), inputs of shape (B, n)."""
+        ...
+
+    def take(self, index: np.ndarray) -> LaneInverseDynamics:
+        """The same for the lanes `index` only (distinct lane numbers, in their new order)."""
+        ...
+
+
+@runtime_checkable
+class LaneDynamicsModel(Protocol):
+    """A model that can evaluate itself and other models as lanes, all at once (optional).
+
+    Computed torque in lanes uses it when lane 0's model has it and accepts every lane's
+    model; it falls back to one evaluation per lane otherwise.
+    """
+
+    def lane_inverse_dynamics(self, models: Sequence[object]) -> LaneInverseDynamics | None:
+        """The lanes' inverse dynamics, lane j by `models[j]`; None if it cannot take them all."""
+        ...
+
+
+StateTerms = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+"""(q, q̇) -> (M, C, G) of one model at one state."""
+
+
+def state_terms(model: DynamicsModel) -> StateTerms:
+    """(q, q̇) -> (M(q), C(q, q̇), G(q)): the model's `dynamics` if it has one, else M, C and G.
+
+    The two give the same numbers for a model whose `dynamics` is what M, C and G return
+    (the T3KR's: M and G do not depend on the rates it is evaluated at).
+    """
+    if isinstance(model, StateDynamicsModel):
+        return model.dynamics
+
+    def terms(q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return model.M(q), model.C(q, qd), model.G(q)
+
+    return terms
 
 
 def check_model(model: object, q: np.ndarray, qd: np.ndarray) -> None:
@@ -119,13 +179,23 @@ def gravity_torque(model: DynamicsModel, reference: JointReference) -> np.ndarra
         model: joint-space dynamics model.
         reference: desired motion, N samples of n joints.
 
+    By the model's `inverse_dynamics_along` at rest (q̇ = q̈ = 0) if it has one
+    (`TrajectoryDynamicsModel`), else sample by sample with G.
+
     Returns:
         Gravity torque [N·m], shape (N, n), read-only.
 
     Raises:
-        ParameterError: the model returns wrong shapes or a non-finite torque.
+        ParameterError: the model lacks M, C or G, returns wrong shapes or a non-finite torque.
     """
     q = reference.q
+    if isinstance(model, DynamicsModel) and isinstance(model, TrajectoryDynamicsModel):
+        rest = np.zeros_like(q)
+        with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample
+            tau = np.array(model.inverse_dynamics_along(q, rest, rest), dtype=float)
+        if tau.shape != q.shape:
+            raise ParameterError(f"model.inverse_dynamics_along must have shape {q.shape}, got {tau.shape}")
+        return _checked(tau, "gravity torque")
     check_model(model, q[0], reference.qd[0])
     tau = np.empty_like(q)
     with np.errstate(over="ignore", invalid="ignore"):  # reported below, with the sample

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import cast
 
 import numpy as np
@@ -15,6 +16,7 @@ from t3kr.model.build import build_closed_loop_model
 from t3kr.model.dynamics_along import TrajectoryDynamics, as_samples
 from t3kr.model.feedforward_regressor import dynamic_parameters, reference_regressor
 from t3kr.model.kinematics import Kinematics
+from t3kr.model.lane_inverse_dynamics import LaneInverseDynamics
 from t3kr.model.parameters import RobotParameters
 from t3kr.model.single_state import SingleStateDynamics
 
@@ -210,6 +212,19 @@ class T3KR:
         theta = dynamic_parameters(self.closed_loop.model, self._gravity_model.model)
         regressor = reference_regressor(self.closed_loop, self._gravity_model, self.assembly, (q, qd, qdd), theta)
         return regressor.torque(theta)
+
+    def lane_inverse_dynamics(self, models: Sequence[object]) -> LaneInverseDynamics | None:
+        """The inverse dynamics of `models` (one per lane, this one among them or not) in one call.
+
+        τ_j = M_j(q_j)q̈_j + C_j(q_j, q̇_j)q̇_j + G_j(q_j), each model's own terms (its gravity
+        from its true weights, as `dynamics`), by the lanes' closed form compiled with numba;
+        computed torque in lanes uses it (the controllers' `LaneDynamicsModel`).
+
+        Returns:
+            A `LaneInverseDynamics`, or None when the models are not all `T3KR`s of this
+            geometry the closed form takes, or numba is not installed.
+        """
+        return LaneInverseDynamics.of(models)
 
     def M(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia [kg·m²] at q, shape (4, 4)."""
