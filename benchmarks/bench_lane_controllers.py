@@ -8,8 +8,8 @@ controllers steps all B lanes per call, each lane on its own toy model, its gain
 differing lane by lane (or all equal: "same gains"). The table gives the batch's µs per
 lane and per step, and that cost as a fraction of the floor. No plant is in the loop:
 the measured states are fixed arrays, so only the controllers' own cost is timed.
-Computed torque calls each lane's model in a loop (a model has no batched interface):
-its figure is the model's.
+Computed torque calls each lane's toy model in a loop (the toy model has no batched
+interface, `LaneDynamicsModel`): its figure is the model's.
 """
 
 from __future__ import annotations

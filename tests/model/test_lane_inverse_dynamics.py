@@ -10,7 +10,6 @@ from t3kr.control.base import shifted_reference
 from t3kr.errors import T3KRError
 from t3kr.experiments.scenarios import Scenario
 from t3kr.model.lane_inverse_dynamics import LaneInverseDynamics
-from t3kr.model.robot import T3KR
 
 RTOL = 1e-9
 """Agreement asked of the closed form with a model's own `dynamics`, relative to the largest torque."""
