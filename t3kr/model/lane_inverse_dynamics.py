@@ -12,7 +12,7 @@ answer or raises the error that names the state.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -31,8 +31,8 @@ from t3kr.model.lane_tables import (
     lane_tables,
 )
 
-if TYPE_CHECKING:
-    from t3kr.model.robot import T3KR
+T3KR = Any
+"""A `t3kr.model.robot.T3KR` (not imported: the robot imports this module)."""
 
 
 class LaneInverseDynamics:
@@ -68,19 +68,15 @@ class LaneInverseDynamics:
         self._status = np.zeros(n_lanes, dtype=np.int64)
 
     @classmethod
-    def of(cls, models: Sequence[object]) -> LaneInverseDynamics | None:
+    def of(cls, models: Sequence[T3KR]) -> LaneInverseDynamics | None:
         """The lanes' inverse dynamics, or None if the compiled kernel cannot take them all.
 
-        It takes `T3KR` models of one geometry, gravity along −z and mass only on the bodies
-        the closed form has (the T3KR's own); it needs numba.
+        It takes `T3KR` models (the caller checks the type) of one geometry, gravity along −z
+        and mass only on the bodies the closed form has (the T3KR's own); it needs numba.
         """
-        from t3kr.model.robot import T3KR
-
         if not lanes_inverse_numba.COMPILED or not models:
             return None
-        if not all(isinstance(model, T3KR) for model in models):
-            return None
-        robots: list[T3KR] = list(models)  # type: ignore[arg-type]  # checked above
+        robots = list(models)
         geometry = robots[0].params.geometry
         if any(robot.params.geometry != geometry for robot in robots):
             return None

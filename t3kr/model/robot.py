@@ -224,6 +224,8 @@ class T3KR:
             A `LaneInverseDynamics`, or None when the models are not all `T3KR`s of this
             geometry the closed form takes, or numba is not installed.
         """
+        if not all(isinstance(model, T3KR) for model in models):
+            return None
         return LaneInverseDynamics.of(models)
 
     def M(self, q: np.ndarray) -> np.ndarray:

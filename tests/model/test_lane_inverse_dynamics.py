@@ -81,7 +81,7 @@ def test_models_of_another_kind_are_declined(models):
         pass
 
     assert models[0].lane_inverse_dynamics([models[0], Other()]) is None
-    assert LaneInverseDynamics.of([]) is None
+    assert LaneInverseDynamics.of([]) is None and models[0].lane_inverse_dynamics([]) is None
 
 
 def test_computed_torque_in_lanes_equals_each_lane_alone(scenario, models):
