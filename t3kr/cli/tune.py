@@ -24,7 +24,7 @@ def _torque_noise(text: str) -> float | str:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from t3kr.experiments.tuning.runner import TuneSettings
+    from t3kr.experiments.tuning.settings import TuneSettings
     from t3kr.experiments.tuning.study import require_optuna
     from t3kr.experiments.tuning.training import load_spec
     from t3kr.jobs.tune import run_tuning

@@ -62,12 +62,12 @@ def _with_fixed(samples: list, fixed: dict) -> list:
 
 
 def board_budget(folder: ResultFolder, spec: LeaderboardSpec, board: str, samples: list) -> dict:
-    """The board's torque budget: one number for every entry, group and seed (`tuning.runner.torque_budget`).
+    """The board's torque budget: one number for every entry, group and seed (`tuning.settings.torque_budget`).
 
     Measured once on the plain training samples (an entry with its own model does not move it)
     and written with the board, so a resumed leaderboard keeps it.
     """
-    from t3kr.experiments.tuning.runner import TuneSettings, torque_budget
+    from t3kr.experiments.tuning.settings import TuneSettings, torque_budget
 
     name = f"{board}/torque_budget.json"
     if not folder.done(name):
