@@ -118,6 +118,19 @@ def _code_text(source: str, tree: ast.AST) -> str:
     return "\n".join(kept)
 
 
+@functools.lru_cache(maxsize=1024)
+def _parsed(name: str, path: Path, stamp: tuple[int, int]) -> tuple[frozenset[str], str]:
+    """(the names a module imports, its code text), read once per file version (`stamp`: mtime, size)."""
+    source = path.read_text(encoding="utf-8")
+    tree = ast.parse(source, filename=str(path))
+    return frozenset(_imports(tree, name, path.name == "__init__.py")), _code_text(source, tree)
+
+
+def _read(name: str, path: Path) -> tuple[frozenset[str], str]:
+    status = path.stat()
+    return _parsed(name, path, (status.st_mtime_ns, status.st_size))
+
+
 def _closure(entries: Iterable[str]) -> dict[str, Path]:
     """Every toolkit module the entries import, directly or not: {name: file}."""
     pending: list[tuple[str, Path]] = []
@@ -138,8 +151,7 @@ def _closure(entries: Iterable[str]) -> dict[str, Path]:
         if name in seen:
             continue
         seen[name] = path
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        for imported in _imports(tree, name, path.name == "__init__.py"):
+        for imported in _read(name, path)[0]:
             found = _resolve(imported)
             if found is not None and found[0] not in seen:
                 pending.append(found)
@@ -158,8 +170,7 @@ def code_digest(entries: Iterable[str]) -> str:
     """
     digest = hashlib.sha256()
     for name, path in sorted(_closure(entries).items()):
-        source = path.read_text(encoding="utf-8")
-        digest.update(f"{name}\n{_code_text(source, ast.parse(source))}\n".encode())
+        digest.update(f"{name}\n{_read(name, path)[1]}\n".encode())
     description = _roots().get(DESCRIPTION)
     if description is not None:
         for path in sorted(description.rglob("*")):

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from t3kr import checks
 from t3kr.errors import ParameterError
+from t3kr.experiments.provenance import provenance
 from t3kr.experiments.tuning.figures import plot_best_so_far, plot_pareto
 from t3kr.experiments.tuning.heldout import describe, heldout_rows, paired
 from t3kr.experiments.tuning.parallel import executor
@@ -88,6 +89,7 @@ def run_tuning(
             rows = heldout_rows(pool, gain_sets, draw_samples(spec, heldout_seed, heldout_samples), settings.engine)
             heldout = _statistics(rows, list(results["controllers"]), gain_sets)
             heldout.update(seed=heldout_seed, samples=heldout_samples, seconds=time.perf_counter() - started)
+            heldout["provenance"] = provenance(["t3kr.jobs.tune"])
             _write_rows(out / "heldout.csv", rows)
             (out / "heldout.json").write_text(json.dumps(heldout, indent=2))
     report = _report(results, heldout)

@@ -21,6 +21,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from t3kr.errors import ParameterError
+from t3kr.experiments.provenance import provenance
 from t3kr.experiments.tuning.objective import Evaluation, evaluate, evaluate_generation
 from t3kr.experiments.tuning.parallel import InProcess
 from t3kr.experiments.tuning.settings import (
@@ -341,6 +342,7 @@ def _results(
         "training": spec,
         "controllers": controllers,
         "wall_seconds_this_session": seconds,
+        "provenance": provenance(["t3kr.experiments.tuning.runner"]),
     }
 
 
