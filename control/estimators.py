@@ -1,32 +1,18 @@
 """Estimators of the ultra-local model's unknown term F (ν = 2), as FIR filters.
 
 The ultra-local model is q̈ = F + αU (paper eq. 1, 10). An estimator here is a
-pair of FIR weight vectors applied to the last m measured outputs y = q and the
-last m − 1 inputs U that were held over the periods between them:
+pair of FIR weight vectors applied to the last m measured outputs y = q [rad] and the
+last m − 1 inputs U [N·m] that were held over the periods between them:
 
-    F̂(k) = Σ_j w_y[j] y(k − m + 1 + j) − α Σ_i w_u[i] U(k − m + 1 + i)
+    F̂(k) = Σ_j w_y[j] y(k − m + 1 + j) − α Σ_i w_u[i] U(k − m + 1 + i)   [rad/s²]
 
-(oldest sample first). The first sum is the estimate of q̈; the second is the
-"αU(k − 1)" of eq. 2, taken over the inputs that the q̈ estimate actually sees.
+(oldest sample first). Two designs are offered: :class:`FiniteDifference` (the backward
+second difference, m = 3, with eq. 2's input term αU(k − 1) by default) and
+:class:`Algebraic` (the Mboup–Join–Fliess estimator for ν = 2 over a window
+T = (m − 1)dt). The algebraic weights, and the finite differences with input_term="held",
+are exact on the sampled ultra-local model with F constant and U held over each period.
 
-Two designs are offered:
-
-- :class:`FiniteDifference`: the backward second difference (m = 3), with the
-  input term of eq. 2 as written (αU(k − 1)) by default.
-- :class:`Algebraic`: the Mboup–Join–Fliess algebraic estimator for ν = 2 over a
-  window T = (m − 1)dt,
-  F̂ = (60/T⁵)∫[(T−σ)² − 4σ(T−σ) + σ²] y(σ)dσ − (30α/T⁵)∫(T−σ)²σ² u(σ)dσ,
-  σ = 0 the oldest sample, σ = T now.
-
-Discretisation (algebraic, and finite differences with input_term="held"): the
-output weights are exact on quadratics (Σw_y = 0, Σw_y σ = 0, Σw_y σ² = 2); the
-input weights are derived from them so that the estimate is exact, to round-off,
-on the sampled ultra-local model q̈ = F + αU with F constant and U held over each
-period (zero-order hold), for any input sequence. For the algebraic kernel this
-"matched" input weighting differs from integrating the (T−σ)²σ² kernel over each
-hold interval by at most 9 % of the largest weight at m = 5, 2.5 % at m = 11 and
-0.7 % at m = 21; at m = 3 the two coincide, and the algebraic estimator with
-m = 3 is exactly the second difference.
+Derivation: docs/theory.md#discretisation-of-the-f-estimators
 """
 
 from __future__ import annotations
@@ -234,7 +220,7 @@ class Algebraic:
 
     The estimate is, in effect, that of F at the middle of the window: a delay of
     about T/2 = (window − 1)dt/2. Longer windows filter noise better and narrow
-    the range of α that keeps IRC stable (DESIGN §3).
+    the range of α that keeps IRC stable (see docs/design.md#stability-of-irc).
 
     Start-up: see :class:`UltraLocalEstimator`; from the third sample the window
     grows, one sample at a time (3, 4, ..., window samples, each with its own

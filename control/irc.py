@@ -44,7 +44,7 @@ class IrcController(ModelFreeController[IrcGains]):
     Args:
         gains: IRC gains; default Table 2 (λ=150, Λ=0.3, Ks=22, β=2.5, α=1.6).
         estimator: F estimator: :class:`FiniteDifference` (default), :class:`Algebraic`,
-            or one of their names. DESIGN §3: α = 1.6 is expected to diverge with
+            or one of their names. docs/design.md#stability-of-irc: α = 1.6 is expected to diverge with
             an algebraic window of more than a few samples; retune α for it.
 
     Gain space (``GAIN_SPACE``, log-uniform, one value for every joint; λ, Λ, Ks and β

@@ -43,7 +43,7 @@ class ExcitationLimits:
     The box is the workspace region used throughout the toolkit's studies; the speed
     and acceleration limits are those of the Scenario 1 task (3 m/s, 4.2 G) with some
     margin; the torque limit is the peak torque that task already asks of the drives
-    at gear ratio 1 (the 28.9 N·m motor limit is far below it, DESIGN §2).
+    at gear ratio 1 (the 28.9 N·m motor limit is far below it, docs/design.md#gear-ratio).
 
     Attributes:
         centre: centre of the box and mean pose of the motion [m, m, m, rad], shape (4,).

@@ -2,7 +2,7 @@
 
 The ground-truth plant (`T3KRPlant`, the closed-loop Pinocchio model with bar forearms)
 tracks a reference under a controller built on the nominal model the researcher has
-before identifying (the Codourey model with the paper's 25% inertia error, DESIGN §2):
+before identifying (the Codourey model with the paper's 25% inertia error, docs/design.md#inertia-error):
 computed torque by default. The encoders add white noise; the torques are recorded as
 the drives apply them (`Measurements`).
 """

@@ -3,7 +3,7 @@
 For every sample of X = [x, y, z, ψ], Ẋ, Ẍ [m, rad and their rates]:
 
     q  = IK(X)                         (closed form, elbow-out, as `Kinematics.inverse`)
-    q̇  = B⁻¹ A Ẋ                       (from A Ẋ = B q̇, DESIGN §1.2)
+    q̇  = B⁻¹ A Ẋ                       (from A Ẋ = B q̇, docs/design.md#velocities-and-jacobians)
     q̈  = B⁻¹ (A Ẍ + Ȧ Ẋ − Ḃ q̇)        (its time derivative)
     Y  = Y(q, q̇, q̈)                    (`CodoureyModel.regressor_fn`, τ = Y θ)
 

@@ -1,6 +1,6 @@
 """α of IRC against the F estimator: finite differences and algebraic windows.
 
-DESIGN §3: the ultra-local loop is stable only for 1/(αM) inside a band whose lower edge
+docs/design.md#stability-of-irc: the ultra-local loop is stable only for 1/(αM) inside a band whose lower edge
 rises with the estimator's delay; Table 2's α = 1.6 was tuned with another estimator.
 This scan keeps Table 2's RISE gains and varies α (paper §5.4, steps i–ii) on
 Scenario 1, seed 0, reporting RMSE_x, the torque noise and the time at the torque limit, or

@@ -1,23 +1,14 @@
 """The plant of any closed-loop robot: its tree under the closures, integrated in time.
 
-Integration scheme. The state is the full tree (q, v); each step of length h is one
-classical Runge–Kutta 4 step (`t3kr.engine.integration.rk4_step`) of
-v̇ = constraintDynamics(q, v, τ) with the actuator efforts held, and every
-`projection_interval` steps the state is projected back onto the closed mechanism by the
-robot's `Assembler`: the actuated positions and rates are kept, the passive joints follow
-from the integrated ones (so the assembly mode is kept) and v = S q̇_a. Why:
+The state is the full tree (q, v). Each step of length h is one RK4 step
+(`t3kr.engine.integration.rk4_step`) of v̇ = constraintDynamics(q, v, τ) with the actuator
+efforts held; every `projection_interval` steps the robot's `Assembler` projects the state
+back onto the closed mechanism (actuated positions and rates kept, passive joints re-solved
+from the integrated ones, v = S q̇_a), so the closure residual stays at round-off for any run
+length. Every robot gets joint friction (`JointFriction`, evaluated at every RK4 stage), an
+external wrench on the end frame, and payload changes during a run.
 
-- RK4 is fourth-order accurate for the smooth, non-stiff dynamics of a rigid mechanism
-  with an effort held over a control period: one step per 1 ms conserves the energy of
-  a passive robot to ~1e-9 relative, at four `constraintDynamics` calls per step;
-- the projection removes the drift of any integrator of the index-1 (acceleration
-  level) constrained dynamics: the closure residual stays at round-off for any run
-  length, with no Baumgarte gains to tune; between projections it grows by round-off;
-- the actuated coordinates are the mechanism's minimal coordinates, so keeping them in
-  the projection is exactly integrating the reduced dynamics M_a q̈ = τ − C_a q̇ − G_a.
-
-Features every robot gets: joint friction (`JointFriction`, evaluated at every RK4 stage),
-an external wrench on the end frame, and payload changes during a run.
+Derivation: docs/theory.md#integration-of-the-closed-loop-plant
 """
 
 from __future__ import annotations

@@ -14,6 +14,8 @@
   C_a = Sᵀ (C S + M Ṡ), Ṡ[pas] = −J̃_p⁻¹ U_rᵀ J̇ S, G_a = Sᵀ g.
 
 It satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G` of q_a).
+
+Derivation: docs/theory.md#reduced-dynamics-by-nullspace-projection
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ class Conditions:
         inertia_error: factor on the inertias of the controllers' model (1.25 = the
             paper's 25%); the payload is unknown to the model.
         saturation: clip torques at the actuator limit (28.9 N·m × gear ratio).
-        gear_ratio: reducer ratio N (1 = Table 1 read literally, DESIGN §2).
+        gear_ratio: reducer ratio N (1 = Table 1 read literally, docs/design.md#gear-ratio).
         ff_model: the feedforward model: "pinocchio" (the closed-loop model with the
             inertia error), "codourey" (the CasADi model with the same error) or
             "identified" (parameters from `t3kr.identification`, given as `identified_theta`).

@@ -1,6 +1,6 @@
 """Named sets of conditions: the paper's plant and a T3KR-like industrial one.
 
-- "paper": today's conditions (DESIGN §2): direct drive (N = 1), no friction, ideal drives,
+- "paper": today's conditions (docs/design.md#the-paper-preset): direct drive (N = 1), no friction, ideal drives,
   white encoder noise only, 50/100/150 g objects, saturation off. `t3kr reproduce`'s default.
 - "realistic": what a real T3KR would add, each value below with its source or [ours].
 

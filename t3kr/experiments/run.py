@@ -64,7 +64,7 @@ AT_LIMIT_TOLERANCE = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class Indices:
-    """Performance indices of one run (DESIGN §4).
+    """Performance indices of one run (docs/design.md#indices).
 
     Attributes:
         rmse_x_mm: Cartesian RMSE of the TCP position (eq. 14) [mm].

@@ -1,4 +1,4 @@
-"""The Codourey virtual-work model of the T3KR in CasADi (DESIGN §1.3, Codourey IJRR 1998).
+"""The Codourey virtual-work model of the T3KR in CasADi (docs/design.md#the-codourey-model, Codourey IJRR 1998).
 
     M(q) = I_b I + Jᵀ M_x J,    C(q, q̇) = Jᵀ M_x J̇,
     G(q) = −k cos q + Jᵀ (0, 0, g m_g, 0),

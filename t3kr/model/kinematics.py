@@ -1,6 +1,6 @@
 """Closed-form inverse kinematics, Newton forward kinematics and the Jacobians of the T3KR.
 
-Notation (DESIGN §1.2), all in the base frame (z up, base plane z = 0):
+Notation (docs/design.md#geometry), all in the base frame (z up, base plane z = 0):
 
 - pose X = [x, y, z, ψ]: TCP position P [m] and plate rotation ψ about z [rad];
 - actuator i sits at A_i = R_b (cos α_i, sin α_i, 0) with axis u_i = (−sin α_i, cos α_i, 0);

@@ -24,7 +24,7 @@ STANDARD_GRAVITY_G = 9.81
 
 @dataclass(frozen=True)
 class Geometry:
-    """Kinematic geometry of the Quattro-type layout (DESIGN §1.2) [ours, lengths from Table 1].
+    """Kinematic geometry of the Quattro-type layout (docs/design.md#geometry) [ours, lengths from Table 1].
 
     Attributes:
         base_radius: radius of the circle of actuator axes in the base plane z = 0 [m].
@@ -191,7 +191,7 @@ class Drive:
 
     Attributes:
         gear_ratio: N, joint angle = motor angle / N; the joint sees N·τ_motor and the
-            rotor inertia reflected as N²·I_act. 1 reads Table 1 literally (DESIGN §2).
+            rotor inertia reflected as N²·I_act. 1 reads Table 1 literally (docs/design.md#gear-ratio).
         motor_torque_limit: peak motor torque [N·m] (Table 1: 28.9).
     """
 

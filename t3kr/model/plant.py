@@ -1,12 +1,14 @@
 """The ground-truth plant of the T3KR: the closed-loop engine's plant with its accelerators.
 
-`T3KRPlant` is a `t3kr.engine.plant.ClosedLoopPlant` on the T3KR's tree (see that module
-for the integration scheme: RK4 of `constraintDynamics`, projection onto the closures
-every `projection_interval` steps). What is the T3KR's here is only what the engine is
-given: the closed-form projection (`ClosedFormAssembly`: Newton on the four closures for
-the pose, every passive joint and rate in closed form), the TCP's virtual x, y, z, ψ
-joints as the plate's pose and the place of the plate wrench, the elbows as the passive
-joints with friction, and the parameters' payload.
+`T3KRPlant` is a `t3kr.engine.plant.ClosedLoopPlant` on the T3KR's tree (integration
+scheme: RK4 of `constraintDynamics`, projection onto the closures every
+`projection_interval` steps). What is the T3KR's here is only what the engine is given:
+the closed-form projection (`ClosedFormAssembly`: Newton on the four closures for the
+pose, every passive joint and rate in closed form), the TCP's virtual x, y, z, ψ joints
+as the plate's pose and the place of the plate wrench, the elbows as the passive joints
+with friction, and the parameters' payload.
+
+Derivation: docs/theory.md#integration-of-the-closed-loop-plant
 """
 
 from __future__ import annotations

@@ -31,7 +31,7 @@ class T3KR:
     also satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G`).
 
     Args:
-        params: robot parameters; the defaults (Table 1 and DESIGN §1.2) if None.
+        params: robot parameters; the defaults (Table 1 and docs/design.md#geometry) if None.
 
     Example:
         >>> robot = T3KR()

@@ -1,32 +1,15 @@
 """Reduced dynamics of the T3KR at one state, for the API's `T3KR.dynamics(q, q̇)`.
 
-The batched path (`t3kr.model.dynamics_along`) pays numpy's per-call overhead on every
-small array; at one state that is ~0.6 ms. Here the closed mechanism is one CasADi SX
-Function of (q, q̇), evaluated through its buffer (no conversion of the arguments):
+M_a (4, 4) [kg·m²], C_a (4, 4) [kg·m²/s] and G_a (4,) [N·m] at one state (q [rad], q̇ [rad/s],
+shape (4,) each), from two CasADi SX Functions: the closed mechanism (the pose by an unrolled
+Newton, the nullspace S and Ṡ by automatic differentiation, the checks folded into one accept
+flag), then the projection of Pinocchio's M, C, g of the tree without its constant branches:
+M_a = Sᵀ M S, C_a = Sᵀ (C S + M Ṡ), G_a = Sᵀ g. A state whose checks fail (closure residual,
+conditioning of A, serial margin, assembly mode, finite inputs) is left to the batched path
+(`t3kr.model.dynamics_along`), which raises the error that names it. Both Functions are built
+once per process and shared by every model of the same geometry (`SharedBuilds`).
 
-- the pose X by Newton on the four closures, unrolled `NEWTON_ITERATIONS` times from the
-  linearisation of x, y, z at the central pose, ψ = 0 (a function of q alone: no call
-  depends on an earlier one);
-- the tree's configuration c(q, X) from the closed-form chain formulas of
-  `Assembly.assemble`, and S = ∂c/∂q + ∂c/∂X J by automatic differentiation with J a free
-  symbol, Ṡ likewise with J̇ a free symbol; J = A⁻¹B and J̇ = A⁻¹(Ḃ − ȦJ) from one inverse
-  of A;
-- the checks: the closure residual, the Hadamard ratio of A, the serial margin, the
-  assembly mode and finite inputs, folded into one accept flag.
-
-Pinocchio then gives M, C and g (`crba`, `computeCoriolisMatrix`,
-`computeGeneralizedGravity`) of the tree without its constant branches: the branches whose
-M and g do not depend on the state and whose C is zero (the subplates' and the TCP's
-prismatic joints and ψ, found once by sampling), which leaves the four arms. A second SX
-Function reads Pinocchio's `data.M`, `data.C`, `data.g` in place, adds the constant
-branches and projects: M_a = Sᵀ M S, C_a = Sᵀ (C S + M Ṡ), G_a = Sᵀ g. A state whose
-checks fail is left to the batched path, which raises the error that names it.
-
-Both Functions are built once per process and shared by every model (`SharedBuilds`): the
-mechanism depends on the geometry and the tree's joint layout only (~60 ms to build), the
-projection on which entries are constant, their values (which depend on the inertias)
-being inputs. A new model of a known geometry then costs ~2 ms (the sampling of the
-constant structure, the reduced trees and the buffers).
+Derivation: docs/theory.md#reduced-dynamics-at-one-state
 """
 
 from __future__ import annotations

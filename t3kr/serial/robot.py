@@ -9,7 +9,7 @@ work on copies), its visual `GeometryModel`, the package folders of its meshes, 
 effector frame, the joint limits and a home configuration. `SerialDynamics` is the
 `DynamicsModel` (M, C, G) that model-based controllers take, built with Pinocchio's
 `crba`, `computeCoriolisMatrix` and `computeGeneralizedGravity`; it can carry the same
-kind of error as the T3KR's controller model (DESIGN §5.5): a factor on the inertial
+kind of error as the T3KR's controller model (docs/design.md#inertia-error): a factor on the inertial
 terms, true weights, payload unknown.
 """
 

@@ -85,7 +85,7 @@ def test_previous_input_term_is_eq_2_literally():
 
 @pytest.mark.parametrize(("m", "tolerance"), [(5, 0.10), (11, 0.03), (21, 0.01), (41, 0.003)])
 def test_input_weights_approach_the_continuous_kernel(m, tolerance):
-    # (30/T⁵)∫(T−σ)²σ² dσ over each hold interval, DESIGN §3.
+    # (30/T⁵)∫(T−σ)²σ² dσ over each hold interval, docs/theory.md#discretisation-of-the-f-estimators.
     dt = 1e-3
     T = (m - 1) * dt
     edges = np.arange(m) * dt

@@ -3,7 +3,7 @@
 A sample's draw depends only on (seed, sample index, field name): each varied field has its
 own `numpy.random.SeedSequence([seed, index, crc32(name)])`, and the noise seed of its runs
 comes from `SeedSequence([seed, index])`. So a campaign's table does not depend on the number
-of workers, the order of completion, or which other fields vary (DESIGN §6.2), and every
+of workers, the order of completion, or which other fields vary (docs/design.md#paired-design), and every
 controller of a sample runs on the same conditions and the same noise sequence.
 """
 

@@ -1,4 +1,4 @@
-"""Campaign statistics (DESIGN §6.2): per controller, and paired against a reference.
+"""Campaign statistics (docs/design.md#campaign-statistics): per controller, and paired against a reference.
 
 Per controller, over its runs that finished ("ok") and have the metric (not NaN: a run whose
 torque limit is not known has no `time_at_limit`): median, mean, IQR (75th − 25th percentile)

@@ -4,7 +4,7 @@ The held-out samples are the training spec drawn with another seed. Every gain s
 every sample with the same noise (a paired design), and the report gives, per gain set, the
 median, IQR and 90th percentile of RMSE_x, and, paired against a reference, the median of the
 per-sample ratio with a 95% interval, the win rate, the Wilcoxon signed-rank p-value of the log
-ratios and the sign test's: the campaign's statistics (`t3kr.experiments.campaign.statistics`, DESIGN §6.2),
+ratios and the sign test's, the statistics of `t3kr.experiments.campaign.statistics` (docs/design.md#paired-statistics),
 a gain set in the role of a campaign's controller. A diverged run counts as a loss.
 """
 

@@ -100,7 +100,7 @@ def executor(workers: int = 1, scheduler: str | None = None, verbose: bool = Fal
 
     One worker and no scheduler evaluate in this process; otherwise a Dask `LocalCluster`
     on 127.0.0.1 (processes, one thread each, dashboard on 127.0.0.1, its link printed on
-    stderr) or a `Client(scheduler)`: one code path for both (DESIGN §6.3).
+    stderr) or a `Client(scheduler)`: one code path for both (docs/design.md#one-code-path-for-any-cluster).
 
     Unless `verbose`, distributed's own log records are silenced but for the critical ones.
 

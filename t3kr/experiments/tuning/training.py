@@ -2,7 +2,7 @@
 
 The tuner sees conditions only through `draw_samples(spec, seed)`: a list of `Sample`
 (the task's source, `Conditions`, task parameters, noise seed), sample i drawn by the campaign's paired sampling (it
-depends only on the seed and i, DESIGN §6.2). The spec is a campaign file (`t3kr campaign`'s
+depends only on the seed and i, docs/design.md#paired-design). The spec is a campaign file (`t3kr campaign`'s
 TOML): its `samples` are the training conditions every trial runs; the held-out set is the
 same spec drawn with another seed (and, optionally, another number of samples). The spec's
 task is any a campaign takes (`scenario`, `task = "package.module:callable"`, `[robot]` with
