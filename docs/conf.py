@@ -8,6 +8,7 @@ from __future__ import annotations
 import importlib.metadata
 import os
 import re
+import sys
 
 from sphinx.application import Sphinx
 
@@ -61,15 +62,18 @@ nitpicky = False
 html_theme = "furo"
 html_title = f"T3KR {release}"
 
-# Gallery of examples/: the fast scripts are run (their output and figures shown), the others
-# (control_ur5.py, 14 s and more with --tune) are shown without running. Figures are captured from
-# matplotlib when each script ends. Environment T3KR_DOCS_RUN_ALL=1 runs every example.
-_run_pattern = r".*\.py" if os.environ.get("T3KR_DOCS_RUN_ALL") else r"/(throw_at_4g|plot_[a-z_]+)\.py$"
+# Gallery of examples/: every example runs during the build (each takes 2-15 s, about 45 s in
+# all), its printed output shown. Figures are captured from matplotlib when each script ends;
+# the scripts that print tables only name a committed thumbnail (`sphinx_gallery_thumbnail_path`,
+# made by docs/make_figures.py). Environment T3KR_DOCS_RUN_NONE=1 runs none (a quick build).
+_run_pattern = r"^$" if os.environ.get("T3KR_DOCS_RUN_NONE") else r"/[a-z0-9_]+\.py$"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # gallery_argv, named in the conf below
 sphinx_gallery_conf = {
     "examples_dirs": "../examples",
     "gallery_dirs": "gallery",
     "filename_pattern": _run_pattern,
     "ignore_pattern": r"__init__\.py",
+    "reset_argv": "gallery_argv.reset_argv",
     "download_all_examples": False,
     "abort_on_example_error": True,
     "min_reported_time": 1,

@@ -22,6 +22,8 @@ IRC's improvement is given against the best gain set of each of the paper's base
 Run: python examples/control_ur5.py [--seeds 3] [--gains paper transferred] [--tune 30] [--save runs/]
 """
 
+# sphinx_gallery_thumbnail_path = "_static/thumbnails/control_ur5.png"
+
 from __future__ import annotations
 
 import argparse

@@ -22,6 +22,8 @@ saved runs the same way).
 Run: python examples/delta3.py [--controllers IRC FF-RISE] [--replay delta3.html]
 """
 
+# sphinx_gallery_thumbnail_path = "_static/thumbnails/delta3.png"
+
 from __future__ import annotations
 
 import argparse
@@ -43,7 +45,7 @@ PLANT_STEP = 1e-3
 
 def main(argv: list[str] | None = None) -> int:
     """Run the example; returns the exit status."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0])
     parser.add_argument(
         "--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC", "iPID"],
         choices=["IRC", "FF-RISE", "FF-ST-SMC", "iPID", "CT", "PD"], help="controllers (labels)",

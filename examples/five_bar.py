@@ -20,6 +20,8 @@ saved runs the same way).
 Run: python examples/five_bar.py [--closure 3d|6d] [--controllers IRC FF-RISE] [--replay five_bar.html]
 """
 
+# sphinx_gallery_thumbnail_path = "_static/thumbnails/five_bar.png"
+
 from __future__ import annotations
 
 import argparse
@@ -42,7 +44,7 @@ PLANT_STEP = 2.5e-4
 
 def main(argv: list[str] | None = None) -> int:
     """Run the example; returns the exit status."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0])
     parser.add_argument("--closure", choices=list(FILES), default="3d", help="point (3d) or weld (6d) closure")
     parser.add_argument(
         "--controllers", nargs="+", default=["IRC", "FF-RISE", "FF-ST-SMC", "iPID"],

@@ -8,6 +8,8 @@ error), then prints the RMSE indices and where each thrown object lands.
 Run: python examples/throw_at_4g.py [--controllers irc ff-rise ff-st-smc] [--seed 0]
 """
 
+# sphinx_gallery_thumbnail_path = "_static/thumbnails/throw_at_4g.png"
+
 from __future__ import annotations
 
 import argparse

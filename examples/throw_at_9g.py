@@ -8,6 +8,8 @@ would bring each controller's peak motor torque under the limit is printed too.
 Run: python examples/throw_at_9g.py [--controllers irc ff-rise ff-st-smc] [--seed 0]
 """
 
+# sphinx_gallery_thumbnail_path = "_static/thumbnails/throw_at_9g.png"
+
 from __future__ import annotations
 
 import argparse

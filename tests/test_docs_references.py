@@ -177,9 +177,8 @@ def test_anchors_are_computed_as_myst_does(heading: str, anchor: str) -> None:
 
 def test_slugs_agree_with_myst_on_every_heading() -> None:
     slugs = pytest.importorskip("myst_parser.slugs", reason="needs the docs extra (myst-parser)")
-    titles = [
-        heading_text(title) for page in sorted(DOCS.glob("*.md")) for _, title in _headings(page.read_text().splitlines())
-    ]
+    pages = sorted(DOCS.glob("*.md"))
+    titles = [heading_text(title) for page in pages for _, title in _headings(page.read_text().splitlines())]
     assert len(titles) > 30
     for title in titles:
         assert github_slug(title) == slugs.github_slugify(title), title

@@ -1,19 +1,13 @@
 """Any closed-loop robot: a URDF tree plus a closure file, in its actuated coordinates.
 
-`t3kr.engine.loading.load_closed_loop(urdf, closures)` gives a `ClosedLoopRobot`:
-
-- **mobility** from the rank r of the closure Jacobian J (m × nv) at an assembled
-  configuration (the URDF's neutral one, assembled by Newton if it is not): the
-  mechanism has nv − r degrees of freedom, which must equal the number of actuated
-  joints. Redundant rows (m > r) are fine;
-- **assembly** by an `Assembler` (`t3kr.engine.assembly`): Newton on the closures by
-  default, or a robot's closed form plugged in (the T3KR's);
-- **nullspace**: with J = U Σ Vᵀ, the r independent rows J̃ = U_rᵀ J; v = S q̇_a with
-  S[act] = I, S[pas] = −J̃_p⁻¹ J̃_a (J̃_p is r × r, since r = nv − n_a);
-- **reduced dynamics** (`t3kr.engine.dynamics`): M_a = Sᵀ M S,
-  C_a = Sᵀ (C S + M Ṡ), Ṡ[pas] = −J̃_p⁻¹ U_rᵀ J̇ S, G_a = Sᵀ g.
-
-It satisfies the controllers' `DynamicsModel` protocol (`M`, `C`, `G` of q_a).
+`t3kr.engine.loading.load_closed_loop(urdf, closures)` gives a `ClosedLoopRobot`: its
+**mobility** nv − r from the rank r of the closure Jacobian J (m × nv; redundant rows are
+fine) at an assembled configuration, which must equal the number of actuated joints; its
+**assembly** by an `Assembler` (`t3kr.engine.assembly`: Newton on the closures by default, or
+a robot's closed form, the T3KR's); the **nullspace** v = S q̇_a (S[act] = I, S[pas] =
+−J̃_p⁻¹ J̃_a over r independent rows J̃ of J); the **reduced dynamics** M_a = Sᵀ M S,
+C_a = Sᵀ (C S + M Ṡ), G_a = Sᵀ g (`t3kr.engine.dynamics`). It satisfies the controllers'
+`DynamicsModel` protocol (`M`, `C`, `G` of q_a).
 
 Derivation: docs/theory.md#reduced-dynamics-by-nullspace-projection
 """
