@@ -248,6 +248,7 @@ def run_leaderboard(
     folder = ResultFolder(
         out, tool="t3kr leaderboard", config={"spec": spec.as_dict()}, overwrite=overwrite, resume=resume
     )
+    made_by = provenance(["t3kr.jobs.leaderboard"])  # the code at the start: the code that runs
     started = time.perf_counter()
     boards = {}
     with executor(workers, scheduler, verbose) as pool:
@@ -275,7 +276,7 @@ def run_leaderboard(
     record = {
         "spec": spec.as_dict(),
         "boards": boards,
-        "provenance": provenance(["t3kr.jobs.leaderboard"]),
+        "provenance": made_by,
         "wall_seconds_this_session": time.perf_counter() - started,
         "workers": workers if scheduler is None else scheduler,
     }
