@@ -131,15 +131,15 @@ def _read(name: str, path: Path) -> tuple[frozenset[str], str]:
     return _parsed(name, path, (status.st_mtime_ns, status.st_size))
 
 
-def _closure(entries: Iterable[str]) -> dict[str, Path]:
+def _closure(entries: Iterable[str], root: Path | None = None) -> dict[str, Path]:
     """Every toolkit module the entries import, directly or not: {name: file}."""
     pending: list[tuple[str, Path]] = []
     for entry in entries:
         if entry.endswith(".py"):
-            path = Path(entry)
+            path = Path(root or Path.cwd()) / entry
             if not path.is_file():
                 raise ParameterError(f"provenance entry {entry!r}: no such script")
-            pending.append((f"script:{path.as_posix()}", path))
+            pending.append((f"script:{entry}", path))
         else:
             found = _resolve(entry)
             if found is None:
@@ -158,18 +158,19 @@ def _closure(entries: Iterable[str]) -> dict[str, Path]:
     return seen
 
 
-def code_digest(entries: Iterable[str]) -> str:
+def code_digest(entries: Iterable[str], root: Path | None = None) -> str:
     """SHA-256 of the code the entries run (module docstring), the robot descriptions included.
 
     Args:
         entries: module names ("t3kr.jobs.leaderboard") or script paths ("studies/realism.py",
-            relative to the working directory or absolute; its name is part of the digest as given).
+            relative to `root` or absolute; its name is part of the digest as given).
+        root: the folder relative script paths start from (the working directory if None).
 
     Raises:
         ParameterError: an entry is neither a module of the toolkit nor a script.
     """
     digest = hashlib.sha256()
-    for name, path in sorted(_closure(entries).items()):
+    for name, path in sorted(_closure(entries, root).items()):
         digest.update(f"{name}\n{_read(name, path)[1]}\n".encode())
     description = _roots().get(DESCRIPTION)
     if description is not None:
@@ -189,12 +190,13 @@ def _git(*arguments: str) -> str | None:
         return None
 
 
-def provenance(entries: Iterable[str], command: str | None = None) -> dict:
+def provenance(entries: Iterable[str], command: str | None = None, root: Path | None = None) -> dict:
     """What made a record: its command, the commit (None outside a git checkout), the code digest.
 
     Args:
         entries: the entry points whose code the record depends on (see `code_digest`).
         command: the command line; this process's own if None.
+        root: the folder relative script entries start from (the working directory if None).
     """
     entries = list(entries)
     if command is None:
@@ -206,14 +208,14 @@ def provenance(entries: Iterable[str], command: str | None = None) -> dict:
         "commit": _git("rev-parse", "HEAD"),
         "uncommitted_changes": None if status is None else bool(status),
         "entries": entries,
-        "code_digest": code_digest(entries),
+        "code_digest": code_digest(entries, root),
         "python": platform.python_version(),
         "written": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
 
 
-def is_current(record: dict) -> bool:
-    """Whether a record's `provenance` digest is that of today's code.
+def is_current(record: dict, root: Path | None = None) -> bool:
+    """Whether a record's `provenance` digest is that of today's code (scripts found from `root`).
 
     Raises:
         ParameterError: the record has no provenance (made before records carried one).
@@ -221,4 +223,4 @@ def is_current(record: dict) -> bool:
     stored = record.get("provenance") if isinstance(record, dict) else None
     if not isinstance(stored, dict) or "code_digest" not in stored or "entries" not in stored:
         raise ParameterError("the record has no provenance (code_digest and entries): regenerate it")
-    return code_digest(stored["entries"]) == stored["code_digest"]
+    return code_digest(stored["entries"], root) == stored["code_digest"]

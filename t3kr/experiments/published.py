@@ -16,7 +16,8 @@ root (the folder of the Markdown file's `.git`, or the current folder). Views (`
 - `headline DIR`: one row per board: its three best entries and IRC's place;
 - `campaign DIR`: a campaign's per-controller table (`summary.json`);
 - `tuning DIR`: the held-out table of a tuning folder (`heldout.json`);
-- `reproduce DIR`: Table 3 from a `t3kr reproduce` folder (`results.json`).
+- `reproduce DIR`: Table 3 from a `t3kr reproduce` folder (`results.json`);
+- `study FILE NAME`: table NAME of a study's record (`write_study_record`).
 
 Run `python -m t3kr.experiments.published [--check] [FILES]` (default: README.md and docs/*.md).
 """
@@ -32,7 +33,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from t3kr.errors import ParameterError
-from t3kr.experiments.provenance import is_current
+from t3kr.experiments.provenance import is_current, provenance
 
 START = re.compile(r"^<!-- table (?P<view>[\w-]+) (?P<arguments>[^>]*?) -->$")
 END = "<!-- end table -->"
@@ -141,7 +142,43 @@ def _reproduce(root: Path, folder: str) -> tuple[list[str], dict]:
     return lines, record
 
 
+def _study(root: Path, file: str, name: str) -> tuple[list[str], dict]:
+    path = root / file
+    record = _read(path.parent, path.name)
+    if name not in record.get("tables", {}):
+        raise ParameterError(
+            f"published table: {file} has no table {name!r}; tables: {', '.join(record.get('tables', {}))}"
+        )
+    table = record["tables"][name]
+    lines = ["| " + " | ".join(table["columns"]) + " |", "|" + "---|" * len(table["columns"])]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in table["rows"]]
+    return lines, record
+
+
+def write_study_record(path: Path, script: str, tables: dict[str, tuple[list[str], list[list]]]) -> Path:
+    """Write a study's tables as a record for `study` views: {name: (columns, rows of cells)}.
+
+    Args:
+        path: the record (JSON), e.g. studies/realism/effects.json; its folder is created.
+        script: the study script (its path; stored relative to the repository root, which
+            its provenance digest starts from).
+        tables: the tables, each its column names and rows (cells as text or numbers).
+    """
+    path = Path(path)
+    root = repository_root(Path(script))
+    entry = Path(script).resolve().relative_to(root).as_posix()
+    record = {
+        "provenance": provenance([entry], command=f"python {entry} " + " ".join(sys.argv[1:]), root=root),
+        "tables": {name: {"columns": list(columns), "rows": [list(row) for row in rows]}
+                   for name, (columns, rows) in tables.items()},
+    }  # fmt: skip
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(record, indent=2, default=str) + "\n")
+    return path
+
+
 VIEWS: dict[str, Callable[..., tuple[list[str], dict]]] = {
+    "study": _study,
     "leaderboard": _leaderboard,
     "headline": _headline,
     "campaign": _campaign,
@@ -180,7 +217,7 @@ def _rendered(path: Path) -> tuple[str, list[str]]:
             raise ParameterError(f"{path}:{i}: unknown table view {view!r}; views: {', '.join(VIEWS)}")
         table, record = VIEWS[view](root, *arguments)
         try:
-            current = is_current(record)
+            current = is_current(record, root)
         except ParameterError as error:
             raise ParameterError(f"{path}:{i}: the record of {' '.join(arguments)}: {error}") from None
         if not current:
