@@ -14,22 +14,28 @@ applied torque (under a one-period delay, and under the realistic preset, where 
 enforced), and the baselines' feedforward at t_k or mid-period (with the 25%-off model and with a
 perfect one, inertia error 1).
 
-Run: python studies/realism.py [--table effects|fairness|both] [--scenarios 1 2]
+Run: python studies/realism.py [--table effects|fairness|both] [--scenarios 1 2] [--record FILE]
+
+Both tables are printed and written as the record the docs' tables are rendered from
+(`studies/realism/effects.json`, with the provenance of the code that made them).
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from t3kr.errors import DivergenceError
 from t3kr.experiments.presets import EFFECTS, preset_conditions
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Scenario
+from t3kr.jobs.published import write_study_record
 
-HEADER = (
-    "| conditions | scenario | "
-    + " | ".join(f"{n} RMSE_x [mm] (torque noise [N·m], time at limit)" for n in PAPER_CONTROLLERS)
-    + " |"
-)
+RECORD = Path(__file__).resolve().parent / "realism" / "effects.json"
+COLUMNS = [
+    "conditions",
+    "scenario",
+    *(f"{n} RMSE_x [mm] (torque noise [N·m], time at limit)" for n in PAPER_CONTROLLERS),
+]
 
 
 def _rmse(scenario: Scenario, name: str) -> str:
@@ -41,29 +47,33 @@ def _rmse(scenario: Scenario, name: str) -> str:
     return f"{indices.rmse_x_mm:.4f} ({noise:.2f}, {at_limit:.1f} %)"
 
 
-def _row(label: str, number: int, conditions, names=PAPER_CONTROLLERS) -> None:
+def _row(label: str, number: int, conditions, names=PAPER_CONTROLLERS) -> list[str]:
     scenario = Scenario(number, conditions)
-    cells = [_rmse(scenario, name) for name in names]
-    print(f"| {label} | {number} | " + " | ".join(cells) + " |", flush=True)
+    row = [label, str(number), *(_rmse(scenario, name) for name in names)]
+    print("| " + " | ".join(row) + " |", flush=True)
+    return row
 
 
-def effects_table(scenarios) -> None:
-    """Table A: RMSE_x [mm] (torque noise, time at the torque limit) per effect."""
-    print(HEADER)
-    print("|---|---|" + "---|" * len(PAPER_CONTROLLERS))
+def _header() -> None:
+    print("| " + " | ".join(COLUMNS) + " |")
+    print("|" + "---|" * len(COLUMNS))
+
+
+def effects_table(scenarios) -> list[list[str]]:
+    """Table A: RMSE_x [mm] (torque noise, time at the torque limit) per effect; its rows."""
+    _header()
+    rows = []
     for number in scenarios:
-        _row("paper preset", number, preset_conditions("paper"))
+        rows.append(_row("paper preset", number, preset_conditions("paper")))
         for label, fields in EFFECTS.items():
-            _row(label, number, preset_conditions("paper", preset=label, **fields))
-        _row(
-            "realistic preset (all of the above but the disturbance and heavy payload)",
-            number,
-            preset_conditions("realistic"),
-        )
+            rows.append(_row(label, number, preset_conditions("paper", preset=label, **fields)))
+        label = "realistic preset (all of the above but the disturbance and heavy payload)"
+        rows.append(_row(label, number, preset_conditions("realistic")))
+    return rows
 
 
-def fairness_table(scenarios) -> None:
-    """Table B: RMSE_x [mm] (torque noise, time at the torque limit) under each discretisation choice."""
+def fairness_table(scenarios) -> list[list[str]]:
+    """Table B: RMSE_x [mm] (torque noise, time at the torque limit) under each discretisation choice; its rows."""
     cases = [
         ("paper preset: estimator term previous (eq. 2), feedforward at t_k", "paper", {}),
         ("estimator term held (exact under ZOH)", "paper", {"estimator_input_term": "held"}),
@@ -81,23 +91,27 @@ def fairness_table(scenarios) -> None:
         ("realistic preset, estimator term held", "realistic", {"estimator_input_term": "held"}),
         ("realistic preset, feedforward at mid-period", "realistic", {"feedforward_offset": 0.5}),
     ]
-    print(HEADER)
-    print("|---|---|" + "---|" * len(PAPER_CONTROLLERS))
-    for number in scenarios:
-        for label, preset, fields in cases:
-            _row(label, number, preset_conditions(preset, **fields))
+    _header()
+    return [
+        _row(label, number, preset_conditions(preset, **fields))
+        for number in scenarios
+        for label, preset, fields in cases
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--table", choices=("effects", "fairness", "both"), default="both")
     parser.add_argument("--scenarios", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--record", type=Path, default=RECORD, help=f"the record to write (default {RECORD})")
     args = parser.parse_args(argv)
+    tables = {}
     if args.table in ("effects", "both"):
-        effects_table(args.scenarios)
+        tables["effects"] = (COLUMNS, effects_table(args.scenarios))
         print()
     if args.table in ("fairness", "both"):
-        fairness_table(args.scenarios)
+        tables["fairness"] = (COLUMNS, fairness_table(args.scenarios))
+    print(f"record: {write_study_record(args.record, __file__, tables)}")
     return 0
 
 

@@ -22,9 +22,8 @@ def _cell(value: float | None, spec: str, unit: str = "") -> str:
     return "—" if value is None or not math.isfinite(value) else f"{value:{spec}}{unit}"
 
 
-def write_tables(results: dict, folder: ResultFolder) -> None:
-    """Write `table.md` and `table.csv` of `results` into `folder`."""
-    conditions = results["conditions"]
+def table3_lines(results: dict) -> tuple[list[str], list[list]]:
+    """Table 3 of `results` (`reproduce`'s): its markdown lines, and its CSV rows."""
     lines = [
         "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] | time at limit "
         "| peak joint torque [N·m] (joints 1–4) | landing error [mm] (objects 1–3) |",
@@ -70,6 +69,13 @@ def write_tables(results: dict, folder: ResultFolder) -> None:
                 f"| {number} | IMP of IRC w.r.t. {name} | {gain['rmse_x_pct']:.1f} % | {gain['rmse_j_pct']:.1f} % "
                 "| | | | |"
             )
+    return lines, rows
+
+
+def write_tables(results: dict, folder: ResultFolder) -> None:
+    """Write `table.md` and `table.csv` of `results` into `folder`."""
+    conditions = results["conditions"]
+    lines, rows = table3_lines(results)
     lines += [
         "",
         f"Conditions: control rate {conditions['control_rate']:g} Hz, joint noise σ = {conditions['noise_std']:g} rad, "

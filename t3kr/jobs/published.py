@@ -19,7 +19,7 @@ root (the folder of the Markdown file's `.git`, or the current folder). Views (`
 - `reproduce DIR`: Table 3 from a `t3kr reproduce` folder (`results.json`);
 - `study FILE NAME`: table NAME of a study's record (`write_study_record`).
 
-Run `python -m t3kr.experiments.published [--check] [FILES]` (default: README.md and docs/*.md).
+Run `python -m t3kr.jobs.published [--check] [FILES]` (default: README.md and docs/*.md).
 """
 
 from __future__ import annotations
@@ -123,23 +123,10 @@ def _tuning(root: Path, folder: str) -> tuple[list[str], dict]:
 
 
 def _reproduce(root: Path, folder: str) -> tuple[list[str], dict]:
+    from t3kr.jobs.tables import table3_lines
+
     record = _read(root / folder, "results.json")
-    lines = [
-        "| scenario | controller | RMSE_x [mm] | RMSE_J [deg] | torque noise [N·m] | time at limit | seeds |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for number, controllers in record["scenarios"].items():
-        for name, row in controllers.items():
-            noise = row.get("torque_noise_nm")
-            noise = None if noise is None else sum(noise) / len(noise)
-            seeds = len(row.get("diverged", []))
-            lines.append(
-                f"| {number} | {name} | {_number(row.get('rmse_x_mm'))} | {_number(row.get('rmse_j_deg'))} | "
-                f"{_number(noise, 3)} | {_percent(row.get('time_at_limit'))} | "
-                + (f"{seeds} diverged" if seeds else str(record["conditions"].get("seeds", "")))
-                + " |"
-            )
-    return lines, record
+    return table3_lines(record)[0], record
 
 
 def _study(root: Path, file: str, name: str) -> tuple[list[str], dict]:
@@ -244,7 +231,7 @@ def render(path: Path) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m t3kr.experiments.published [--check] [FILES]`: render (or check) the published tables."""
+    """`python -m t3kr.jobs.published [--check] [FILES]`: render (or check) the published tables."""
     parser = argparse.ArgumentParser(description="render the README's and the docs' tables from their records")
     parser.add_argument("files", nargs="*", type=Path, help="Markdown files (default: README.md and docs/*.md)")
     parser.add_argument("--check", action="store_true", help="change nothing; exit 1 if anything is out of date")

@@ -1,0 +1,71 @@
+"""Published tables: rendered from their records, and a hand edit or an old record is caught."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from t3kr.errors import ParameterError
+from t3kr.jobs.published import main, render, stale, write_study_record
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SCRIPT = '''"""A study."""
+from t3kr import checks
+
+print(checks.positive("x", 1.0))
+'''
+
+
+def study_page(tmp_path):
+    (tmp_path / ".git").mkdir()  # the repository root of the page and the record
+    script = tmp_path / "studies" / "toy.py"
+    script.parent.mkdir()
+    script.write_text(SCRIPT)
+    write_study_record(tmp_path / "studies" / "toy" / "record.json", str(script),
+                       {"main": (["case", "RMSE_x [mm]"], [["a", 0.5], ["b", 1.25]])})  # fmt: skip
+    page = tmp_path / "page.md"
+    page.write_text("# Results\n\n<!-- table study studies/toy/record.json main -->\n<!-- end table -->\n\nAfter.\n")
+    return page, script
+
+
+def test_a_table_is_rendered_from_its_record(tmp_path):
+    page, _ = study_page(tmp_path)
+    assert stale(page) == [f"{page}: a table differs from its record (render it)"]
+    assert render(page) == []
+    text = page.read_text()
+    assert "| case | RMSE_x [mm] |\n|---|---|\n| a | 0.5 |\n| b | 1.25 |\n<!-- end table -->\n\nAfter." in text
+    assert stale(page) == []
+    record = json.loads((tmp_path / "studies" / "toy" / "record.json").read_text())
+    assert record["provenance"]["entries"] == ["studies/toy.py"]
+
+
+def test_a_hand_edited_table_is_caught(tmp_path):
+    page, _ = study_page(tmp_path)
+    render(page)
+    page.write_text(page.read_text().replace("| b | 1.25 |", "| b | 1.20 |"))
+    assert stale(page) == [f"{page}: a table differs from its record (render it)"]
+    assert main(["--check", str(page)]) == 1
+
+
+def test_a_record_older_than_its_code_is_caught(tmp_path):
+    page, script = study_page(tmp_path)
+    render(page)
+    script.write_text(SCRIPT.replace('"""A study."""', '"""The same study, documented anew."""'))
+    assert stale(page) == []  # documentation is not code
+    script.write_text(SCRIPT.replace("1.0", "2.0"))
+    problems = stale(page)
+    assert len(problems) == 1 and "made by older code" in problems[0]
+
+
+def test_bad_markers_are_named(tmp_path):
+    page, _ = study_page(tmp_path)
+    page.write_text("<!-- table study studies/toy/record.json main -->\n")
+    with pytest.raises(ParameterError, match="has no '<!-- end table -->'"):
+        render(page)
+    page.write_text("<!-- table nosuch x -->\n<!-- end table -->\n")
+    with pytest.raises(ParameterError, match="unknown table view 'nosuch'"):
+        render(page)
+    page.write_text("<!-- table study studies/toy/record.json other -->\n<!-- end table -->\n")
+    with pytest.raises(ParameterError, match="has no table 'other'"):
+        render(page)
