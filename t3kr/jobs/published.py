@@ -13,6 +13,7 @@ made (`t3kr.experiments.provenance.is_current`). Record paths are relative to th
 root (the folder of the Markdown file's `.git`, or the current folder). Views (`VIEWS`):
 
 - `leaderboard DIR BOARD [TOP]`: a board's ranked table (`leaderboard.json`), its first TOP rows;
+- `wins DIR BOARD [KIND]`: a board's win-rate matrix over its tuned (or "defaults") entries;
 - `headline DIR`: one row per board: its three best entries and IRC's place;
 - `campaign DIR`: a campaign's per-controller table (`summary.json`);
 - `tuning DIR`: the held-out table of a tuning folder (`heldout.json`);
@@ -65,6 +66,21 @@ def _leaderboard(root: Path, folder: str, board: str, top: str = "0") -> tuple[l
         raise ParameterError(f"published table: {folder} has no board {board!r}; boards: {', '.join(record['boards'])}")
     lines = ranked_table(record["boards"][board])
     return (lines[: 2 + int(top)] if int(top) else lines), record
+
+
+def _wins(root: Path, folder: str, board: str, kind: str = "tuned") -> tuple[list[str], dict]:
+    """The board's win-rate matrix over the entries of one kind of gains ("tuned" or "defaults")."""
+    record = _read(root / folder, "leaderboard.json")
+    if board not in record["boards"]:
+        raise ParameterError(f"published table: {folder} has no board {board!r}; boards: {', '.join(record['boards'])}")
+    wins = record["boards"][board]["wins"]
+    names = [name for name in record["boards"][board]["entries"] if name.endswith(f" · {kind}")]
+    short = [name.removesuffix(f" · {kind}") for name in names]
+    lines = ["| row beats column | " + " | ".join(short) + " |", "|---|" + "---|" * len(short)]
+    for name, label in zip(names, short, strict=True):
+        cells = ["—" if other == name else f"{100 * wins[name][other]:.0f} %" for other in names]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines, record
 
 
 def _headline(root: Path, folder: str) -> tuple[list[str], dict]:
@@ -168,6 +184,7 @@ VIEWS: dict[str, Callable[..., tuple[list[str], dict]]] = {
     "study": _study,
     "leaderboard": _leaderboard,
     "headline": _headline,
+    "wins": _wins,
     "campaign": _campaign,
     "tuning": _tuning,
     "reproduce": _reproduce,

@@ -69,3 +69,37 @@ def test_bad_markers_are_named(tmp_path):
     page.write_text("<!-- table study studies/toy/record.json other -->\n<!-- end table -->\n")
     with pytest.raises(ParameterError, match="has no table 'other'"):
         render(page)
+
+
+def test_leaderboard_views(tmp_path):
+    import numpy as np
+
+    from t3kr.experiments.leaderboard.statistics import entry_statistics, win_matrix
+    from t3kr.experiments.provenance import provenance
+
+    page, script = study_page(tmp_path)
+    rng = np.random.default_rng(0)
+    base = rng.uniform(1.0, 2.0, size=(2, 10))
+    values = {"IRC · tuned": base, "FF-RISE · tuned": 2 * base, "FF-RISE · defaults": 3 * base[:1]}
+    matrices = {name: {"rmse_x_mm": v, "torque_noise_nm": v, "time_at_limit": 0 * v} for name, v in values.items()}
+    board = {
+        "reference": "FF-RISE · tuned",
+        "entries": entry_statistics(matrices, "FF-RISE · tuned", resamples=50),
+        "wins": win_matrix(values),
+    }
+    record = {"boards": {"b1": board}, "provenance": provenance(["studies/toy.py"], command="x", root=tmp_path)}
+    (tmp_path / "lb").mkdir()
+    (tmp_path / "lb" / "leaderboard.json").write_text(json.dumps(record))
+    page.write_text(
+        "<!-- table headline lb -->\n<!-- end table -->\n<!-- table wins lb b1 -->\n<!-- end table -->\n"
+        "<!-- table leaderboard lb b1 2 -->\n<!-- end table -->\n"
+    )
+    assert render(page) == []
+    text = page.read_text()
+    assert "| b1 | IRC · tuned " in text and "| #1, " in text  # IRC is first on this board
+    assert "| row beats column | IRC | FF-RISE |\n|---|---|---|\n| IRC | — | 100 % |\n| FF-RISE | 0 % | — |" in text
+    ranked = text.split("<!-- table leaderboard lb b1 2 -->\n")[1].split("<!-- end table -->")[0].splitlines()
+    assert len(ranked) == 4 and ranked[2].startswith("| 1 | IRC · tuned")  # header, rule, the first two
+    with pytest.raises(ParameterError, match="no board 'b2'"):
+        page.write_text("<!-- table wins lb b2 -->\n<!-- end table -->\n")
+        render(page)
