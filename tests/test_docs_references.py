@@ -188,3 +188,33 @@ def test_a_dead_anchor_is_found(tmp_path: Path) -> None:
     page = tmp_path / "page.md"
     page.write_text("# Page\n\n```text\n# not a heading\n```\n\n## Same\n\n## Same\n\n#### Too deep\n")
     assert page_anchors(page) == {"page", "same", "same-1"}
+
+
+def _include_targets(page: Path) -> list[str]:
+    """The files a page's ``{include}`` directives bring in, outside and inside fenced blocks."""
+    targets = []
+    for line in page.read_text(encoding="utf-8").splitlines():
+        match = FENCE.match(line)
+        info = match["info"].strip() if match else ""
+        directive = INCLUDE.match(info)
+        if directive:
+            targets.append(directive["path"])
+    return targets
+
+
+def test_no_page_includes_the_readme() -> None:
+    """The guide pages own their text: the README is the front door, never a source of a page."""
+    offenders = [
+        f"{page.relative_to(ROOT)}: {target}"
+        for page in sorted(DOCS.rglob("*.md"))
+        if "_build" not in page.parts and "gallery" not in page.parts
+        for target in _include_targets(page)
+        if Path(target).name.lower() == "readme.md"
+    ]
+    assert offenders == [], f"a page includes the README; write the text in the page: {offenders}"
+
+
+def test_an_include_of_the_readme_is_found(tmp_path: Path) -> None:
+    page = tmp_path / "page.md"
+    page.write_text('# Page\n\n```{include} ../README.md\n:start-after: "## Results"\n```\n')
+    assert _include_targets(page) == ["../README.md"]
