@@ -28,7 +28,7 @@ from pathlib import Path
 from t3kr.errors import DivergenceError
 from t3kr.experiments.presets import EFFECTS, preset_conditions
 from t3kr.experiments.scenarios import PAPER_CONTROLLERS, Scenario
-from t3kr.jobs.published import write_study_record
+from t3kr.jobs.study_record import write_study_record
 
 RECORD = Path(__file__).resolve().parent / "realism" / "effects.json"
 COLUMNS = [

@@ -18,9 +18,9 @@ root (the folder of the Markdown file's `.git`, or the current folder). Views (`
 - `campaign DIR`: a campaign's per-controller table (`summary.json`);
 - `tuning DIR`: the held-out table of a tuning folder (`heldout.json`);
 - `reproduce DIR`: Table 3 from a `t3kr reproduce` folder (`results.json`);
-- `study FILE NAME`: table NAME of a study's record (`write_study_record`).
+- `study FILE NAME`: table NAME of a study's record (`t3kr.jobs.study_record`).
 
-Run `python -m t3kr.jobs.published [--check] [FILES]` (default: README.md and docs/*.md).
+Run `python -m t3kr.jobs.published [--check] [FILES]` (default: `README.md` and `docs/*.md`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from t3kr.errors import ParameterError
-from t3kr.experiments.provenance import is_current, provenance
+from t3kr.experiments.provenance import is_current
+from t3kr.jobs.study_record import repository_root
 
 START = re.compile(r"^<!-- table (?P<view>[\w-]+) (?P<arguments>[^>]*?) -->$")
 END = "<!-- end table -->"
@@ -158,28 +159,6 @@ def _study(root: Path, file: str, name: str) -> tuple[list[str], dict]:
     return lines, record
 
 
-def write_study_record(path: Path, script: str, tables: dict[str, tuple[list[str], list[list]]]) -> Path:
-    """Write a study's tables as a record for `study` views: {name: (columns, rows of cells)}.
-
-    Args:
-        path: the record (JSON), e.g. studies/realism/effects.json; its folder is created.
-        script: the study script (its path; stored relative to the repository root, which
-            its provenance digest starts from).
-        tables: the tables, each its column names and rows (cells as text or numbers).
-    """
-    path = Path(path)
-    root = repository_root(Path(script))
-    entry = Path(script).resolve().relative_to(root).as_posix()
-    record = {
-        "provenance": provenance([entry], command=f"python {entry} " + " ".join(sys.argv[1:]), root=root),
-        "tables": {name: {"columns": list(columns), "rows": [list(row) for row in rows]}
-                   for name, (columns, rows) in tables.items()},
-    }  # fmt: skip
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(record, indent=2, default=str) + "\n")
-    return path
-
-
 VIEWS: dict[str, Callable[..., tuple[list[str], dict]]] = {
     "study": _study,
     "leaderboard": _leaderboard,
@@ -189,14 +168,6 @@ VIEWS: dict[str, Callable[..., tuple[list[str], dict]]] = {
     "tuning": _tuning,
     "reproduce": _reproduce,
 }
-
-
-def repository_root(path: Path) -> Path:
-    """The folder holding `.git` above `path`, or the current folder."""
-    for folder in [Path(path).resolve().parent, *Path(path).resolve().parents]:
-        if (folder / ".git").exists():
-            return folder
-    return Path.cwd()
 
 
 def _rendered(path: Path) -> tuple[str, list[str]]:
@@ -254,7 +225,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="change nothing; exit 1 if anything is out of date")
     args = parser.parse_args(argv)
     files = args.files or [Path("README.md"), *sorted(Path("docs").glob("*.md"))]
-    problems = [problem for path in files for problem in (stale(path) if args.check else render(path))]
+    problems = []
+    for path in files:
+        try:
+            problems += stale(path) if args.check else render(path)
+        except ParameterError as error:  # this file's tables stay as they are; the others go on
+            problems.append(f"{path}: {error}")
     for problem in problems:
         print(problem, file=sys.stderr)
     return 1 if problems else 0

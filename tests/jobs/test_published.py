@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 
 from t3kr.errors import ParameterError
-from t3kr.jobs.published import main, render, stale, write_study_record
+from t3kr.jobs.published import main, render, stale
+from t3kr.jobs.study_record import write_study_record
 
 ROOT = Path(__file__).resolve().parents[2]
 
