@@ -9,6 +9,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from t3kr.errors import SingularityError, WorkspaceError
+
 from ._validation import Gains, GainSpace, GainValue
 from .base import _TrackingBase
 from .model import DynamicsModel, LaneDynamicsModel, LaneInverseDynamics, StateTerms, check_model, state_terms
@@ -62,8 +64,16 @@ def computed_torque(
 
 
 def _torque(terms: StateTerms, q: np.ndarray, qd: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """M(q) v + C(q, q̇) q̇ + G(q), the three terms from one call of `terms`."""
-    mass, coriolis, gravity = terms(q, qd)
+    """M(q) v + C(q, q̇) q̇ + G(q), the three terms from one call of `terms`.
+
+    NaN where the model cannot be evaluated at (q, q̇) (it does not assemble there, or is
+    singular): the run has left the model's workspace, and the simulation stops it there as
+    diverged, as it stops any non-finite torque.
+    """
+    try:
+        mass, coriolis, gravity = terms(q, qd)
+    except (WorkspaceError, SingularityError):
+        return np.full(np.shape(qd), np.nan)
     return mass @ v + coriolis @ qd + gravity
 
 
@@ -122,7 +132,10 @@ class ComputedTorqueController(_TrackingBase[ComputedTorqueGains]):
         if self._lane_terms is None:
             return _torque(self._terms, q, qd, v)
         if self._batched is not None:
-            return self._batched(q, qd, v)
+            try:
+                return self._batched(q, qd, v)
+            except (WorkspaceError, SingularityError):  # a lane its model cannot evaluate: lane by lane
+                pass
         return self._lane_torques(q, qd, v)
 
     def _lane_torques(self, q: np.ndarray, qd: np.ndarray, v: np.ndarray) -> np.ndarray:

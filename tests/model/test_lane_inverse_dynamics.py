@@ -115,3 +115,18 @@ def test_the_gravity_table_by_the_regressor_equals_g_state_by_state(scenario):
     table = gravity_torque(model, reference)
     expected = np.array([model.G(q) for q in reference.q[::60]])
     np.testing.assert_allclose(table[::60], expected, rtol=0, atol=1e-10 * np.abs(expected).max())
+
+
+def test_computed_torque_where_its_model_has_no_assembly_is_not_finite(scenario, models):
+    # The run has left the model's workspace: NaN for that lane (the simulation then stops it as
+    # diverged), never an exception that would end every lane, and the same for a lone controller.
+    reference = shifted_reference(scenario.reference.joints, 0.0)
+    batch = stack_controllers([make_controller("computed-torque", model=model) for model in models[:3]])
+    lone = make_controller("computed-torque", model=models[1])
+    batch.reset(reference)
+    lone.reset(reference)
+    q, qd, _ = _states(scenario, 3, 0, 3)
+    q[1] = [0.5, -0.5, 2.5, 0.0]  # no assembly
+    tau = batch.step(0, q, qd)
+    assert np.isnan(tau[1]).all() and np.isfinite(tau[[0, 2]]).all()
+    assert np.isnan(lone.step(0, q[1], qd[1])).all()
