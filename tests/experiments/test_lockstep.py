@@ -86,6 +86,17 @@ def test_a_lane_that_diverges_stops_with_its_time_while_the_others_go_on():
         assert_same_run(task.run("IRC", seed=seed), outcomes[seed])
 
 
+def test_lanes_under_saturation_go_on_after_one_diverges():
+    # The saturation limits are each lane's: the kept lanes keep theirs.
+    task = t3kr.Scenario(1, t3kr.preset_conditions("realistic", duration=0.3, plant_step=2.5e-4)).task()
+    wild = {"alpha": 50.0}  # far too weak a command: the robot falls away from the path
+    prepared = [task.prepare("IRC", seed=0), task.prepare("IRC", seed=1, **wild), task.prepare("IRC", seed=2)]
+    outcomes = run_lanes(prepared)
+    assert isinstance(outcomes[1], DivergenceError)
+    for seed in (0, 2):
+        assert_same_run(task.run("IRC", seed=seed), outcomes[seed])
+
+
 @pytest.fixture(scope="module")
 def five_bar_task():
     robot = t3kr.load_closed_loop(example_path("five_bar.urdf"), example_path("five_bar_3d.yaml"), end_frame="tip_1")

@@ -284,6 +284,8 @@ class _Batch:
         self.rows = self.live
         if not keep.size:  # every lane stopped: the run ends here, nothing left to keep
             return
+        if self.limit is not None:
+            self.limit = self.limit[keep]
         self.plants.keep(keep)
         self.controllers.keep(keep)
         self.drive.keep(keep)
