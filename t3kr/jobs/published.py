@@ -54,9 +54,20 @@ def _percent(value) -> str:
 def _read(folder: Path, name: str) -> dict:
     path = folder / name
     try:
-        return json.loads(path.read_text())
+        return _numbers(json.loads(path.read_text(encoding="utf-8")))
     except OSError as error:
         raise ParameterError(f"published table: cannot read its record {path}: {error.strerror or error}") from None
+    except json.JSONDecodeError as error:
+        raise ParameterError(f"published table: its record {path} is not JSON: {error}") from None
+
+
+def _numbers(value):
+    """A record with its infinities back as floats (strict JSON writes them as "inf" and "-inf")."""
+    if isinstance(value, dict):
+        return {key: _numbers(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_numbers(item) for item in value]
+    return float(value) if value in ("inf", "-inf") else value
 
 
 def _leaderboard(root: Path, folder: str, board: str, top: str = "0") -> tuple[list[str], dict]:
@@ -173,7 +184,7 @@ VIEWS: dict[str, Callable[..., tuple[list[str], dict]]] = {
 def _rendered(path: Path) -> tuple[str, list[str]]:
     """The file with every table rendered, and the records found stale."""
     root = repository_root(path)
-    lines = Path(path).read_text().split("\n")
+    lines = Path(path).read_text(encoding="utf-8").split("\n")
     out: list[str] = []
     stale: list[str] = []
     i = 0
@@ -190,7 +201,14 @@ def _rendered(path: Path) -> tuple[str, list[str]]:
         view, arguments = match["view"], match["arguments"].split()
         if view not in VIEWS:
             raise ParameterError(f"{path}:{i}: unknown table view {view!r}; views: {', '.join(VIEWS)}")
-        table, record = VIEWS[view](root, *arguments)
+        try:
+            table, record = VIEWS[view](root, *arguments)
+        except ParameterError:
+            raise
+        except (TypeError, ValueError, KeyError) as error:  # the marker's arguments, or a record of another shape
+            raise ParameterError(
+                f"{path}:{i}: cannot render {line.strip()!r}: {type(error).__name__}: {error}"
+            ) from None
         try:
             current = is_current(record, root)
         except ParameterError as error:
@@ -206,15 +224,19 @@ def _rendered(path: Path) -> tuple[str, list[str]]:
 def stale(path: Path) -> list[str]:
     """What is out of date in `path`: tables that differ from their records, records older than their code."""
     text, old = _rendered(path)
-    changed = [] if text == Path(path).read_text() else [f"{path}: a table differs from its record (render it)"]
+    changed = (
+        []
+        if text == Path(path).read_text(encoding="utf-8")
+        else [f"{path}: a table differs from its record (render it)"]
+    )
     return changed + old
 
 
 def render(path: Path) -> list[str]:
     """Rewrite every table of `path` from its record; return the records found stale."""
     text, old = _rendered(path)
-    if text != Path(path).read_text():
-        Path(path).write_text(text)
+    if text != Path(path).read_text(encoding="utf-8"):
+        Path(path).write_text(text, encoding="utf-8")
     return old
 
 

@@ -40,5 +40,5 @@ def write_study_record(path: Path, script: str, tables: dict[str, tuple[list[str
                    for name, (columns, rows) in tables.items()},
     }  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(record, indent=2, default=str) + "\n")
+    path.write_text(json.dumps(record, indent=2, default=str) + "\n", encoding="utf-8")
     return path

@@ -75,6 +75,7 @@ def test_bad_markers_are_named(tmp_path):
 def test_leaderboard_views(tmp_path):
     import numpy as np
 
+    from t3kr.experiments.leaderboard import report
     from t3kr.experiments.leaderboard.statistics import entry_statistics, win_matrix
     from t3kr.experiments.provenance import provenance
 
@@ -101,6 +102,15 @@ def test_leaderboard_views(tmp_path):
     assert "| row beats column | IRC | FF-RISE |\n|---|---|---|\n| IRC | — | 100 % |\n| FF-RISE | 0 % | — |" in text
     ranked = text.split("<!-- table leaderboard lb b1 2 -->\n")[1].split("<!-- end table -->")[0].splitlines()
     assert len(ranked) == 4 and ranked[2].startswith("| 1 | IRC · tuned")  # header, rule, the first two
+    # An entry that did not finish half its runs: +inf, written "inf" in the record.
+    board["entries"]["FF-RISE · defaults"]["rmse_ci_high"] = float("inf")
+    (tmp_path / "lb" / "leaderboard.json").write_text(json.dumps(report._json_ready(record)))
+    page.write_text("<!-- table leaderboard lb b1 -->\n<!-- end table -->\n")
+    assert render(page) == []
+    assert ", inf] |" in page.read_text()
+    page.write_text("<!-- table leaderboard lb -->\n<!-- end table -->\n")
+    with pytest.raises(ParameterError, match="cannot render"):
+        render(page)
     with pytest.raises(ParameterError, match="no board 'b2'"):
         page.write_text("<!-- table wins lb b2 -->\n<!-- end table -->\n")
         render(page)
