@@ -54,7 +54,7 @@ def test_a_record_older_than_its_code_is_caught(tmp_path):
     render(page)
     script.write_text(SCRIPT.replace('"""A study."""', '"""The same study, documented anew."""'))
     assert stale(page) == []  # documentation is not code
-    script.write_text(SCRIPT.replace("1.0", "2.0"))
+    script.write_text(SCRIPT.replace("1.0", "20.0"))  # another size: a file version is (mtime, size)
     problems = stale(page)
     assert len(problems) == 1 and "made by older code" in problems[0]
 
