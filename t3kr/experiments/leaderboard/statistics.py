@@ -125,7 +125,9 @@ def entry_statistics(
         {entry: {"rank", "seeds", "runs", "median_rmse_x_mm", "rmse_ci_low", "rmse_ci_high",
         "ratio_to_reference", "ratio_ci_low", "ratio_ci_high", "win_rate_vs_reference",
         "median_torque_noise_nm", "mean_time_at_limit", "divergence_rate"}}, in rank order; a
-        median that is +inf (half the runs unfinished) stays +inf.
+        median that is +inf (half the runs unfinished) stays +inf. The torque noise and the time
+        at the limit are over the entry's finished runs only (an unfinished run has neither):
+        read them beside the divergence rate.
 
     Raises:
         ParameterError: the reference is not an entry, or the matrices disagree in conditions.
