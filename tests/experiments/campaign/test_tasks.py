@@ -195,7 +195,7 @@ def test_a_five_bar_campaign_on_two_workers_reports_which_quantities_are_the_pla
     text += textwrap.dedent(
         """
         duration = 0.3
-        "model_link_mass_scale.crank_1" = 1.1
+        "model_link_mass_scale.distal_2" = 1.1
         """
     )
     text = text.replace('"../urdf/examples/', f'"{ROOT / "urdf" / "examples"}/')
@@ -205,8 +205,12 @@ def test_a_five_bar_campaign_on_two_workers_reports_which_quantities_are_the_pla
     result = run_campaign(spec, tmp_path / "out", workers=2)
     assert result.table.num_rows == 8 and set(result.table.column("status").to_pylist()) == {"ok"}
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert summary["plant_varied"] == ["link_mass_scale.distal_1", "payload_mass"] and summary["model_varied"] == []
-    assert summary["roles"]["model_link_mass_scale.crank_1"] == "model" and summary["task"].startswith("rest_to_rest")
+    assert summary["plant_varied"] == ["link_mass_scale.distal_1", "payload_mass"]
+    assert summary["model_varied"] == ["model_link_mass_scale.crank_1", "model_link_mass_scale.crank_2"]
+    assert summary["roles"]["model_link_mass_scale.distal_2"] == "model" and summary["task"].startswith("rest_to_rest")
     report = (tmp_path / "out" / "report.md").read_text()
     assert report.startswith("# Campaign: rest_to_rest on five_bar.urdf, 4 samples × 2 controllers")
-    assert "the true plant: `link_mass_scale.distal_1`, `payload_mass`; the sensor: `noise_std`" in report
+    assert (
+        "the true plant: `link_mass_scale.distal_1`, `payload_mass`; the controllers' model: "
+        "`model_link_mass_scale.crank_1`, `model_link_mass_scale.crank_2`; the sensor: `noise_std`"
+    ) in report
