@@ -155,7 +155,8 @@ class ADRC:
     Search bounds (``GAIN_SPACE``, log-uniform) and why, set against IRC's so that no
     controller gets a wider search in torque units: ADRC's feedback is a PD on the estimates
     with stiffness ω_c²/b₀ [N·m/rad] and damping 2ω_c/b₀ [N·m·s/rad]; IRC's is about
-    (K_s + 1)λ/α and (K_s + 1)/α.
+    (K_s + 1)λ/α and (K_s + 1)/α, which the tuner searches in FF-RISE's torque-equivalent bounds
+    (IRC's ``SEARCH_COORDINATES``).
 
     | gain | unit | low | high | why |
     |---|---|---|---|---|
@@ -164,7 +165,8 @@ class ADRC:
     | b₀ (b0) | 1/(kg·m²) | 0.1 | 10 | α's bounds (b₀ plays α's part): 1/b₀ spans M ×/÷ 4 |
 
     So the stiffness ω_c²/b₀ spans 0.1–1e7 N·m/rad and the damping 2ω_c/b₀ 0.2–2e4 N·m·s/rad,
-    against IRC's 2–3e7 and 0.2–1e4 (and FF-RISE's 20–3e6 and 2–1e3): the same decades.
+    against IRC's and FF-RISE's 20–3e6 and 2–1e3: a decade wider at each end, since ADRC's b₀
+    and ω_c are searched independently.
 
     Args:
         model: the task's dynamics model, or None: ignored (ADRC is model-free); accepted so
