@@ -21,12 +21,13 @@ DT = 1e-3
 
 
 class ToyModel:
-    """M constant diagonal, C = 0, G constant: about the cheapest model possible."""
+    """M constant diagonal, C = 0, G constant, with the vectorised inverse dynamics along a reference."""
 
-    def __init__(self, n: int) -> None:
-        self._M = np.diag(np.linspace(0.6, 2.7, n))
+    def __init__(self, n: int, scale: float = 1.0) -> None:
+        self._inertia = scale * np.linspace(0.6, 2.7, n)
+        self._M = np.diag(self._inertia)
         self._C = np.zeros((n, n))
-        self._G = np.full(n, 5.0)
+        self._G = np.full(n, 5.0 * scale)
 
     def M(self, q: np.ndarray) -> np.ndarray:
         return self._M
@@ -36,6 +37,9 @@ class ToyModel:
 
     def G(self, q: np.ndarray) -> np.ndarray:
         return self._G
+
+    def inverse_dynamics_along(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        return qdd * self._inertia + self._G
 
 
 def sine_reference(steps: int, n: int, dt: float) -> JointReference:

@@ -20,41 +20,8 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from bench_controllers import DT, N_JOINTS, ToyModel, sine_reference
 from t3kr.control import Algebraic, Controller, JointReference, make_controller, stack_controllers
-
-N_JOINTS = 4
-DT = 1e-3
-
-
-class ToyModel:
-    """M constant diagonal, C = 0, G constant, with the vectorised inverse dynamics along a reference."""
-
-    def __init__(self, n: int, scale: float = 1.0) -> None:
-        self._inertia = scale * np.linspace(0.6, 2.7, n)
-        self._M = np.diag(self._inertia)
-        self._C = np.zeros((n, n))
-        self._G = np.full(n, 5.0 * scale)
-
-    def M(self, q: np.ndarray) -> np.ndarray:
-        return self._M
-
-    def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        return self._C
-
-    def G(self, q: np.ndarray) -> np.ndarray:
-        return self._G
-
-    def inverse_dynamics_along(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        return qdd * self._inertia + self._G
-
-
-def sine_reference(steps: int, n: int, dt: float) -> JointReference:
-    t = np.arange(steps) * dt
-    w = 2.0 * np.pi * np.linspace(0.5, 1.5, n)
-    q = 0.1 * np.sin(np.outer(t, w))
-    qd = 0.1 * w * np.cos(np.outer(t, w))
-    qdd = -0.1 * w**2 * np.sin(np.outer(t, w))
-    return JointReference(t, q, qd, qdd)
 
 
 def lane_controller(name: str, options: dict[str, object], lane: int, vary_gains: bool = True) -> Controller:

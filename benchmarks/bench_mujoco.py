@@ -11,23 +11,13 @@ Run: python benchmarks/bench_mujoco.py
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pinocchio as pin
+from floor import best_of
 
 import t3kr
 from t3kr.experiments.scenarios import Conditions, Scenario
 from t3kr.mujoco import MujocoPlant
-
-
-def best_cpu(function, repeat: int = 3) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.process_time()
-        function()
-        best = min(best, time.process_time() - start)
-    return best
 
 
 def replay(plant, q0: np.ndarray, torques: np.ndarray) -> tuple[np.ndarray, float]:
@@ -59,7 +49,7 @@ def main() -> int:
                 closed.constraint_models, closed.constraint_datas, closed.proximal,
             )  # fmt: skip
 
-    floor_us = best_cpu(floor_batch) / 1000 * 1e6
+    floor_us = best_of(floor_batch, 3) / 1000 * 1e6
     plants = [
         ("Pinocchio, RK4 1 ms + projection", lambda: t3kr.T3KRPlant(step=1e-3)),
         ("Pinocchio, RK4 0.5 ms + projection (scenarios)", lambda: t3kr.T3KRPlant(step=5e-4)),
@@ -88,7 +78,7 @@ def main() -> int:
             for tau in torques:
                 plant.advance(tau, 1e-3)
 
-        period_us = best_cpu(advance_batch) / len(torques) * 1e6
+        period_us = best_of(advance_batch, 3) / len(torques) * 1e6
         print(
             f"| {label} | {error:.1e} | {closure:.1e} | {period_us:.0f} | {period_us / floor_us:.1f} "
             f"| {1e3 / period_us:.1f} |"
@@ -100,7 +90,7 @@ def main() -> int:
     for engine in ("pinocchio", "mujoco"):
         scenario = Scenario(1, Conditions(plant=engine))
         runs = []
-        seconds = best_cpu(lambda scenario=scenario, runs=runs: runs.append(scenario.run("IRC", seed=0)))
+        seconds = best_of(lambda scenario=scenario, runs=runs: runs.append(scenario.run("IRC", seed=0)), 3)
         per_period = seconds / len(runs[0].t) * 1e6 / floor_us
         print(f"| {engine} | {runs[0].indices().rmse_x_mm:.6f} | {seconds:.2f} | {per_period:.1f} |")
     return 0

@@ -41,14 +41,15 @@ START = re.compile(r"^<!-- table (?P<view>[\w-]+) (?P<arguments>[^>]*?) -->$")
 END = "<!-- end table -->"
 
 
-def _number(value, digits: int = 4) -> str:
-    if value is None or value == "inf" or (isinstance(value, float) and not math.isfinite(value)):
-        return "inf" if value in ("inf", math.inf) else "—"
-    return f"{float(value):.{digits}g}"
+def _number(value: float | None, digits: int = 4) -> str:
+    """A number of a record (its infinities read back as floats by `_read`); — where there is none."""
+    if value is None or math.isnan(value):
+        return "—"
+    return "inf" if math.isinf(value) else f"{value:.{digits}g}"
 
 
-def _percent(value) -> str:
-    return "—" if value is None else f"{100 * float(value):.1f} %"
+def _percent(value: float | None) -> str:
+    return "—" if value is None else f"{100 * value:.1f} %"
 
 
 def _read(folder: Path, name: str) -> dict:
@@ -70,23 +71,27 @@ def _numbers(value):
     return float(value) if value in ("inf", "-inf") else value
 
 
-def _leaderboard(root: Path, folder: str, board: str, top: str = "0") -> tuple[list[str], dict]:
-    from t3kr.experiments.leaderboard.report import ranked_table
-
+def _board(root: Path, folder: str, board: str) -> tuple[dict, dict]:
+    """(the board, the whole record) of a leaderboard folder."""
     record = _read(root / folder, "leaderboard.json")
     if board not in record["boards"]:
         raise ParameterError(f"published table: {folder} has no board {board!r}; boards: {', '.join(record['boards'])}")
-    lines = ranked_table(record["boards"][board])
+    return record["boards"][board], record
+
+
+def _leaderboard(root: Path, folder: str, board: str, top: str = "0") -> tuple[list[str], dict]:
+    from t3kr.experiments.leaderboard.report import ranked_table
+
+    found, record = _board(root, folder, board)
+    lines = ranked_table(found)
     return (lines[: 2 + int(top)] if int(top) else lines), record
 
 
 def _wins(root: Path, folder: str, board: str, kind: str = "tuned") -> tuple[list[str], dict]:
     """The board's win-rate matrix over the entries of one kind of gains ("tuned" or "defaults")."""
-    record = _read(root / folder, "leaderboard.json")
-    if board not in record["boards"]:
-        raise ParameterError(f"published table: {folder} has no board {board!r}; boards: {', '.join(record['boards'])}")
-    wins = record["boards"][board]["wins"]
-    names = [name for name in record["boards"][board]["entries"] if name.endswith(f" · {kind}")]
+    found, record = _board(root, folder, board)
+    wins = found["wins"]
+    names = [name for name in found["entries"] if name.endswith(f" · {kind}")]
     short = [name.removesuffix(f" · {kind}") for name in names]
     lines = ["| row beats column | " + " | ".join(short) + " |", "|---|" + "---|" * len(short)]
     for name, label in zip(names, short, strict=True):
